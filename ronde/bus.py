@@ -1,0 +1,117 @@
+"""Zenoh sessions for ronde's nodes: peer mode on explicit loopback endpoints by default.
+
+Defaults, then the user's JSON5 zenoh config file (`--zenoh-config`), then explicit
+`--listen` / `--connect` endpoints: each later source overrides the earlier one leaf by leaf.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import json5
+import zenoh
+
+DEFAULT_PORT = 7447
+HUB_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
+ANY_LOOPBACK = "tcp/127.0.0.1:0"
+
+
+class BusError(Exception):
+    """A zenoh configuration or endpoint the user gave that cannot be used."""
+
+
+@dataclass(frozen=True)
+class BusOptions:
+    """Where a node's session listens and connects, and the user's zenoh config file."""
+
+    listen: tuple[str, ...] = ()
+    connect: tuple[str, ...] = ()
+    config_file: Path | None = None
+    multicast: bool = False
+
+
+def hub_options(
+    listen: tuple[str, ...] = (), connect: tuple[str, ...] = (), config_file: Path | None = None
+) -> BusOptions:
+    """Options for the node others connect to (the sim): listens on the hub endpoint."""
+    return BusOptions(listen=listen or (HUB_ENDPOINT,), connect=connect, config_file=config_file)
+
+
+def peer_options(
+    listen: tuple[str, ...] = (), connect: tuple[str, ...] = (), config_file: Path | None = None
+) -> BusOptions:
+    """Options for a node that joins the hub: any loopback port, connects to the hub."""
+    return BusOptions(
+        listen=listen or (ANY_LOOPBACK,),
+        connect=connect or (HUB_ENDPOINT,),
+        config_file=config_file,
+    )
+
+
+def _insert(config: zenoh.Config, tree: dict[str, Any], prefix: str = "") -> None:
+    """Insert `tree` into `config` leaf by leaf, where the config already has that object."""
+    for key, value in tree.items():
+        path = f"{prefix}/{key}" if prefix else key
+        try:
+            current = json.loads(config.get_json(path))
+        except Exception:
+            current = None
+        if isinstance(value, dict) and value and isinstance(current, dict):
+            _insert(config, value, path)
+            continue
+        try:
+            config.insert_json5(path, json.dumps(value))
+        except Exception as exc:
+            raise BusError(f"zenoh config {path} = {json.dumps(value)}: {exc}") from None
+
+
+def _read_config_file(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise BusError(f"{path}: cannot read zenoh config: {exc}") from None
+    try:
+        tree = json5.loads(text)
+    except ValueError as exc:
+        raise BusError(f"{path}: not valid JSON5: {exc}") from None
+    if not isinstance(tree, dict):
+        raise BusError(f"{path}: a zenoh config must be a JSON5 object")
+    return tree
+
+
+def zenoh_config(options: BusOptions) -> zenoh.Config:
+    """The zenoh Config for these options (DESIGN §1: peer, loopback, no multicast)."""
+    config = zenoh.Config()
+    _insert(
+        config,
+        {
+            "mode": "peer",
+            "scouting": {"multicast": {"enabled": options.multicast}},
+            "connect": {"retry": {"period_init_ms": 100, "period_max_ms": 1000}},
+        },
+    )
+    if options.config_file is not None:
+        _insert(config, _read_config_file(options.config_file))
+    endpoints = {"listen": options.listen, "connect": options.connect}
+    _insert(config, {k: {"endpoints": list(v)} for k, v in endpoints.items() if v})
+    return config
+
+
+@contextmanager
+def open_session(options: BusOptions) -> Iterator[zenoh.Session]:
+    """An open zenoh session, always closed on exit (an open one hangs Python's exit)."""
+    try:
+        session = zenoh.open(zenoh_config(options))
+    except BusError:
+        raise
+    except Exception as exc:
+        raise BusError(f"cannot open zenoh session: {exc}") from None
+    try:
+        yield session
+    finally:
+        session.close()

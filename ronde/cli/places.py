@@ -1,0 +1,80 @@
+"""`ronde check`, `ronde schema` and `ronde show`: the place network a building is described by."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ronde.cli import CommandError, app
+
+PlacesFile = Annotated[
+    Path | None,
+    typer.Argument(
+        help="Place network (YAML); the bundled demo building if omitted.", show_default=False
+    ),
+]
+
+
+def _places_file(file: Path | None) -> Path:
+    """The file named on the command line, else the bundled demo building."""
+    if file is not None:
+        return file
+    from ronde.places.bundled import DEMO_BUILDING
+
+    return DEMO_BUILDING
+
+
+@app.command()
+def check(file: PlacesFile = None) -> None:
+    """Validate a place network and summarise it."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from ronde.places.graph import build_graph, is_strongly_connected, total_route_length
+    from ronde.places.load import load_network
+
+    path = _places_file(file)
+    network = load_network(path)
+    connected = is_strongly_connected(build_graph(network))
+    summary = Table.grid(padding=(0, 2))
+    summary.add_column(style="bold")
+    summary.add_column()
+    summary.add_row("name", network.name)
+    summary.add_row("frame", network.frame)
+    for part in ("places", "routes", "regions", "walls", "doors", "beacons"):
+        summary.add_row(part, str(len(getattr(network, part))))
+    summary.add_row("route length", f"{total_route_length(network):.2f} m")
+    summary.add_row("strongly connected", "yes" if connected else "no")
+    console = Console(highlight=False)
+    console.print(f"[green]ok[/green]: {path} is a valid place network")
+    console.print(summary)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the place-network format."""
+    from ronde.places.schema import place_schema
+
+    typer.echo(json.dumps(place_schema(), indent=2))
+
+
+@app.command()
+def show(
+    file: PlacesFile = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the PNG.")] = Path(
+        "map.png"
+    ),
+) -> None:
+    """Draw the map of a place network to a PNG."""
+    from ronde.places.draw import draw_network
+    from ronde.places.load import load_network
+
+    network = load_network(_places_file(file))
+    try:
+        draw_network(network, out)
+    except OSError as exc:
+        raise CommandError(f"cannot write {out}: {exc.strerror or exc}") from None
+    typer.echo(f"map of {network.name} written to {out}")

@@ -1,0 +1,1 @@
+"""Place networks: the building model, its YAML loader, graph, planner and bundled buildings."""

@@ -1,0 +1,212 @@
+"""The wire contract: every key expression and every message type ronde puts on zenoh.
+
+Keys are ``ronde/<robot>/<node>/<topic>`` (DESIGN §1). Messages are msgspec Structs sent
+as JSON, each with a version field ``v``; times ``t`` are sim seconds, lengths metres,
+angles radians. Programs that do not import ronde read and send these by the same rules.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, TypeVar
+
+import msgspec
+
+WIRE_VERSION = 1
+ROOT = "ronde"
+MAX_PAYLOAD = 64 * 1024
+ROBOT_NAME = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
+
+
+class WireError(ValueError):
+    """A payload that is not a valid message of the expected type."""
+
+
+class Keys:
+    """The key expressions of one robot's namespace."""
+
+    def __init__(self, robot: str = "r1") -> None:
+        if not ROBOT_NAME.match(robot):
+            raise WireError(f"robot name {robot!r}: expected 1-32 letters, digits, '-' or '_'")
+        self.robot = robot
+        base = f"{ROOT}/{robot}"
+        self.clock = f"{base}/sim/clock"
+        self.encoders = f"{base}/sim/encoders"
+        self.sonar = f"{base}/sim/sonar"
+        self.beacons = f"{base}/sim/beacons"
+        self.truth = f"{base}/sim/truth"
+        self.sim_events = f"{base}/sim/events"
+        self.doors = f"{base}/sim/doors"
+        self.lockstep = f"{base}/sim/lockstep"
+        self.acks = f"{base}/sim/ack/*"
+        self.cmd = f"{base}/vehicle/cmd"
+        self.pose = f"{base}/vehicle/pose"
+        self.motors = f"{base}/vehicle/motors"
+        self.model = f"{base}/perception/model"
+        self.perception_events = f"{base}/perception/events"
+        self.perception_query = f"{base}/perception/query/*"
+        self.supervisor_events = f"{base}/supervisor/events"
+        self.alarms = f"{base}/supervisor/alarms"
+        self.mission = f"{base}/supervisor/mission"
+        self.all = f"{base}/**"
+
+    def ack(self, node: str) -> str:
+        """Where `node` acknowledges lockstep ticks."""
+        return f"{ROOT}/{self.robot}/sim/ack/{node}"
+
+
+class Message(msgspec.Struct, kw_only=True, tag_field="v", tag=WIRE_VERSION):
+    """Base of every wire message: its version is the JSON field ``v``, always written."""
+
+
+class Clock(Message, kw_only=True):
+    t: float
+    tick: int
+    dt: float
+
+
+class Encoders(Message, kw_only=True):
+    """Cumulative encoder counts of the left and right power wheels."""
+
+    t: float
+    left: int
+    right: int
+
+
+class Motors(Message, kw_only=True):
+    """Wheel rim speed orders (m/s) for the left and right power wheels."""
+
+    t: float
+    left: float
+    right: float
+
+
+class SonarRange(msgspec.Struct, kw_only=True):
+    """One firing of one sonar: `range` is None where no echo came back."""
+
+    t: float
+    sensor: int
+    range: float | None
+
+
+class SonarBatch(Message, kw_only=True):
+    t: float
+    ranges: list[SonarRange]
+
+
+class BeaconSighting(msgspec.Struct, kw_only=True):
+    beacon: str
+    range: float
+    bearing: float
+
+
+class BeaconBatch(Message, kw_only=True):
+    t: float
+    sightings: list[BeaconSighting]
+
+
+class Truth(Message, kw_only=True):
+    """Ground truth, for scoring and pictures only: no control logic reads it."""
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    v_s: float = 0.0
+    v_theta: float = 0.0
+
+
+class SimEvent(Message, kw_only=True):
+    """Something the world did: a collision, a door opening or closing."""
+
+    t: float
+    kind: str
+    detail: dict[str, Any] = {}
+
+
+class DoorCommand(Message, kw_only=True):
+    door: str
+    open: bool
+
+
+class Pose(Message, kw_only=True):
+    """The vehicle controller's odometric estimate, published every cycle."""
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    cov: list[list[float]]
+    v_s: float
+    v_theta: float
+    move_state: str
+    turn_state: str
+
+
+class Ack(Message, kw_only=True):
+    node: str
+    tick: int
+
+
+class LockstepRequest(Message, kw_only=True):
+    """Join or leave the sim's lockstep: `op` is "join" or "leave"."""
+
+    op: str
+    node: str
+
+
+class Reply(Message, kw_only=True, omit_defaults=True):
+    """A queryable's answer: ``ok``, the ``error`` when not ok, and the command's values."""
+
+    ok: bool
+    error: str | None = None
+    command: str | None = None
+    x: float | None = None
+    y: float | None = None
+    theta: float | None = None
+    cov: list[list[float]] | None = None
+    v_s: float | None = None
+    v_theta: float | None = None
+    d: float | None = None
+    speed: float | None = None
+    accel: float | None = None
+    tick: int | None = None
+
+
+class SupervisorEvent(Message, kw_only=True, omit_defaults=True):
+    t: float
+    kind: str
+    task: str | None = None
+    detail: dict[str, Any] = {}
+
+
+class Alarm(Message, kw_only=True):
+    t: float
+    event: str
+    region: str
+    x: float
+    y: float
+
+
+M = TypeVar("M", bound=msgspec.Struct)
+
+_encoder = msgspec.json.Encoder()
+_decoders: dict[type, msgspec.json.Decoder[Any]] = {}
+
+
+def encode(message: msgspec.Struct) -> bytes:
+    """The JSON bytes of a message."""
+    return _encoder.encode(message)
+
+
+def decode(payload: bytes, kind: type[M]) -> M:
+    """Decode and check a message; raise WireError naming the field that is wrong."""
+    if len(payload) > MAX_PAYLOAD:
+        raise WireError(f"{kind.__name__}: payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
+    decoder = _decoders.get(kind)
+    if decoder is None:
+        decoder = _decoders[kind] = msgspec.json.Decoder(kind)
+    try:
+        return decoder.decode(payload)
+    except msgspec.DecodeError as exc:
+        raise WireError(f"{kind.__name__}: {exc}") from None

@@ -1,0 +1,3 @@
+name: one-room
+places:
+  room: {x: 1, y: 2}

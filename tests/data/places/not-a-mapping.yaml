@@ -1,0 +1,2 @@
+- hall
+- door-a

@@ -1,0 +1,217 @@
+"""The sim core: the robot in its building, advanced one lockstep tick at a time.
+
+Each 4 ms physics step runs the motors, turns the wheels (true radii, the motors servo
+rotation at the nominal one), adds slip in the filter's own form (DESIGN §3), and lets
+pymunk move the body and find its collisions. Sonars fire one at a time every
+`sonar_period`; the beacon sensor reads once per tick. Randomness comes from one seed,
+split into one stream per source so that, say, turning the sonars off leaves the slip alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import msgspec
+import numpy as np
+
+from ronde.places.model import PlaceNetwork
+from ronde.robot import OdometryNoise, RobotConfig
+from ronde.sim.beacons import BeaconSensor
+from ronde.sim.drive import EncoderCounter, WheelMotors, slip, wheel_motion
+from ronde.sim.sonar import SonarRing
+from ronde.sim.world import Contact, Pose, World, did_you_mean, wrap
+from ronde.wire import BeaconBatch, Clock, Encoders, SimEvent, SonarBatch, SonarRange, Truth
+
+STEP_SLACK = 1e-9  # s: how far a period may be from a whole number of physics steps
+
+
+class SimConfig(msgspec.Struct, frozen=True, kw_only=True):
+    """How the world is simulated: step lengths, the true wheels and slip, which sensors run."""
+
+    physics_dt: float = 0.004
+    tick: float = 0.080  # one lockstep tick = 20 physics steps
+    radius_imbalance: float = 0.0  # e: true radii r (1 - e/2) left, r (1 + e/2) right
+    noise: OdometryNoise = OdometryNoise()  # the world's true slip variance rates
+    sonars_on: bool = True
+    beacons_on: bool = True
+    watchdog: float = 0.5  # s without an order before the motors stop
+
+
+DEFAULT_CONFIG = SimConfig()
+
+
+@dataclass
+class TickOutput:
+    """Everything one tick produced, stamped with the sim time at its end."""
+
+    clock: Clock
+    encoders: Encoders
+    truth: Truth
+    sonar: SonarBatch
+    beacons: BeaconBatch | None
+    events: list[SimEvent]
+
+
+def whole_steps(period: float, dt: float, what: str) -> int:
+    """How many physics steps of dt make up `period`; a ValueError unless a whole number."""
+    steps = round(period / dt)
+    if steps < 1 or abs(steps * dt - period) > STEP_SLACK:
+        raise ValueError(f"{what} of {period} s is not a whole number of {dt} s physics steps")
+    return steps
+
+
+def start_pose(network: PlaceNetwork, place_name: str) -> Pose:
+    """(x, y, heading in radians) of a place, heading 0 when the place has none."""
+    place = network.places.get(place_name)
+    if place is None:
+        hint = did_you_mean(place_name, list(network.places))
+        raise ValueError(f"unknown place {place_name!r} in {network.name}{hint}")
+    heading = 0.0 if place.heading is None else math.radians(place.heading)
+    return place.x, place.y, heading
+
+
+class SimCore:
+    """A simulated robot in a building; `tick()` advances it and returns what it sensed.
+
+    When the robot's bumper touches a wall, door or box the motors stop at once and a
+    "collision" event (x, y where the bumper touched, "with" what) is reported, one per
+    obstacle kind per contact begun; while the contact lasts, wheel motion pressing into the
+    obstacle is blocked (the wheels stall, the encoders stand still) and motion away is free.
+    """
+
+    def __init__(
+        self,
+        network: PlaceNetwork,
+        robot: RobotConfig,
+        start: Pose,
+        seed: int = 0,
+        config: SimConfig = DEFAULT_CONFIG,
+    ) -> None:
+        if not all(math.isfinite(v) for v in start):
+            raise ValueError(f"start pose {start}: x, y and theta must be finite numbers")
+        if not abs(config.radius_imbalance) < 2:
+            raise ValueError(f"radius_imbalance {config.radius_imbalance}: must be within (-2, 2)")
+        self.network = network
+        self.robot = robot
+        self.config = config
+        self._steps_per_tick = whole_steps(config.tick, config.physics_dt, "tick")
+        self._steps_per_sonar = whole_steps(robot.sonar_period, config.physics_dt, "sonar_period")
+        slip_seed, sonar_seed, beacon_seed = np.random.SeedSequence(seed).spawn(3)
+        self._slip_rng = np.random.default_rng(slip_seed)
+        self.world = World(network)
+        self.body = self.world.add_robot(robot, start)
+        self.motors = WheelMotors(robot.max_wheel_speed, robot.max_wheel_accel, config.watchdog)
+        self.encoders = EncoderCounter(robot.encoder_counts * robot.gear_ratio / (2 * math.pi))
+        r, e = robot.wheel_radius, config.radius_imbalance
+        self.true_radii = (r * (1 - e / 2), r * (1 + e / 2))
+        self.sonars = SonarRing(robot, np.random.default_rng(sonar_seed))
+        self.beacons = BeaconSensor(robot, network.beacons, np.random.default_rng(beacon_seed))
+        self.tick_count = 0
+        self._step_count = 0
+        self._speed = (0.0, 0.0)  # true v_s, v_theta over the last step
+        self._events: list[SimEvent] = []
+
+    @property
+    def t(self) -> float:
+        """Sim time (s)."""
+        return self._step_count * self.config.physics_dt
+
+    def pose(self) -> Pose:
+        """The body's true pose, heading unwrapped."""
+        x, y = self.body.position
+        return x, y, self.body.angle
+
+    def truth(self) -> Truth:
+        """The true pose (heading wrapped to [-pi, pi)) and speeds, for scoring only."""
+        x, y, theta = self.pose()
+        v_s, v_theta = self._speed
+        return Truth(t=self.t, x=x, y=y, theta=wrap(theta), v_s=v_s, v_theta=v_theta)
+
+    def set_motors(self, left: float, right: float) -> None:
+        """Wheel rim speed orders (m/s), stamped with the current sim time for the watchdog."""
+        self.motors.order(left, right, self.t)
+
+    def set_door(self, door: str, open: bool) -> None:
+        """Open or close a door; reported as a "door" event in the next tick's output."""
+        self.world.set_door(door, open)
+        self._events.append(SimEvent(t=self.t, kind="door", detail={"door": door, "open": open}))
+
+    def add_box(self, x: float, y: float, width: float, height: float) -> None:
+        """A box appears, centred on (x, y); reported as a "box" event in the next tick's output."""
+        self.world.add_box(x, y, width, height)
+        detail = {"x": x, "y": y, "width": width, "height": height}
+        self._events.append(SimEvent(t=self.t, kind="box", detail=detail))
+
+    def current(self) -> TickOutput:
+        """The clock, encoders and truth of this instant, without advancing: what the sim
+        announces while lockstep members gather before the first tick."""
+        t = self.t
+        left, right = self.encoders.counts
+        return TickOutput(
+            clock=Clock(t=t, tick=self.tick_count, dt=self.config.tick),
+            encoders=Encoders(t=t, left=left, right=right),
+            truth=self.truth(),
+            sonar=SonarBatch(t=t, ranges=[]),
+            beacons=None,
+            events=[],
+        )
+
+    def tick(self) -> TickOutput:
+        """Advance one tick of physics steps and return the tick's sensor readings and events."""
+        config = self.config
+        ranges: list[SonarRange] = []
+        draws = self._slip_rng.standard_normal((self._steps_per_tick, 2)).tolist()
+        world = self.world
+        for z_s, z_theta in draws:
+            self._step(z_s, z_theta)
+            if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
+                ranges.append(self.sonars.fire(self.t, self.pose(), world.segments(), world.clear))
+        self.tick_count += 1
+        t = self.t
+        left, right = self.encoders.counts
+        beacons = self.beacons.read(t, self.pose(), world.clear) if config.beacons_on else None
+        events, self._events = self._events, []
+        return TickOutput(
+            clock=Clock(t=t, tick=self.tick_count, dt=config.tick),
+            encoders=Encoders(t=t, left=left, right=right),
+            truth=self.truth(),
+            sonar=SonarBatch(t=t, ranges=ranges),
+            beacons=beacons,
+            events=events,
+        )
+
+    def _velocity(self, ds: float, dtheta: float) -> tuple[float, float, float]:
+        """The body velocity (vx, vy, omega) moving it by (ds, dtheta) in one physics step,
+        as DESIGN §3 integrates odometry: along the heading theta + dtheta/2."""
+        dt = self.config.physics_dt
+        heading = self.body.angle + dtheta / 2
+        return ds / dt * math.cos(heading), ds / dt * math.sin(heading), dtheta / dt
+
+    def _step(self, z_s: float, z_theta: float) -> None:
+        """One physics step; z_s, z_theta are the step's standard normal slip draws."""
+        dt, robot, body = self.config.physics_dt, self.robot, self.body
+        left, right = self.motors.step(self.t, dt)
+        turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad
+        r_left, r_right = self.true_radii
+        ds, dtheta = wheel_motion(turn_left * r_left, turn_right * r_right, robot.wheel_base)
+        if self.world.pushing(body, *self._velocity(ds, dtheta)):
+            self.motors.stall()  # the wheels are blocked: no turn, no slip
+            turn_left = turn_right = ds = dtheta = 0.0
+        ds, dtheta = slip(ds, dtheta, self.config.noise, z_s, z_theta)
+        vx, vy, v_theta = self._velocity(ds, dtheta)
+        self.encoders.turn(turn_left, turn_right)
+        body.velocity = vx, vy
+        body.angular_velocity = v_theta
+        self.world.step(dt)
+        self._step_count += 1
+        self._speed = (ds / dt, v_theta)
+        contacts = self.world.take_contacts()
+        if contacts:
+            self.motors.stop()
+            first: dict[str, Contact] = {}
+            for contact in contacts:
+                first.setdefault(contact.label, contact)
+            for label, contact in first.items():
+                detail = {"x": contact.x, "y": contact.y, "with": label}
+                self._events.append(SimEvent(t=self.t, kind="collision", detail=detail))

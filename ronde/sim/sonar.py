@@ -1,0 +1,82 @@
+"""The sonar ring: a specular echo model over obstacle segments, fired one sensor at a time.
+
+A sonar hears a wall only along the wall's normal (specular reflection; sonars, paper §2.4):
+the echo comes back when the perpendicular from the sensor to the segment's line falls on
+the segment, lies within the beam's half-angle of the sensor's axis and is not occluded.
+The range is that perpendicular distance.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ronde.places.model import Point
+from ronde.robot import RobotConfig, SonarMount
+from ronde.sim.world import LineOfSight, Pose, Segment
+from ronde.wire import SonarRange
+
+
+def sensor_pose(body: Pose, mount: SonarMount) -> Pose:
+    """A sensor's world pose from the body's pose and the sensor's mounting in the body."""
+    x, y, theta = body
+    c, s = math.cos(theta), math.sin(theta)
+    return x + c * mount.x - s * mount.y, y + s * mount.x + c * mount.y, theta + mount.theta
+
+
+def specular_range(
+    sensor: Pose,
+    segments: Sequence[Segment],
+    half_angle: float,
+    max_range: float,
+    clear: LineOfSight,
+) -> float | None:
+    """The nearest specular echo's range within max_range, or None."""
+    sx, sy, st = sensor
+    ax, ay = math.cos(st), math.sin(st)
+    min_cos = math.cos(half_angle)
+    echoes: list[tuple[float, Point]] = []
+    for seg in segments:
+        (x0, y0), (x1, y1) = seg.a, seg.b
+        length = math.hypot(x1 - x0, y1 - y0)
+        ux, uy = (x1 - x0) / length, (y1 - y0) / length
+        d = (sx - x0) * -uy + (sy - y0) * ux  # signed distance to the line, normal (-uy, ux)
+        distance = abs(d)
+        if distance == 0.0 or distance > max_range:
+            continue
+        towards_x, towards_y = uy * d / distance, -ux * d / distance  # sensor -> foot, unit
+        if towards_x * ax + towards_y * ay < min_cos:
+            continue
+        along = (sx - x0) * ux + (sy - y0) * uy
+        if not 0.0 <= along <= length:
+            continue
+        echoes.append((distance, (x0 + ux * along, y0 + uy * along)))
+    for distance, foot in sorted(echoes):
+        if clear((sx, sy), foot):
+            return distance
+    return None
+
+
+class SonarRing:
+    """The ring of sonars, fired in turn 0, 1, ..., n-1, 0, ... with noise and dropouts."""
+
+    def __init__(self, robot: RobotConfig, rng: np.random.Generator) -> None:
+        self.robot = robot
+        self.rng = rng
+        self.next_sensor = 0
+
+    def fire(
+        self, t: float, body: Pose, segments: Sequence[Segment], clear: LineOfSight
+    ) -> SonarRange:
+        """Fire the next sensor at sim time t from the body pose; every firing draws the same."""
+        robot = self.robot
+        sensor = self.next_sensor
+        self.next_sensor = (sensor + 1) % len(robot.sonars)
+        dropout, z = self.rng.random(), self.rng.standard_normal()
+        pose = sensor_pose(body, robot.sonars[sensor])
+        true = specular_range(pose, segments, robot.sonar_half_angle, robot.sonar_max_range, clear)
+        if true is None or dropout < robot.sonar_dropout:
+            return SonarRange(t=t, sensor=sensor, range=None)
+        return SonarRange(t=t, sensor=sensor, range=max(0.0, true + robot.sonar_sigma * z))

@@ -1,0 +1,1 @@
+"""The standard vehicle controller (paper §4): commands, state machines, odometry."""

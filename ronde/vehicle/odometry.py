@@ -1,0 +1,143 @@
+"""Odometric pose and covariance (§4.4-4.5, DESIGN §3), with ResetPos and CorrectPos (§4.2).
+
+The pose X = (x, y, theta) is integrated from (dS, dtheta) each cycle; its covariance
+grows by the odometric error model of `ronde.robot.OdometryNoise`, the same form the
+simulator draws its wheel slip from. The covariance is kept as nested tuples of floats:
+the prediction is plain float arithmetic, several times faster than 3x3 numpy products.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from math import cos, sin
+
+import numpy as np
+
+from ronde.robot import OdometryNoise
+
+Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+SYMMETRY_TOLERANCE = 1e-9  # relative to the largest entry
+
+
+def wrap(angle: float) -> float:
+    """The angle in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def predict_covariance(
+    C: np.ndarray | Sequence[Sequence[float]],
+    theta: float,
+    dS: float,
+    dth: float,
+    noise: OdometryNoise,
+) -> Matrix3:
+    """C := Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw (§4.5), theta the heading before.
+
+    Fx = [[1, 0, -dS sin th], [0, 1, dS cos th], [0, 0, 1]], Fu = [[cos th, 0], [sin th, 0],
+    [0, 1]], var_S = k_s |dS|, var_th = k_rot |dth|, Cw = diag(0, 0, k_drift |dS|).
+    C is symmetric; only its upper triangle is read. Returns nested tuples of floats
+    (`np.array(...)` of them is the 3x3 matrix).
+    """
+    if isinstance(C, np.ndarray):
+        C = C.tolist()
+    (a, b, c), (_, d, e), (_, _, f) = C
+    cs = cos(theta)
+    sn = sin(theta)
+    p = -dS * sn  # Fx[0][2]
+    q = dS * cs  # Fx[1][2]
+    var_s = noise.k_s * abs(dS)
+    xt = c + p * f
+    yt = e + q * f
+    xx = a + p * c + p * xt + var_s * cs * cs
+    xy = b + p * e + q * xt + var_s * cs * sn
+    yy = d + q * e + q * yt + var_s * sn * sn
+    tt = f + noise.k_rot * abs(dth) + noise.k_drift * abs(dS)
+    return (xx, xy, xt), (xy, yy, yt), (xt, yt, tt)
+
+
+def check_covariance(C: np.ndarray, what: str) -> np.ndarray:
+    """C symmetrized; ValueError unless a finite, symmetric, positive definite 3x3 matrix."""
+    if C.shape != (3, 3):
+        raise ValueError(f"{what} must be a 3x3 matrix, got shape {C.shape}")
+    if not np.all(np.isfinite(C)):
+        raise ValueError(f"{what} must have finite entries")
+    scale = max(float(np.max(np.abs(C))), 1e-300)
+    if float(np.max(np.abs(C - C.T))) > SYMMETRY_TOLERANCE * scale:
+        raise ValueError(f"{what} must be symmetric")
+    C = (C + C.T) / 2
+    try:
+        np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"{what} must be positive definite") from None
+    return C
+
+
+def _as_matrix3(C: np.ndarray) -> Matrix3:
+    (a, b, c), (d, e, f), (g, h, i) = C.tolist()
+    return (a, b, c), (d, e, f), (g, h, i)
+
+
+class Odometry:
+    """The estimated pose and its covariance."""
+
+    def __init__(self, noise: OdometryNoise, pose: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+        """Start at a pose known exactly: C = 0."""
+        self.noise = noise
+        self.x, self.y, self.theta = float(pose[0]), float(pose[1]), wrap(float(pose[2]))
+        self._cov: Matrix3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return self.x, self.y, self.theta
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """A copy of C as a 3x3 array."""
+        return np.array(self._cov)
+
+    def predict(self, dS: float, dth: float) -> None:
+        """Integrate one cycle's displacement (§4.4) and grow the covariance (§4.5)."""
+        theta = self.theta
+        mid = theta + dth / 2
+        self.x += dS * cos(mid)
+        self.y += dS * sin(mid)
+        self.theta = wrap(theta + dth)
+        self._cov = predict_covariance(self._cov, theta, dS, dth, self.noise)
+
+    def reset(
+        self,
+        pose: Sequence[float],
+        covariance: np.ndarray | Sequence[Sequence[float]] | None = None,
+    ) -> None:
+        """ResetPos (§4.2): set X, and C when given; ValueError and no change if invalid."""
+        X = np.asarray(pose, dtype=float)
+        if X.shape != (3,) or not np.all(np.isfinite(X)):
+            raise ValueError(f"pose must be 3 finite numbers [x, y, theta], got {list(pose)!r}")
+        if covariance is not None:
+            C = check_covariance(np.asarray(covariance, dtype=float), "covariance")
+            self._cov = _as_matrix3(C)
+        self.x, self.y, self.theta = float(X[0]), float(X[1]), wrap(float(X[2]))
+
+    def correct(self, Y: Sequence[float], K: np.ndarray | Sequence[Sequence[float]]) -> None:
+        """CorrectPos (§4.2): X := X + K Y; C := C - K C, symmetrized.
+
+        ValueError and no change if Y is not 3 finite numbers, K not a finite 3x3 matrix, or
+        the corrected covariance not symmetric positive definite.
+        """
+        Yv = np.asarray(Y, dtype=float)
+        Kv = np.asarray(K, dtype=float)
+        if Yv.shape != (3,) or not np.all(np.isfinite(Yv)):
+            raise ValueError("innovation Y must be 3 finite numbers")
+        if Kv.shape != (3, 3) or not np.all(np.isfinite(Kv)):
+            raise ValueError("gain K must be a 3x3 matrix of finite numbers")
+        C = np.array(self._cov)
+        corrected = check_covariance(C - Kv @ C, "corrected covariance C - K C")
+        dx, dy, dth = (Kv @ Yv).tolist()
+        if not all(math.isfinite(v) for v in (self.x + dx, self.y + dy, self.theta + dth)):
+            raise ValueError("corrected pose X + K Y is not finite")
+        self.x += dx
+        self.y += dy
+        self.theta = wrap(self.theta + dth)
+        self._cov = _as_matrix3(corrected)

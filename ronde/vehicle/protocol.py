@@ -1,0 +1,283 @@
+"""The vehicle controller's text protocol (§4.2): command strings into typed commands.
+
+    m[ove] [d[, v[, a]]]     metres, m/s, m/s^2
+    t[urn] [d[, v[, a]]]     degrees, deg/s, deg/s^2
+    stop
+    GetEstPos
+    GetEstSpeed
+    CorrectPos Y, K          Y = [dx, dy, dtheta], K a 3x3 gain, JSON arrays
+    ResetPos X[, C]          X = [x, y, theta] (radians), C a 3x3 covariance
+
+Command words are case-insensitive. Move and turn parameters are optional from the right;
+a missing one keeps its last value (`fill`). Anything malformed raises ProtocolError
+naming the parameter, the offending text and what was expected.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import re
+import unicodedata
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde.vehicle.odometry import Matrix3, check_covariance
+
+MAX_LENGTH = 256  # characters
+
+NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+NON_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
+
+
+class ProtocolError(ValueError):
+    """A command string that is not a valid command."""
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The full parameters of a move (m, m/s, m/s^2) or a turn (deg, deg/s, deg/s^2)."""
+
+    d: float
+    speed: float
+    accel: float
+
+
+@dataclass(frozen=True)
+class Move:
+    """`m[ove] [d[, v[, a]]]`; None keeps the last value."""
+
+    d: float | None = None
+    speed: float | None = None
+    accel: float | None = None
+
+
+@dataclass(frozen=True)
+class Turn:
+    """`t[urn] [d[, v[, a]]]` in degrees; None keeps the last value."""
+
+    d: float | None = None
+    speed: float | None = None
+    accel: float | None = None
+
+
+@dataclass(frozen=True)
+class Stop:
+    pass
+
+
+@dataclass(frozen=True)
+class GetEstPos:
+    pass
+
+
+@dataclass(frozen=True)
+class GetEstSpeed:
+    pass
+
+
+@dataclass(frozen=True)
+class CorrectPos:
+    """X := X + K Y; C := C - K C."""
+
+    innovation: tuple[float, float, float]
+    gain: Matrix3
+
+
+@dataclass(frozen=True)
+class ResetPos:
+    """Set the pose (radians) and, when given, the covariance."""
+
+    pose: tuple[float, float, float]
+    covariance: Matrix3 | None = None
+
+
+Command = Move | Turn | Stop | GetEstPos | GetEstSpeed | CorrectPos | ResetPos
+
+MOVE_DEFAULTS = Motion(d=1.0, speed=0.3, accel=0.3)
+TURN_DEFAULTS = Motion(d=90.0, speed=45.0, accel=45.0)
+
+
+@dataclass(frozen=True)
+class _Limits:
+    unit: str
+    d: float  # |d| <= d
+    speed: float  # 0 < v <= speed
+    accel: float  # 0 < a <= accel
+
+
+_MOVE_LIMITS = _Limits(unit="m", d=100.0, speed=1.5, accel=2.0)
+_TURN_LIMITS = _Limits(unit="deg", d=3600.0, speed=180.0, accel=360.0)
+
+NAMES = ("move", "turn", "stop", "GetEstPos", "GetEstSpeed", "CorrectPos", "ResetPos")
+_WORDS = {
+    **{w: "move" for w in ("m", "mo", "mov", "move")},
+    **{w: "turn" for w in ("t", "tu", "tur", "turn")},
+    **{name.lower(): name for name in NAMES[2:]},
+}
+
+
+def fill(command: Move | Turn, last: Motion) -> Motion:
+    """The command's parameters, a missing one taken from the last motion of its kind."""
+    return Motion(
+        d=last.d if command.d is None else command.d,
+        speed=last.speed if command.speed is None else command.speed,
+        accel=last.accel if command.accel is None else command.accel,
+    )
+
+
+def parse(text: str | bytes) -> Command:
+    """The typed command of one command string; ProtocolError when it is not one."""
+    line = _decode(text)
+    word, _, rest = line.partition(" ")
+    name = _WORDS.get(word.lower())
+    if name is None:
+        raise ProtocolError(_unknown(word))
+    rest = rest.strip()
+    if name in ("move", "turn"):
+        return _motion(name, rest)
+    if name == "CorrectPos":
+        y, k = _arrays(name, rest, ("Y", "K"), required=2)
+        return CorrectPos(innovation=_vector(name, "Y", y), gain=_matrix(name, "K", k))
+    if name == "ResetPos":
+        arrays = _arrays(name, rest, ("X", "C"), required=1)
+        pose = _vector(name, "X", arrays[0])
+        if len(arrays) == 1:
+            return ResetPos(pose=pose)
+        covariance = _matrix(name, "C", arrays[1])
+        try:
+            check_covariance(np.array(covariance), "C")
+        except ValueError as exc:
+            raise ProtocolError(f"{name}: {exc}, got {arrays[1]}") from None
+        return ResetPos(pose=pose, covariance=covariance)
+    if rest:
+        raise ProtocolError(f"{name} takes no parameters, got {rest!r}")
+    return {"stop": Stop, "GetEstPos": GetEstPos, "GetEstSpeed": GetEstSpeed}[name]()
+
+
+def _decode(text: str | bytes) -> str:
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ProtocolError(
+                f"command is not UTF-8 text: byte {text[exc.start]:#04x} at offset {exc.start}"
+            ) from None
+    if len(text) > MAX_LENGTH:
+        raise ProtocolError(f"command of {len(text)} characters exceeds {MAX_LENGTH}")
+    for column, char in enumerate(text, 1):
+        if unicodedata.category(char) in ("Cc", "Cf"):
+            raise ProtocolError(
+                f"control character U+{ord(char):04X} at column {column}: "
+                "a command is one line of printable text"
+            )
+    line = text.strip()
+    if not line:
+        raise ProtocolError(f"empty command: expected one of {', '.join(NAMES)}")
+    return line
+
+
+def _unknown(word: str) -> str:
+    close = difflib.get_close_matches(word.lower(), _WORDS, n=1, cutoff=0.6)
+    hint = f" (did you mean {_WORDS[close[0]]}?)" if close else ""
+    return f"unknown command {word!r}{hint}: expected one of {', '.join(NAMES)}"
+
+
+def _motion(name: str, rest: str) -> Move | Turn:
+    limits = _MOVE_LIMITS if name == "move" else _TURN_LIMITS
+    texts = [part.strip() for part in rest.split(",")] if rest else []
+    if len(texts) > 3:
+        raise ProtocolError(
+            f"{name} takes at most 3 parameters (d, v, a), got {len(texts)}: {rest!r}"
+        )
+    checks = (
+        ("d", lambda d: abs(d) <= limits.d, f"|d| <= {limits.d:g} {limits.unit}"),
+        ("v", lambda v: 0 < v <= limits.speed, f"0 < v <= {limits.speed:g} {limits.unit}/s"),
+        ("a", lambda a: 0 < a <= limits.accel, f"0 < a <= {limits.accel:g} {limits.unit}/s^2"),
+    )
+    values: list[float | None] = [None, None, None]
+    for i, text in enumerate(texts):
+        param, within, expected = checks[i]
+        value = _number(name, param, text)
+        if not within(value):
+            raise ProtocolError(
+                f"{name}: parameter {param} = {text!r} is out of range: expected {expected}"
+            )
+        values[i] = value
+    kind = Move if name == "move" else Turn
+    return kind(d=values[0], speed=values[1], accel=values[2])
+
+
+def _number(name: str, param: str, text: str) -> float:
+    if not text:
+        raise ProtocolError(f"{name}: parameter {param} is empty: expected a number")
+    if NON_FINITE.fullmatch(text):
+        raise ProtocolError(f"{name}: parameter {param} = {text!r}: expected a finite number")
+    if not NUMBER.fullmatch(text):
+        raise ProtocolError(
+            f"{name}: parameter {param} = {text!r} is not a number "
+            "(parameters are decimal numbers separated by commas)"
+        )
+    value = float(text)
+    if not math.isfinite(value):
+        raise ProtocolError(f"{name}: parameter {param} = {text!r}: expected a finite number")
+    return value
+
+
+def _reject_constant(token: str) -> float:
+    raise ValueError(f"{token} is not a finite number")
+
+
+def _arrays(name: str, rest: str, params: tuple[str, str], required: int) -> list[object]:
+    usage = f"{name} {params[0]}, {params[1]}" + (" (C optional)" if required == 1 else "")
+    if not rest:
+        raise ProtocolError(f"{name}: parameter {params[0]} is missing: expected {usage}")
+    try:
+        arrays = json.loads(f"[{rest}]", parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ProtocolError(
+            f"{name}: parameters {rest!r} are not JSON arrays: {exc.msg} at column {exc.colno - 1}"
+        ) from None
+    except ValueError as exc:
+        raise ProtocolError(f"{name}: parameters {rest!r}: {exc}") from None
+    if len(arrays) < required:
+        raise ProtocolError(f"{name}: parameter {params[1]} is missing: expected {usage}")
+    if len(arrays) > 2:
+        raise ProtocolError(f"{name} takes at most 2 parameters ({usage}), got {len(arrays)}")
+    return arrays
+
+
+def _is_number(value: object) -> bool:
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
+def _vector(name: str, param: str, value: object) -> tuple[float, float, float]:
+    if not (isinstance(value, list) and len(value) == 3 and all(map(_is_number, value))):
+        raise ProtocolError(
+            f"{name}: parameter {param} = {json.dumps(value)}: "
+            "expected an array of 3 finite numbers"
+        )
+    x, y, z = value
+    return float(x), float(y), float(z)
+
+
+def _matrix(name: str, param: str, value: object) -> Matrix3:
+    if not (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(isinstance(row, list) and len(row) == 3 for row in value)
+        and all(_is_number(entry) for row in value for entry in row)
+    ):
+        raise ProtocolError(
+            f"{name}: parameter {param} = {json.dumps(value)}: "
+            "expected a 3x3 array of finite numbers, e.g. [[1,0,0],[0,1,0],[0,0,1]]"
+        )
+    a, b, c = (_vector(name, param, row) for row in value)
+    return a, b, c

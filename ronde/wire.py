@@ -30,6 +30,7 @@ class Keys:
             raise WireError(f"robot name {robot!r}: expected 1-32 letters, digits, '-' or '_'")
         self.robot = robot
         base = f"{ROOT}/{robot}"
+        self.sim = f"{base}/sim/**"
         self.clock = f"{base}/sim/clock"
         self.encoders = f"{base}/sim/encoders"
         self.sonar = f"{base}/sim/sonar"

@@ -1,0 +1,82 @@
+"""Vehicle command round trip over zenoh against a raw zenoh get(), and each node's peak memory.
+
+Run: .venv/bin/python bench/bench_nodes.py
+"""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ronde.bus import peer_options
+from ronde.launch import Launch
+from ronde.node import Node
+
+HERE = Path(__file__).parent
+ARENA = HERE.parent / "tests" / "data" / "robot" / "arena.yaml"
+ROUNDS = 2000
+
+
+def _round_trips(node: Node, key: str, payload: bytes) -> list[float]:
+    for _ in range(200):
+        if node.get(key, payload, timeout=1.0):
+            break
+        time.sleep(0.05)
+    times = []
+    for _ in range(ROUNDS):
+        start = time.perf_counter()
+        replies = node.get(key, payload, timeout=1.0)
+        times.append(time.perf_counter() - start)
+        assert replies, f"no reply on {key}"
+    return times
+
+
+def _peak_rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _summary(times: list[float]) -> tuple[float, float]:
+    ordered = sorted(times)
+    return statistics.median(ordered) * 1e6, ordered[int(0.99 * len(ordered))] * 1e6
+
+
+def main() -> None:
+    with Launch() as launch:
+        launch.start("sim", ["sim", "--places", str(ARENA), "--start", "centre"], hub=True)
+        launch.start("vehicle", ["vehicle"])
+        trivial = subprocess.Popen(
+            [sys.executable, str(HERE / "trivial_queryable.py"), launch.hub, "bench/trivial"]
+        )
+        try:
+            with Node("bench", "r1", peer_options(connect=(launch.hub,))) as node:
+                raw = _round_trips(node, "bench/trivial", b"GetEstSpeed")
+                vehicle = _round_trips(node, node.keys.cmd, b"GetEstSpeed")
+                raw_again = _round_trips(node, "bench/trivial", b"GetEstSpeed")
+            time.sleep(1.0)
+            memory = {name: _peak_rss_mb(p.pid) for name, p in launch.processes.items()}
+        finally:
+            trivial.terminate()
+            trivial.wait()
+    raw_median, raw_p99 = _summary(raw + raw_again)
+    median, p99 = _summary(vehicle)
+    print(f"command round trip over zenoh, {ROUNDS} GetEstSpeed queries (sim running, lockstep)")
+    row = "  {:40s} median {:7.1f} us  p99 {:7.1f} us"
+    print(row.format("raw zenoh get() on a trivial queryable:", raw_median, raw_p99))
+    print(row.format("vehicle/cmd queryable:", median, p99))
+    print(
+        f"  ratio vehicle/raw: median {median / raw_median:.2f}x (target <= 1.3x), "
+        f"p99 {p99 / raw_p99:.2f}x"
+    )
+    print("peak memory (VmHWM) of each node process")
+    for name, mb in memory.items():
+        print(f"  {name:8s} {mb:6.1f} MB")
+
+
+if __name__ == "__main__":
+    main()

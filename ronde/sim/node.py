@@ -1,0 +1,175 @@
+"""The `sim` node: publishes the simulated robot's sensors and the clock, applies wheel orders.
+
+Lockstep (DESIGN §1): the sim advances a tick only when every registered node has
+acknowledged the previous one; nodes join and leave on the `sim/lockstep` queryable. Before
+the first tick the sim announces tick 0 (clock, encoders, truth) every 100 ms until every
+expected node has joined and acknowledged it: an acknowledgement proves the member's
+subscriptions reach the sim, so no member misses tick 1. A member silent for `lost_after`
+wall seconds is dropped, so a crashed node cannot stall the world. With `realtime` set,
+ticks are paced on the wall clock at that factor instead.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from ronde import wire
+from ronde.node import Node
+from ronde.sim.core import SimCore, TickOutput
+
+
+@dataclass
+class Lockstep:
+    """Who must acknowledge each tick, and what they have acknowledged."""
+
+    expect: set[str]
+    acked: dict[str, int] = field(default_factory=dict)
+    waiting_since: float = 0.0
+
+    def join(self, node: str, tick: int) -> None:
+        self.acked[node] = tick
+
+    def leave(self, node: str) -> None:
+        self.acked.pop(node, None)
+
+    def ack(self, node: str, tick: int) -> None:
+        if node in self.acked:
+            self.acked[node] = max(self.acked[node], tick)
+
+    def gathered(self) -> bool:
+        """Every expected member has joined and acknowledged the start-up tick."""
+        return self.expect <= self.acked.keys() and all(t >= 0 for t in self.acked.values())
+
+    def ready(self, tick: int) -> bool:
+        return self.expect <= self.acked.keys() and all(t >= tick for t in self.acked.values())
+
+    def laggards(self, tick: int) -> list[str]:
+        return sorted(n for n, t in self.acked.items() if t < tick)
+
+
+class SimNode:
+    """Runs a SimCore on the bus."""
+
+    def __init__(
+        self,
+        node: Node,
+        core: SimCore,
+        expect: set[str],
+        realtime: float | None = None,
+        duration: float | None = None,
+        lost_after: float = 5.0,
+    ) -> None:
+        self.node = node
+        self.core = core
+        self.lockstep = Lockstep(expect=set(expect))
+        self.realtime = realtime
+        self.duration = duration
+        self.lost_after = lost_after
+        self.started = False
+        keys = node.keys
+        node.subscribe(
+            keys.all,
+            {keys.motors: self._on_motors, keys.doors: self._on_door, keys.acks: self._on_ack},
+        )
+        node.queryable(keys.lockstep, self._on_lockstep)
+
+    def _on_motors(self, payload: bytes) -> None:
+        order = wire.decode(payload, wire.Motors)
+        if not (math.isfinite(order.left) and math.isfinite(order.right)):
+            raise wire.WireError("Motors: left and right must be finite numbers")
+        self.core.set_motors(order.left, order.right)
+
+    def _on_door(self, payload: bytes) -> None:
+        command = wire.decode(payload, wire.DoorCommand)
+        self.core.set_door(command.door, command.open)
+
+    def _on_ack(self, payload: bytes) -> None:
+        ack = wire.decode(payload, wire.Ack)
+        self.lockstep.ack(ack.node, ack.tick)
+
+    def _on_lockstep(self, payload: bytes) -> bytes:
+        try:
+            request = wire.decode(payload, wire.LockstepRequest)
+        except wire.WireError as exc:
+            return wire.encode(wire.Reply(ok=False, error=str(exc)))
+        if request.op not in ("join", "leave"):
+            error = f"LockstepRequest.op: {request.op!r}, expected 'join' or 'leave'"
+            return wire.encode(wire.Reply(ok=False, error=error))
+        self.node.work.put((self.node.keys.lockstep, self._apply_lockstep, payload))
+        return wire.encode(wire.Reply(ok=True, command=request.op, tick=self.core.tick_count))
+
+    def _apply_lockstep(self, payload: bytes) -> None:
+        request = wire.decode(payload, wire.LockstepRequest)
+        if request.op == "join":
+            self.lockstep.join(request.node, self.core.tick_count if self.started else -1)
+        else:
+            self.lockstep.leave(request.node)
+
+    def _publish(self, out: TickOutput) -> None:
+        keys, put = self.node.keys, self.node.put
+        put(keys.truth, out.truth)
+        put(keys.encoders, out.encoders)
+        if out.sonar.ranges:
+            put(keys.sonar, out.sonar)
+        if out.beacons is not None:
+            put(keys.beacons, out.beacons)
+        for event in out.events:
+            put(keys.sim_events, event)
+        put(keys.clock, out.clock)
+
+    def _drop_lost(self) -> None:
+        tick = self.core.tick_count
+        now = time.monotonic()
+        if now - self.lockstep.waiting_since < self.lost_after:
+            return
+        for lost in self.lockstep.laggards(tick):
+            self.lockstep.leave(lost)
+            event = wire.SimEvent(t=self.core.t, kind="node-lost", detail={"node": lost})
+            self.node.put(self.node.keys.sim_events, event)
+
+    def _wait_for_acks(self) -> bool:
+        """Wait (bounded) for the tick's acknowledgements; True when the world may advance."""
+        tick = self.core.tick_count
+        self.lockstep.waiting_since = time.monotonic()
+        while not self.node.stopping.is_set():
+            self.node.drain()
+            if self.lockstep.ready(tick):
+                return True
+            if not self.node.run_once(0.05):
+                self._drop_lost()
+        return False
+
+    def _wait_for_members(self, announce_every: float = 0.1) -> bool:
+        """Announce tick 0 until every expected node has acknowledged it; False if stopped."""
+        announce = time.monotonic()
+        while not self.node.stopping.is_set():
+            self.node.drain()
+            if self.lockstep.gathered():
+                self.started = True
+                return True
+            if time.monotonic() >= announce:
+                self._publish(self.core.current())
+                announce = time.monotonic() + announce_every
+            self.node.run_once(0.02)
+        return False
+
+    def run(self) -> None:
+        """Tick until stopped or `duration` sim seconds have passed."""
+        if not self._wait_for_members():
+            return
+        start_wall, start_t = time.monotonic(), self.core.t
+        while not self.node.stopping.is_set():
+            if self.duration is not None and self.core.t >= self.duration - 1e-9:
+                break
+            if self.realtime is None:
+                if not self._wait_for_acks():
+                    break
+            else:
+                self.node.drain()
+                ahead = start_wall + (self.core.t - start_t) / self.realtime - time.monotonic()
+                if ahead > 0:
+                    self.node.stopping.wait(ahead)
+                    continue
+            self._publish(self.core.tick())

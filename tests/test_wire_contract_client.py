@@ -1,0 +1,61 @@
+"""Issue 3's acceptance: a zenoh client that does not import ronde drives the robot."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from conftest import DATA, RONDE
+from robot_network import ARENA
+
+
+def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str) -> None:
+    nodes = [
+        subprocess.Popen(
+            [
+                *RONDE,
+                "sim",
+                "--places",
+                str(ARENA),
+                "--start",
+                "centre",
+                "--seed",
+                "11",
+                "--listen",
+                hub,
+            ],
+            stdin=subprocess.DEVNULL,
+        ),
+        subprocess.Popen([*RONDE, "vehicle", "--connect", hub], stdin=subprocess.DEVNULL),
+    ]
+    try:
+        client = subprocess.run(
+            [sys.executable, str(DATA / "robot" / "raw_client.py"), hub],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert client.returncode == 0, client.stderr
+        results = json.loads(client.stdout)
+        for node in nodes:
+            node.send_signal(signal.SIGTERM)
+        for node in nodes:
+            node.wait(timeout=2.0)
+    finally:
+        for node in nodes:
+            node.kill()
+            node.wait()
+    assert results["ronde_imported"] is False
+    assert results["move_reply"]["ok"] is True
+    assert results["moved"] == pytest.approx(2.0, abs=0.02)
+    assert results["turn_reply"]["ok"] is True
+    assert results["turned_deg"] == pytest.approx(90.0, abs=1.0)
+    assert len(results["garbage"]) == 10
+    assert all(reply["ok"] is False and reply["error"] for reply in results["garbage"])
+    assert results["settings_kept"] is True
+    assert results["pose_kept"] is True
+    assert [node.returncode for node in nodes] == [0, 0]

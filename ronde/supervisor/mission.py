@@ -1,0 +1,323 @@
+"""Missions (DESIGN §4, paper §2.2): a task file read with the grammar in `mission.lark`, one
+task per line in the paper's phrasing, every mistake reported with its line and column:
+
+    be at door-a during 00:01:00-00:02:00
+    survey east-wing during +2m-+6m          # times count from the mission start
+    signal intruder within east-wing during 00:00:00-00:10:00
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+from enum import StrEnum
+from functools import cache
+from importlib.resources import files
+from pathlib import Path
+
+from lark import Lark, Token, Tree, UnexpectedInput, UnexpectedToken
+
+from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.places.model import PlaceNetwork
+
+MAX_BYTES = 1024 * 1024
+MAX_HOURS = 99
+KNOWN_NAMES_SHOWN = 5
+
+# What each terminal of the grammar is, in the words of an error message.
+EXPECTED = {
+    "BE": "'be at'",
+    "SURVEY": "'survey'",
+    "SIGNAL": "'signal'",
+    "AT": "'at'",
+    "WITHIN": "'within'",
+    "DURING": "'during'",
+    "PLACE": "a place name",
+    "REGION": "a region name",
+    "EVENT": "an event name (such as intruder)",
+    "CLOCK": "a time like 00:01:00",
+    "OFFSET": "an offset like +90s",
+    "MINUS": "'-' between the start and end times",
+    "$END": "the end of the task (one task per line)",
+    "<END-OF-FILE>": "the end of the task (one task per line)",
+}
+KEYWORDS = {
+    "BE": "be",
+    "SURVEY": "survey",
+    "SIGNAL": "signal",
+    "AT": "at",
+    "WITHIN": "within",
+    "DURING": "during",
+}
+TIMES = {"CLOCK", "OFFSET"}
+OFFSET_UNITS = {"h": 3600, "m": 60, "s": 1}
+
+
+class TaskKind(StrEnum):
+    """The three surveillance tasks of paper §2.2."""
+
+    be_at = "be-at"
+    survey = "survey"
+    signal = "signal"
+
+
+@dataclass(frozen=True)
+class Window:
+    """An interval of time, in seconds from the mission start."""
+
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class Task:
+    """One line of a task file."""
+
+    id: str  # "t1", "t2", ... in file order
+    kind: TaskKind
+    window: Window
+    place: str | None = None  # be-at
+    region: str | None = None  # survey, signal
+    event: str | None = None  # signal (e.g. "intruder")
+    line: int = 0  # 1-based line in the task file
+    text: str = ""  # the task's line as written
+
+
+@dataclass(frozen=True)
+class Mission:
+    """The tasks of a task file, in file order."""
+
+    file: str
+    tasks: tuple[Task, ...]
+
+
+def load_mission(path: Path) -> Mission:
+    """Read and parse the task file at `path`."""
+    file = str(path)
+    try:
+        with path.open("rb") as stream:
+            data = stream.read(MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise InvalidInput.single(file, "no such file") from None
+    except OSError as exc:
+        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_BYTES:
+        raise InvalidInput.single(file, f"file too large: more than {MAX_BYTES // 1024} KiB")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start].decode("utf-8-sig")
+        line = before.count("\n") + 1
+        column = len(before) - (before.rfind("\n") + 1) + 1
+        raise InvalidInput.single(
+            file, f"not UTF-8 text: byte 0x{data[exc.start]:02x}", line, column
+        ) from None
+    return parse_mission(text, file)
+
+
+def parse_mission(text: str, file: str = "<mission>") -> Mission:
+    """Parse a task file, one task per line; every bad line is reported, not just the first."""
+    tasks: list[Task] = []
+    diagnostics: list[Diagnostic] = []
+    numbered = 0
+    for number, raw in enumerate(text.split("\n"), start=1):
+        line = raw.removesuffix("\r")
+        if not line.split("#", 1)[0].strip():
+            continue
+        numbered += 1
+        try:
+            tree = _parser().parse(line)
+        except UnexpectedInput as exc:
+            diagnostics.append(_syntax_error(exc, line, file, number))
+            continue
+        task = _task(tree, f"t{numbered}", line, number, file, diagnostics)
+        if task is not None:
+            tasks.append(task)
+    if not numbered:
+        diagnostics.append(
+            Diagnostic(
+                file,
+                1,
+                1,
+                None,
+                "empty mission: expected at least one task, such as"
+                " 'be at PLACE during 00:01:00-00:02:00'",
+            )
+        )
+    if diagnostics:
+        raise InvalidInput(diagnostics)
+    return Mission(file, tuple(tasks))
+
+
+def check_against(mission: Mission, network: PlaceNetwork) -> None:
+    """Refuse tasks that name a place or region the network does not have."""
+    diagnostics = []
+    for task in mission.tasks:
+        if task.kind is TaskKind.be_at:
+            name, terminal = task.place, "PLACE"
+            message = _unknown_place(name, network)
+        else:
+            name, terminal = task.region, "REGION"
+            message = _unknown_region(name, network, task.kind)
+        if message is not None:
+            line, column = _name_position(task, terminal)
+            diagnostics.append(Diagnostic(mission.file, line, column, None, message))
+    if diagnostics:
+        raise InvalidInput(diagnostics)
+
+
+def format_time(seconds: float) -> str:
+    """Seconds from the mission start as hh:mm:ss, to the nearest second."""
+    total = round(seconds)
+    sign = "-" if total < 0 else ""
+    hours, rest = divmod(abs(total), 3600)
+    minutes, secs = divmod(rest, 60)
+    return f"{sign}{hours:02d}:{minutes:02d}:{secs:02d}"
+
+
+@cache
+def _parser() -> Lark:
+    grammar = files("ronde.supervisor").joinpath("mission.lark").read_text(encoding="utf-8")
+    return Lark(grammar, start="task", parser="lalr")
+
+
+def _syntax_error(exc: UnexpectedInput, line: str, file: str, number: int) -> Diagnostic:
+    """What the parser expected where it stopped, and what it found there instead."""
+    expected: set[str] = set(
+        exc.expected if isinstance(exc, UnexpectedToken) else getattr(exc, "allowed", ())
+    )
+    column = exc.column
+    if isinstance(exc, UnexpectedToken) and exc.token.type == "$END":
+        # lark places the end at the last token: report just after it
+        column = exc.token.end_column or column
+        got = "the end of the line"
+    else:
+        word = _word_at(line, column - 1, stop_at_dash=expected <= TIMES)
+        got = _quote(word)
+        keywords = [KEYWORDS[name] for name in expected if name in KEYWORDS]
+        close = difflib.get_close_matches(word.lower(), sorted(keywords), n=1)
+        if close:
+            got += f" (did you mean '{close[0]}'?)"
+    return Diagnostic(file, number, column, None, f"expected {_expected(expected)}, got {got}")
+
+
+def _expected(terminals: Iterable[str]) -> str:
+    words = list(dict.fromkeys(EXPECTED[name] for name in EXPECTED if name in set(terminals)))
+    return words[0] if len(words) == 1 else "one of: " + ", ".join(words)
+
+
+def _word_at(line: str, index: int, stop_at_dash: bool) -> str:
+    """The word starting at `index`: up to a space or comment (or `-`, between two times)."""
+    match = re.match(r"[^\s#-]+" if stop_at_dash else r"[^\s#]+", line[index:])
+    return match.group() if match else line[index : index + 1]
+
+
+def _quote(word: str) -> str:
+    return f"'{word}'" if word.isprintable() else repr(word)
+
+
+def _task(
+    tree: Tree, id_: str, line: str, number: int, file: str, problems: list[Diagnostic]
+) -> Task | None:
+    """The task a parsed line describes; None (with diagnostics) if its window is wrong."""
+    tokens = {token.type: token for token in tree.children if isinstance(token, Token)}
+    window = next(child for child in tree.children if isinstance(child, Tree))
+    start_token, end_token = (time.children[0] for time in window.children)
+    start = _seconds(start_token, number, file, problems)
+    end = _seconds(end_token, number, file, problems)
+    if start is None or end is None:
+        return None
+    if end <= start:
+        message = f"the window ends at {format_time(end)}, not after its start {format_time(start)}"
+        problems.append(Diagnostic(file, number, end_token.column, None, message))
+        return None
+    names = {"PLACE": "place", "REGION": "region", "EVENT": "event"}
+    return Task(
+        id=id_,
+        kind=TaskKind(tree.data.replace("_", "-")),
+        window=Window(start, end),
+        line=number,
+        text=line,
+        **{field: str(tokens[name]) for name, field in names.items() if name in tokens},
+    )
+
+
+def _seconds(token: Token, number: int, file: str, problems: list[Diagnostic]) -> float | None:
+    """A time token as seconds from the mission start; None (with a diagnostic) if invalid."""
+    text = str(token)
+    if token.type == "OFFSET":
+        parts = re.findall(r"(\d+)([hms])", text)
+        units = [unit for _, unit in parts]
+        if units != sorted(set(units), key="hms".index):
+            problems.append(
+                Diagnostic(
+                    file,
+                    number,
+                    token.column,
+                    None,
+                    f"offset {text}: give hours, minutes and seconds at most once each,"
+                    " in that order (like +1h30m or +1m30s)",
+                )
+            )
+            return None
+        return float(sum(int(value) * OFFSET_UNITS[unit] for value, unit in parts))
+    fields = text.split(":")
+    # hours count from the mission start, so may pass 23; minutes and seconds are two digits
+    rules = (("hours", f"0 to {MAX_HOURS}"), ("minutes", "00 to 59"), ("seconds", "00 to 59"))
+    column = token.column
+    valid = True
+    for (name, allowed), value in zip(rules, fields, strict=True):
+        fits = len(value) <= 2 if name == "hours" else len(value) == 2 and int(value) <= 59
+        if not fits:
+            valid = False
+            message = f"{name} must be {allowed} in {text}, got {value}"
+            problems.append(Diagnostic(file, number, column, None, message))
+        column += len(value) + 1
+    if not valid:
+        return None
+    hours, minutes, secs = (int(value) for value in fields)
+    return float(hours * 3600 + minutes * 60 + secs)
+
+
+def _name_position(task: Task, terminal: str) -> tuple[int | None, int | None]:
+    """The line and column of the task's place or region name, read again from its text."""
+    try:
+        tree = _parser().parse(task.text)
+    except UnexpectedInput:
+        return (task.line or None), None
+    token = next(t for t in tree.children if isinstance(t, Token) and t.type == terminal)
+    return (task.line or None), token.column
+
+
+def _unknown_place(name: str | None, network: PlaceNetwork) -> str | None:
+    if name in network.places:
+        return None
+    if name in network.regions:
+        return f"unknown place '{name}': it is a region; did you mean 'survey {name}'?"
+    return f"unknown place '{name}'" + _suggest(str(name), network.places, "places")
+
+
+def _unknown_region(name: str | None, network: PlaceNetwork, kind: TaskKind) -> str | None:
+    if name in network.regions:
+        if kind is TaskKind.survey and not network.regions[name]:
+            return f"region '{name}' has no places to survey"
+        return None
+    if name in network.places:
+        hint = f"; did you mean 'be at {name}'?" if kind is TaskKind.survey else ""
+        return f"unknown region '{name}': it is a place{hint}"
+    return f"unknown region '{name}'" + _suggest(str(name), network.regions, "regions")
+
+
+def _suggest(name: str, known: Iterable[str], what: str) -> str:
+    """ "; did you mean 'x'?", else a few of the known names."""
+    known = list(known)
+    close = difflib.get_close_matches(name, known, n=1)
+    if close:
+        return f"; did you mean '{close[0]}'?"
+    if not known:
+        return f"; the network has no {what}"
+    shown = ", ".join(known[:KNOWN_NAMES_SHOWN])
+    more = f" and {len(known) - KNOWN_NAMES_SHOWN} more" if len(known) > KNOWN_NAMES_SHOWN else ""
+    return f"; known {what}: {shown}{more}"

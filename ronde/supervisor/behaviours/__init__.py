@@ -1,0 +1,23 @@
+"""The behaviour level (§2.1): pure behaviours that speak to the vehicle through its text
+protocol. Each cycle a behaviour is given an Observation and returns commands to send."""
+
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, angle_wrap
+from ronde.supervisor.behaviours.follow_route import FollowRoute
+from ronde.supervisor.behaviours.go_to import GoTo
+from ronde.supervisor.behaviours.hold import Hold
+from ronde.supervisor.behaviours.survey import Survey
+from ronde.supervisor.behaviours.turn_to import TurnTo
+from ronde.supervisor.behaviours.wait import Wait
+
+__all__ = [
+    "Behaviour",
+    "FollowRoute",
+    "GoTo",
+    "Hold",
+    "Observation",
+    "Status",
+    "Survey",
+    "TurnTo",
+    "Wait",
+    "angle_wrap",
+]

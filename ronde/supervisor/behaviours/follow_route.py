@@ -1,0 +1,103 @@
+"""Following a route through a list of points by the route's procedure (§2.2).
+
+"straight" goes to each point in turn with a GoTo, stopping at each; "clothoid" keeps
+moving through the corners, each turned on a clothoid pair (§4.9, see clothoid_route).
+"""
+
+from __future__ import annotations
+
+from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.clothoid_route import ClothoidRoute, Point
+from ronde.supervisor.behaviours.commands import check_finite
+from ronde.supervisor.behaviours.go_to import GoTo
+
+PROCEDURES = ("straight", "clothoid")
+
+
+class StraightRoute:
+    """The straight procedure: a GoTo to each point in turn."""
+
+    name = "follow-route"
+
+    def __init__(self, goals: list[GoTo]) -> None:
+        self.status = Status.running
+        self.reason = f"following a route of {len(goals)} points"
+        self._goals = goals
+        self._next = 0
+
+    def step(self, obs: Observation) -> list[str]:
+        commands: list[str] = []
+        while self.status is Status.running:
+            goal = self._goals[self._next]
+            commands += goal.step(obs)
+            self.reason = f"point {self._next + 1} of {len(self._goals)}: {goal.reason}"
+            if goal.status is Status.failed:
+                self.status = Status.failed
+            elif goal.status is Status.done:
+                self._next += 1
+                if self._next == len(self._goals):
+                    self.status = Status.done
+                    self.reason = f"route done at {at(goal.x, goal.y)}"
+            else:
+                break
+        return commands
+
+
+class FollowRoute:
+    """Drive through `points` in order by `procedure`, ending stopped at the last one
+    (facing `heading`, radians, if given). The other parameters are GoTo's; a clothoid's
+    sharpness comes from `turn_accel` at `speed` (§4.9: k = a / v_s^2) and its curvature
+    is capped by `max_curvature` and by `turn_speed` at `speed`. A turn drawn smaller to
+    fit a short leg is sharper and faster than that, up to the protocol's limits."""
+
+    name = "follow-route"
+
+    def __init__(
+        self,
+        points: list[Point],
+        speed: float,
+        procedure: str = "straight",
+        accel: float = 0.3,
+        turn_speed: float = 45.0,
+        tolerance: float = 0.15,
+        heading: float | None = None,
+        refresh: float = 1.0,
+        turn_accel: float = 45.0,
+        max_curvature: float = 1.0,
+        timeout: float = 30.0,
+    ) -> None:
+        if not points:
+            raise ValueError("a route needs at least one point")
+        for i, (x, y) in enumerate(points, 1):
+            check_finite(f"point {i} x", x)
+            check_finite(f"point {i} y", y)
+        options = {
+            "accel": accel,
+            "turn_speed": turn_speed,
+            "tolerance": tolerance,
+            "refresh": refresh,
+            "turn_accel": turn_accel,
+            "max_curvature": max_curvature,
+            "timeout": timeout,
+        }
+        self._driver: StraightRoute | ClothoidRoute
+        if procedure == "straight":
+            last = len(points) - 1
+            self._driver = StraightRoute(
+                [
+                    GoTo(x, y, speed, heading=heading if i == last else None, **options)
+                    for i, (x, y) in enumerate(points)
+                ]
+            )
+        elif procedure == "clothoid":
+            self._driver = ClothoidRoute(list(points), speed, heading, **options)
+        else:
+            raise ValueError(f"procedure {procedure!r}: expected one of {', '.join(PROCEDURES)}")
+        self.status = self._driver.status
+        self.reason = self._driver.reason
+
+    def step(self, obs: Observation) -> list[str]:
+        commands = self._driver.step(obs)
+        self.status = self._driver.status
+        self.reason = self._driver.reason
+        return commands

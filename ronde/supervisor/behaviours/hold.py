@@ -1,0 +1,79 @@
+"""Holding a place until a time: stop there, and go back whenever pushed off it."""
+
+from __future__ import annotations
+
+import math
+
+from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.commands import (
+    MAX_ACCEL,
+    MAX_SPEED,
+    MAX_TURN_ACCEL,
+    MAX_TURN_SPEED,
+    STOP,
+    check_finite,
+    check_positive,
+    check_rate,
+)
+from ronde.supervisor.behaviours.go_to import GoTo
+
+RETURN_TOLERANCE = 0.15  # m, or half the radius when that is smaller
+
+
+class Hold:
+    """Stay within `radius` of (x, y) until sim time `until`; done then.
+
+    Sends `stop` once at the start; when the estimated pose drifts outside the radius a
+    GoTo (at `speed`, `accel` and the turn rates, in the text protocol's units) brings the
+    robot back. Fails when that GoTo fails.
+    """
+
+    name = "hold"
+
+    def __init__(
+        self,
+        x: float,
+        y: float,
+        radius: float,
+        until: float,
+        speed: float = 0.3,
+        accel: float = 0.3,
+        turn_speed: float = 45.0,
+        turn_accel: float = 45.0,
+    ) -> None:
+        self.x = check_finite("x", x)
+        self.y = check_finite("y", y)
+        self.radius = check_positive("radius", radius, "metres")
+        self.until = check_finite("until", until)
+        self._return = {
+            "speed": check_rate("speed", speed, MAX_SPEED, "m/s"),
+            "accel": check_rate("accel", accel, MAX_ACCEL, "m/s^2"),
+            "turn_speed": check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s"),
+            "turn_accel": check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2"),
+            "tolerance": min(RETURN_TOLERANCE, radius / 2),
+        }
+        self.status = Status.running
+        self.reason = f"holding {at(x, y)} until t = {until:g} s"
+        self._started = False
+        self._going: GoTo | None = None
+
+    def step(self, obs: Observation) -> list[str]:
+        if self.status is not Status.running:
+            return []
+        commands = [] if self._started else [STOP]
+        self._started = True
+        if obs.t >= self.until:
+            self.status = Status.done
+            self.reason = f"held {at(self.x, self.y)} until t = {self.until:g} s"
+            return commands if self._going is None else [STOP]
+        if self._going is None and math.hypot(self.x - obs.x, self.y - obs.y) > self.radius:
+            self._going = GoTo(self.x, self.y, **self._return)
+        if self._going is not None:
+            commands += self._going.step(obs)
+            self.reason = f"returning to {at(self.x, self.y)}: {self._going.reason}"
+            if self._going.status is Status.failed:
+                self.status = Status.failed
+            elif self._going.status is Status.done:
+                self._going = None
+                self.reason = f"holding {at(self.x, self.y)} until t = {self.until:g} s"
+        return commands

@@ -1,0 +1,37 @@
+"""A place's surveillance behaviour: one full turn on the spot."""
+
+from __future__ import annotations
+
+from ronde.supervisor.behaviours.behaviour import Observation, Status
+from ronde.supervisor.behaviours.commands import (
+    MAX_TURN_ACCEL,
+    MAX_TURN_SPEED,
+    check_rate,
+    turn,
+)
+from ronde.supervisor.behaviours.motion import Watch
+
+
+class Survey:
+    """`t 360` at `speed` deg/s and `accel` deg/s^2, done when the turn is over; with
+    `turn` False there is nothing to do and it is done from the start."""
+
+    name = "survey"
+
+    def __init__(self, turn: bool = True, speed: float = 45.0, accel: float = 45.0) -> None:
+        self.speed = check_rate("speed", speed, MAX_TURN_SPEED, "deg/s")
+        self.accel = check_rate("accel", accel, MAX_TURN_ACCEL, "deg/s^2")
+        self.status = Status.running if turn else Status.done
+        self.reason = "surveying: one full turn" if turn else "no turn to survey"
+        self._watch: Watch | None = None
+
+    def step(self, obs: Observation) -> list[str]:
+        if self.status is not Status.running:
+            return []
+        if self._watch is None:
+            self._watch = Watch("turn", obs.t)
+            return [turn(360.0, self.speed, self.accel)]
+        if self._watch.over(obs):
+            self.status = Status.done
+            self.reason = "surveyed: one full turn"
+        return []

@@ -1,0 +1,64 @@
+"""Turning on the spot to a heading: stop if moving, then `t` by the heading error."""
+
+from __future__ import annotations
+
+import math
+
+from ronde.supervisor.behaviours.behaviour import Observation, Status, angle_wrap
+from ronde.supervisor.behaviours.commands import (
+    MAX_TURN_ACCEL,
+    MAX_TURN_SPEED,
+    STOP,
+    check_finite,
+    check_rate,
+    turn,
+)
+from ronde.supervisor.behaviours.motion import Watch, moving, stopped
+
+TOLERANCE = math.radians(2.0)
+
+
+class TurnTo:
+    """Face `heading` (radians): done when within `tolerance` of it and still.
+
+    A turn that ends short is followed by another, so this ends only when the vehicle's
+    estimate says the heading is reached; the caller bounds how long it may take.
+    """
+
+    name = "turn-to"
+
+    def __init__(
+        self,
+        heading: float,
+        turn_speed: float = 45.0,
+        turn_accel: float = 45.0,
+        tolerance: float = TOLERANCE,
+    ) -> None:
+        """`turn_speed` in deg/s and `turn_accel` in deg/s^2, as the text protocol has them."""
+        self.heading = angle_wrap(check_finite("heading", heading))
+        self.turn_speed = check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s")
+        self.turn_accel = check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2")
+        self.tolerance = tolerance
+        self.status = Status.running
+        self.reason = f"turning to {math.degrees(self.heading):.0f}°"
+        self._watch: Watch | None = None
+
+    def step(self, obs: Observation) -> list[str]:
+        if self.status is not Status.running:
+            return []
+        if self._watch is not None:
+            if not self._watch.over(obs):
+                return []
+            self._watch = None
+        error = angle_wrap(self.heading - obs.theta)
+        if abs(error) <= self.tolerance and stopped(obs):
+            self.status = Status.done
+            self.reason = f"facing {math.degrees(self.heading):.0f}°"
+            return []
+        if moving(obs):
+            self._watch = Watch("move", obs.t)
+            self.reason = "stopping before turning on the spot"
+            return [STOP]
+        self._watch = Watch("turn", obs.t)
+        self.reason = f"turning {math.degrees(error):.0f}° to {math.degrees(self.heading):.0f}°"
+        return [turn(math.degrees(error), self.turn_speed, self.turn_accel)]

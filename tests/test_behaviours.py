@@ -1,0 +1,379 @@
+"""Behaviours on synthetic observation sequences: what each sends, and when."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from ronde import wire
+from ronde.supervisor.behaviours import (
+    FollowRoute,
+    GoTo,
+    Hold,
+    Observation,
+    Status,
+    Survey,
+    TurnTo,
+    Wait,
+    angle_wrap,
+)
+from ronde.supervisor.behaviours.clothoid_route import plan_runs
+from ronde.supervisor.behaviours.commands import move, turn
+from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
+
+COMMAND = re.compile(r"(?P<word>[mt]) (?P<d>-?\d+\.\d{3}), (?P<v>\d+\.\d{3}), (?P<a>\d+\.\d{3})")
+LIMITS = {"m": (100.0, 1.5, 2.0), "t": (3600.0, 180.0, 360.0)}
+
+
+def valid(commands: list[str]) -> list[str]:
+    """The commands, each checked against the text protocol and its limits."""
+    for text in commands:
+        if text == "stop":
+            continue
+        match = COMMAND.fullmatch(text)
+        assert match, text
+        d, v, a = (float(match[k]) for k in "dva")
+        d_max, v_max, a_max = LIMITS[match["word"]]
+        assert abs(d) <= d_max and 0 < v <= v_max and 0 < a <= a_max, text
+    return commands
+
+
+def parts(text: str) -> tuple[str, float, float, float]:
+    match = COMMAND.fullmatch(text)
+    assert match, text
+    return match["word"], float(match["d"]), float(match["v"]), float(match["a"])
+
+
+def obs(
+    t: float = 0.0,
+    x: float = 0.0,
+    y: float = 0.0,
+    theta: float = 0.0,
+    v_s: float = 0.0,
+    v_theta: float = 0.0,
+    move_state: str = "HOLD",
+    turn_state: str = "HOLD",
+) -> Observation:
+    return Observation(t, x, y, theta, v_s, v_theta, move_state, turn_state)
+
+
+# --- the pieces -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("angle", "wrapped"),
+    [
+        (0.0, 0.0),
+        (math.pi / 2, math.pi / 2),
+        (3 * math.pi / 2, -math.pi / 2),
+        (math.pi, -math.pi),
+        (-7.0, -7.0 + 2 * math.pi),
+        (20.0, 20.0 - 6 * math.pi),
+    ],
+)
+def test_angle_wrap(angle: float, wrapped: float) -> None:
+    assert angle_wrap(angle) == pytest.approx(wrapped)
+
+
+def test_commands_stay_within_the_protocol_limits() -> None:
+    assert move(2.5, 0.5, 0.3) == "m 2.500, 0.500, 0.300"
+    assert move(-250.0, 0.5, 0.3) == "m -100.000, 0.500, 0.300"
+    assert turn(-90.0, 45.0, 45.0) == "t -90.000, 45.000, 45.000"
+    assert turn(10.0, 500.0, 1e-9) == "t 10.000, 180.000, 0.001"
+    assert valid([move(1e6, 9.0, 9.0), turn(-1e6, 0.0, 1e3)])
+
+
+def test_observation_from_a_published_pose() -> None:
+    pose = wire.Pose(
+        t=1.5,
+        x=1.0,
+        y=2.0,
+        theta=0.3,
+        cov=[[0.0] * 3] * 3,
+        v_s=0.2,
+        v_theta=-0.1,
+        move_state="MOVE",
+        turn_state="HOLD",
+    )
+    assert Observation.from_pose(pose) == Observation(1.5, 1.0, 2.0, 0.3, 0.2, -0.1, "MOVE", "HOLD")
+
+
+# --- GoTo ---------------------------------------------------------------------------------
+
+
+def test_go_to_turns_toward_the_target_first() -> None:
+    go = GoTo(0.0, 2.0, speed=0.5)
+    assert valid(go.step(obs())) == ["t 90.000, 45.000, 45.000"]
+    assert go.status is Status.running
+    assert "turning 90°" in go.reason
+
+
+def test_go_to_waits_for_the_turn_to_end_before_moving() -> None:
+    go = GoTo(0.0, 2.0, speed=0.5, accel=0.4)
+    go.step(obs())
+    assert go.step(obs(t=0.08)) == []  # the turn does not show yet
+    assert go.step(obs(t=0.16, theta=0.01, v_theta=0.03, turn_state="ACCEL")) == []
+    assert go.step(obs(t=1.0, theta=0.8, v_theta=0.78, turn_state="MOVE")) == []
+    assert go.step(obs(t=2.0, theta=1.5, v_theta=0.1, turn_state="DECCEL")) == []
+    assert go.step(obs(t=2.2, theta=math.pi / 2, v_theta=0.2)) == []  # held but still turning
+    assert valid(go.step(obs(t=2.3, theta=math.pi / 2))) == ["m 2.000, 0.500, 0.400"]
+
+
+def test_go_to_moves_at_once_when_already_facing_the_target() -> None:
+    go = GoTo(3.0, 0.1, speed=0.5)
+    assert valid(go.step(obs())) == ["m 3.000, 0.500, 0.300"]
+
+
+def test_go_to_refreshes_the_move_every_period() -> None:
+    go = GoTo(10.0, 0.0, speed=0.5, refresh=0.5)
+    go.step(obs())
+    cycles = [obs(t=0.08 * i, x=0.04 * i, v_s=0.5, move_state="MOVE") for i in range(1, 15)]
+    sent = {round(o.t, 2): go.step(o) for o in cycles}
+    assert [t for t, commands in sent.items() if commands] == [0.56, 1.12]  # seven cycles apart
+    assert sent[0.56] == ["m 9.720, 0.500, 0.300"]  # what is left ahead at t = 0.56
+    assert sent[1.12] == ["m 9.440, 0.500, 0.300"]
+
+
+def test_go_to_corrects_its_heading_at_the_permissible_curvature() -> None:
+    go = GoTo(10.0, 0.0, speed=0.5, max_curvature=0.5)
+    go.step(obs())
+    drifting = obs(t=1.04, x=0.5, y=0.0, theta=math.radians(10.0), v_s=0.5, move_state="MOVE")
+    commands = valid(go.step(drifting))
+    assert len(commands) == 2 and commands[0].startswith("m ")
+    word, angle, speed, accel = parts(commands[1])
+    assert word == "t" and angle == pytest.approx(-10.0, abs=0.001)
+    assert speed == pytest.approx(math.degrees(0.5 * 0.5), abs=0.001)  # omega = c_max v_s
+    assert accel == 45.0
+
+
+def test_go_to_heading_corrections_are_bounded_by_the_turn_speed() -> None:
+    go = GoTo(10.0, 0.0, speed=1.5, turn_speed=30.0, max_curvature=2.0)
+    go.step(obs())
+    commands = go.step(obs(t=1.04, x=1.0, theta=-0.2, v_s=1.5, move_state="MOVE"))
+    assert parts(commands[1])[2] == 30.0
+
+
+def test_go_to_does_not_steer_for_small_errors_or_close_to_the_target() -> None:
+    go = GoTo(10.0, 0.0, speed=0.5)
+    go.step(obs())
+    assert go.step(obs(t=1.04, x=0.5, theta=math.radians(1.0), v_s=0.5, move_state="MOVE")) == [
+        "m 9.499, 0.500, 0.300"
+    ]
+    near = obs(t=2.08, x=9.7, y=0.05, theta=math.radians(-1.0), v_s=0.3, move_state="DECCEL")
+    assert [c[0] for c in go.step(near)] == ["m"]  # 9.5° off, but 0.3 m away
+
+
+def test_go_to_is_done_only_when_stopped_within_tolerance() -> None:
+    go = GoTo(2.0, 0.0, speed=0.5)
+    go.step(obs())
+    assert go.step(obs(t=0.5, x=1.9, v_s=0.1, move_state="DECCEL")) == []
+    assert go.status is Status.running
+    assert go.step(obs(t=0.9, x=1.95)) == []
+    assert go.status is Status.done
+    assert go.reason == "arrived at (2.00, 0.00)"
+    assert go.step(obs(t=4.6, x=1.95)) == []
+
+
+def test_go_to_aims_again_when_the_move_ends_beside_the_target() -> None:
+    go = GoTo(2.0, 0.0, speed=0.5)
+    go.step(obs())
+    go.step(obs(t=1.0, x=0.5, y=0.0, theta=0.2, v_s=0.5, move_state="MOVE"))
+    commands = valid(go.step(obs(t=5.0, x=2.0, y=0.4, theta=0.2)))
+    word, angle, _, _ = parts(commands[0])
+    assert word == "t" and angle == pytest.approx(-90.0 - math.degrees(0.2), abs=0.01)
+
+
+def test_go_to_stops_before_turning_when_moving() -> None:
+    go = GoTo(-3.0, 0.0, speed=0.5)
+    assert go.step(obs(v_s=0.4, move_state="MOVE")) == ["stop"]
+    assert go.step(obs(t=0.5, x=0.2, v_s=0.1, move_state="DECCEL")) == []
+    assert valid(go.step(obs(t=1.0, x=0.3))) == ["t -180.000, 45.000, 45.000"]
+
+
+def test_go_to_then_faces_the_heading() -> None:
+    go = GoTo(1.0, 0.0, speed=0.5, heading=math.radians(-45.0))
+    go.step(obs())
+    assert valid(go.step(obs(t=4.0, x=1.0))) == ["t -45.000, 45.000, 45.000"]
+    assert go.status is Status.running
+    assert go.step(obs(t=4.5, x=1.0, theta=-0.5, v_theta=-0.7, turn_state="MOVE")) == []
+    assert go.step(obs(t=5.5, x=1.0, theta=math.radians(-45.0))) == []
+    assert go.status is Status.done
+    assert "facing -45°" in go.reason
+
+
+def test_go_to_fails_without_progress() -> None:
+    go = GoTo(5.0, 0.0, speed=0.5)
+    go.step(obs())
+    for i in range(1, 30):
+        go.step(obs(t=float(i), x=0.5, v_s=0.0, move_state="MOVE"))  # blocked, pushing
+    assert go.status is Status.running
+    assert go.step(obs(t=31.5, x=0.5, move_state="MOVE")) == ["stop"]
+    assert go.status is Status.failed
+    assert go.reason == "no progress toward (5.00, 0.00) for 30 s: still 4.50 m away"
+    assert go.step(obs(t=32.5, x=0.5)) == []
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"speed": 2.0}, r"speed = 2.0: expected 0 < speed <= 1.5 m/s"),
+        ({"speed": 0.0}, "speed"),
+        ({"speed": 0.5, "accel": -1.0}, "accel"),
+        ({"speed": 0.5, "turn_speed": 200.0}, "turn_speed"),
+        ({"speed": 0.5, "tolerance": 0.0}, "tolerance"),
+        ({"speed": 0.5, "refresh": math.inf}, "refresh"),
+        ({"speed": 0.5, "heading": math.nan}, "heading = nan: expected a finite number"),
+    ],
+)
+def test_go_to_refuses_bad_parameters(kwargs: dict[str, float], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        GoTo(1.0, 1.0, **kwargs)
+
+
+def test_turn_to_turns_by_the_wrapped_error() -> None:
+    face = TurnTo(math.radians(-170.0))
+    assert face.step(obs(theta=math.radians(170.0))) == ["t 20.000, 45.000, 45.000"]
+    assert face.step(obs(t=0.5, theta=math.radians(179.0), v_theta=0.5, turn_state="MOVE")) == []
+    assert face.step(obs(t=1.0, theta=math.radians(190.5))) == []
+    assert face.status is Status.done
+
+
+# --- FollowRoute --------------------------------------------------------------------------
+
+
+def test_straight_route_goes_to_each_point_in_turn() -> None:
+    route = FollowRoute([(2.0, 0.0), (2.0, 2.0)], speed=0.5)
+    assert route.step(obs()) == ["m 2.000, 0.500, 0.300"]
+    assert "point 1 of 2" in route.reason
+    # At the first point and stopped: the second GoTo starts in the same cycle.
+    assert valid(route.step(obs(t=6.0, x=2.0))) == ["t 90.000, 45.000, 45.000"]
+    assert "point 2 of 2" in route.reason
+    route.step(obs(t=8.0, x=2.0, theta=math.pi / 2))
+    route.step(obs(t=14.0, x=2.0, y=2.0, theta=math.pi / 2))
+    assert route.status is Status.done
+
+
+def test_clothoid_route_moves_the_whole_run_and_turns_where_the_clothoid_begins() -> None:
+    speed = 0.5
+    route = FollowRoute([(4.0, 0.0), (4.0, 3.0)], speed=speed, procedure="clothoid")
+    corner = clothoid_turn(math.pi / 2, sharpness_for(math.radians(45.0), speed), 1.0)
+    run_length = 4.0 + 3.0 - 2 * corner.tangent_length + corner.length
+    word, d, _, _ = parts(route.step(obs())[0])
+    assert word == "m" and d == pytest.approx(run_length, abs=0.001)
+    begin = 4.0 - corner.tangent_length
+    refresh = route.step(obs(t=7.92, x=begin - 0.2, v_s=speed, move_state="MOVE"))
+    assert refresh == [f"m {run_length - (begin - 0.2):.3f}, 0.500, 0.300"]
+    assert route.step(obs(t=8.0, x=begin - 0.05, v_s=speed, move_state="MOVE")) == []
+    # Where the clothoid begins, a cycle ahead:
+    commands = valid(route.step(obs(t=8.08, x=begin - 0.02, v_s=speed, move_state="MOVE")))
+    word, angle, omega, alpha = parts(commands[0])
+    assert (word, angle) == ("t", 90.0)
+    assert omega == pytest.approx(math.degrees(corner.peak_curvature * speed), abs=0.001)
+    assert alpha == pytest.approx(45.0, abs=0.001)  # k v_s^2 = the turn acceleration
+
+
+def test_clothoid_route_aims_on_the_spot_before_its_run() -> None:
+    route = FollowRoute([(0.0, 4.0), (3.0, 4.0)], speed=0.5, procedure="clothoid")
+    assert route.step(obs()) == ["t 90.000, 45.000, 45.000"]
+    assert route.step(obs(t=1.0, theta=0.8, v_theta=0.7, turn_state="MOVE")) == []
+    assert route.step(obs(t=2.5, theta=math.pi / 2))[0].startswith("m ")
+
+
+def test_clothoid_runs_split_at_sharp_corners_and_drop_straight_ones() -> None:
+    k = sharpness_for(math.radians(45.0), 0.5)
+    points = [(0.1, 0.0), (2.0, 0.0), (4.0, 0.01), (4.0, 4.0), (0.0, 4.2), (4.0, 4.2)]
+    runs = plan_runs((0.0, 0.0), points, k, 1.0, tolerance=0.15)
+    assert [[leg.end for leg in run.legs] for run in runs] == [
+        [(4.0, 0.01), (4.0, 4.0), (0.0, 4.2)],  # (0.1, 0) is the start, (2, 0) no corner
+        [(4.0, 4.2)],  # after a 177° corner: stop, turn on the spot
+    ]
+    assert runs[0].legs[0].start == (0.0, 0.0)
+
+
+def test_clothoid_turns_shrink_to_fit_short_legs() -> None:
+    k = sharpness_for(math.radians(45.0), 0.5)
+    (run,) = plan_runs((0.0, 0.0), [(1.0, 0.0), (1.0, 0.8), (3.0, 0.8)], k, 1.0, 0.15)
+    assert [t.tangent_length for t in run.turns] == pytest.approx([0.4, 0.4])
+    assert clothoid_turn(math.pi / 2, k, 1.0).tangent_length > 0.4
+
+
+@pytest.mark.parametrize(
+    ("points", "kwargs", "message"),
+    [
+        ([], {}, "at least one point"),
+        ([(1.0, 0.0)], {"procedure": "follow-wall"}, "procedure 'follow-wall'"),
+        ([(1.0, 0.0)], {"procedure": "clothoid", "accel": 3.0}, "accel"),
+        ([(1.0, 0.0), (2.0, math.inf)], {"procedure": "clothoid"}, "point 2 y = inf"),
+    ],
+)
+def test_follow_route_refuses_bad_input(
+    points: list[tuple[float, float]], kwargs: dict[str, Any], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        FollowRoute(points, 0.5, **kwargs)
+
+
+# --- Hold, Survey, Wait -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: Hold(1.0, 1.0, radius=0.0, until=5.0), "radius = 0.0"),
+        (lambda: Hold(1.0, math.nan, radius=0.3, until=5.0), "y = nan"),
+        (lambda: Hold(1.0, 1.0, radius=0.3, until=5.0, speed=3.0), "speed = 3.0"),
+        (lambda: Survey(speed=0.0), "speed = 0.0"),
+        (lambda: Wait(until=math.nan), "until = nan"),
+        (lambda: TurnTo(0.0, turn_accel=400.0), "turn_accel = 400.0"),
+    ],
+)
+def test_bad_parameters_are_refused_naming_them(make: Callable[[], object], message: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        make()
+
+
+def test_hold_stops_once_and_stays_quiet_inside_its_radius() -> None:
+    hold = Hold(1.0, 1.0, radius=0.3, until=10.0)
+    assert hold.step(obs(x=1.0, y=1.0)) == ["stop"]
+    assert hold.step(obs(t=1.0, x=1.2, y=1.1)) == []
+    assert hold.status is Status.running
+
+
+def test_hold_goes_back_when_pushed_out_and_is_done_at_its_time() -> None:
+    hold = Hold(1.0, 1.0, radius=0.3, until=10.0)
+    hold.step(obs(x=1.0, y=1.0))
+    assert valid(hold.step(obs(t=2.0, x=1.0, y=0.5))) == ["t 90.000, 45.000, 45.000"]
+    assert hold.reason.startswith("returning to (1.00, 1.00)")
+    assert hold.step(obs(t=10.0, x=1.0, y=0.6, theta=1.0, v_theta=0.5, turn_state="MOVE")) == [
+        "stop"
+    ]
+    assert hold.status is Status.done
+
+
+def test_survey_turns_once_around() -> None:
+    survey = Survey(speed=30.0)
+    assert survey.step(obs()) == ["t 360.000, 30.000, 45.000"]
+    assert survey.step(obs(t=0.08)) == []
+    assert survey.step(obs(t=5.0, theta=2.0, v_theta=0.5, turn_state="MOVE")) == []
+    assert survey.status is Status.running
+    assert survey.step(obs(t=14.0, theta=2 * math.pi)) == []
+    assert survey.status is Status.done
+
+
+def test_survey_without_a_turn_is_done_at_once() -> None:
+    survey = Survey(turn=False)
+    assert survey.status is Status.done
+    assert survey.step(obs()) == []
+
+
+def test_wait_stops_once_until_its_time() -> None:
+    wait = Wait(until=3.0)
+    assert wait.step(obs(t=1.0)) == ["stop"]
+    assert wait.step(obs(t=2.0)) == []
+    assert wait.status is Status.running
+    assert wait.step(obs(t=3.0)) == []
+    assert wait.status is Status.done

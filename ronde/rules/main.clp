@@ -1,0 +1,131 @@
+;;; ronde's supervisor: the facts every context shares (paper §2.1, §2.2).
+;;;
+;;; The supervisor is a symbolic servo loop in contexts, one CLIPS module each, run every
+;;; cycle in the order servo-cycle gives: EVALUATE the consequences of the behaviours
+;;; running, SELECT the goals whose time has come, EXPAND them into place sequences, COMMIT
+;;; the robot to one, DISPATCH it as a behaviour. The paper's loop is select, activate,
+;;; evaluate; starting each cycle with EVALUATE lets a behaviour's end and the next
+;;; behaviour's start fall in the same cycle. Python asserts the facts below, answers the
+;;; graph queries (ronde-route, ronde-in-region, ronde-time) and carries out `request`s.
+
+(defmodule MAIN (export ?ALL))
+
+(defglobal MAIN
+   ?*lead-time* = 0.0        ; s before its planned start at which a goal is selected
+   ?*blocked-cost* = 1000.0  ; the time factor of a route found blocked
+   ?*block-retry* = 60.0     ; s after which a goal with no other way tries a blocked route
+   ?*route-attempts* = 3)    ; how many times a route goal is tried, its retries included
+
+;;; The network of places (§2.2).
+
+(deftemplate MAIN::place
+   (slot name (type SYMBOL))
+   (slot x (type NUMBER))
+   (slot y (type NUMBER))
+   (slot radius (type NUMBER)))
+
+(deftemplate MAIN::route
+   "One direction a route can be travelled; cost multiplies its time in graph queries."
+   (slot from (type SYMBOL))
+   (slot to (type SYMBOL))
+   (slot length (type NUMBER))
+   (slot time (type NUMBER))
+   (slot cost (type NUMBER) (default 1.0))
+   (slot procedure (type SYMBOL)))
+
+(deftemplate MAIN::region
+   (slot name (type SYMBOL))
+   (multislot places (type SYMBOL)))
+
+(deftemplate MAIN::blocked
+   "A route on which a behaviour made no progress, since t, to be tried again at until."
+   (slot from (type SYMBOL))
+   (slot to (type SYMBOL))
+   (slot t (type NUMBER))
+   (slot until (type NUMBER)))
+
+;;; The mission (§2.2): its tasks, and the goals the plan decomposed them into.
+
+(deftemplate MAIN::task
+   (slot id (type SYMBOL))
+   (slot kind (allowed-symbols be-at survey signal))
+   (slot place (type SYMBOL) (default nil))
+   (slot region (type SYMBOL) (default nil))
+   (slot event (type SYMBOL) (default nil))
+   (slot start (type NUMBER))
+   (slot end (type NUMBER)))
+
+(deftemplate MAIN::goal
+   "A subgoal of a task. Positional goals (all kinds but watch) run one at a time, each
+   after the goal in `after`; a retry of a goal keeps its `origin` and counts `attempt`."
+   (slot id (type SYMBOL))
+   (slot task (type SYMBOL))
+   (slot kind (type SYMBOL))
+   (multislot places (type SYMBOL))
+   (slot region (type SYMBOL) (default nil))
+   (slot start (type NUMBER))
+   (slot end (type NUMBER))
+   (slot after (type SYMBOL) (default none))
+   (slot origin (type SYMBOL))
+   (slot attempt (type INTEGER) (default 1))
+   (slot status
+      (allowed-symbols formulated selected expanded committed dispatched finished evaluated)
+      (default formulated))
+   (slot verdict (allowed-symbols none done failed) (default none))
+   (slot reason (type STRING) (default "")))
+
+(deftemplate MAIN::hold-back
+   "Why a goal does not move on from its status, recorded by the context holding it."
+   (slot goal (type SYMBOL))
+   (slot context (type SYMBOL))
+   (slot condition (type STRING)))
+
+;;; The robot, time and perception.
+
+(deftemplate MAIN::robot
+   (slot x (type NUMBER))
+   (slot y (type NUMBER))
+   (slot theta (type NUMBER))
+   (slot busy (allowed-symbols FALSE TRUE) (default FALSE))
+   (slot behaviour (type SYMBOL) (default none)))
+
+(deftemplate MAIN::clock
+   (slot t (type NUMBER)))
+
+(deftemplate MAIN::percept
+   (slot id (type SYMBOL))
+   (slot kind (type SYMBOL))
+   (slot x (type NUMBER))
+   (slot y (type NUMBER))
+   (slot t (type NUMBER)))
+
+(deftemplate MAIN::alarm
+   (slot event (type SYMBOL))
+   (slot region (type SYMBOL))
+   (slot x (type NUMBER))
+   (slot y (type NUMBER))
+   (slot t (type NUMBER))
+   (slot percept (type SYMBOL))
+   (slot goal (type SYMBOL)))
+
+;;; Between the rules and Python.
+
+(deftemplate MAIN::outcome
+   "Asserted by Python when a dispatched goal's behaviour ends; `leg` is the route leg a
+   failed route behaviour was on."
+   (slot goal (type SYMBOL))
+   (slot status (allowed-symbols done failed))
+   (slot reason (type STRING) (default ""))
+   (multislot leg (type SYMBOL)))
+
+(deftemplate MAIN::request
+   "A command for Python: dispatch, raise-cost, restore-cost, replan, alarm; any other
+   kind is published as an event."
+   (slot kind (type SYMBOL))
+   (slot goal (type SYMBOL) (default none))
+   (multislot args))
+
+(deffunction MAIN::servo-cycle ()
+   "The contexts of one supervisor cycle, in the order they run (§2.1); a user's rules
+   outside any context are in MAIN, and run last."
+   (focus EVALUATE SELECT EXPAND COMMIT DISPATCH MAIN))

@@ -1,0 +1,314 @@
+"""The supervisor core (paper §2.1): the symbolic servo loop of the rule base, with the
+behaviour it dispatched.
+
+Each step the core updates the clock and robot facts, steps the running behaviours
+(telling the rules how any of them ended), runs one cycle of the contexts and carries out
+the requests the rules made: it turns a dispatch into a behaviour instance, applies route
+costs to the graph queries, and reports replans, alarms and goal changes. It decides
+nothing itself. Pure and deterministic: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from itertools import pairwise
+from pathlib import Path
+
+import networkx as nx
+
+from ronde import wire
+from ronde.places.model import PlaceNetwork, Point, Surveillance
+from ronde.places.planner import Plan
+from ronde.supervisor.behaviours import (
+    Behaviour,
+    FollowRoute,
+    Hold,
+    Observation,
+    Status,
+    Survey,
+    Wait,
+)
+from ronde.supervisor.explain import GoalView, explain, task_label
+from ronde.supervisor.mission import Mission
+from ronde.supervisor.rulebase import GoalChange, Request, RuleBase, distance_to_segment
+
+MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
+SINGLE_PLACE_SPEED = 0.3  # m/s: a route goal of one place goes to it at this speed
+
+
+@dataclass(frozen=True)
+class DispatchRequest:
+    """A goal the rules dispatched, for a behaviour factory."""
+
+    goal: str
+    task: str
+    kind: str  # route, wait, hold, visit, watch, or a kind of a user's rules
+    places: tuple[str, ...]
+    start: float
+    end: float
+
+
+@dataclass
+class StepOutput:
+    """What one step produced: vehicle text commands, events and alarms to publish."""
+
+    commands: list[str] = field(default_factory=list)
+    events: list[wire.SupervisorEvent] = field(default_factory=list)
+    alarms: list[wire.Alarm] = field(default_factory=list)
+
+
+BehaviourFactory = Callable[[DispatchRequest], Behaviour | None]
+
+
+class RouteLegs:
+    """A route goal's behaviour: FollowRoute over each stretch of legs travelled alike
+    (a straight leg alone, consecutive clothoid legs at one speed together), knowing the
+    leg it is on, so that a failure names the route that was blocked."""
+
+    name = "follow-route"
+
+    def __init__(
+        self, stretches: list[tuple[list[str], FollowRoute]], positions: dict[str, Point]
+    ) -> None:
+        self.status = Status.running
+        self.reason = stretches[0][1].reason
+        self.leg: tuple[str, str] | None = None  # the leg it failed on
+        self.stretches = stretches
+        self._positions = positions
+        self._next = 0
+
+    def step(self, obs: Observation) -> list[str]:
+        commands: list[str] = []
+        while self.status is Status.running:
+            places, behaviour = self.stretches[self._next]
+            commands += behaviour.step(obs)
+            self.reason = behaviour.reason
+            if behaviour.status is Status.failed:
+                self.status = Status.failed
+                self.leg = self._nearest_leg(places, (obs.x, obs.y))
+            elif behaviour.status is Status.done:
+                self._next += 1
+                if self._next == len(self.stretches):
+                    self.status = Status.done
+            else:
+                break
+        return commands
+
+    def _nearest_leg(self, places: list[str], at: Point) -> tuple[str, str] | None:
+        legs = list(pairwise(places))
+        if not legs:
+            return None
+        where = self._positions
+        return min(legs, key=lambda leg: distance_to_segment(at, where[leg[0]], where[leg[1]]))
+
+
+class Behaviours:
+    """The default behaviour factory: route -> FollowRoute over the places by each route's
+    procedure and speed; wait -> Wait; hold -> Hold; visit -> Survey, turning where the
+    place is surveyed by turning; watch -> no motion (the rules watch)."""
+
+    def __init__(self, network: PlaceNetwork, graph: nx.DiGraph) -> None:
+        self.network = network
+        self.graph = graph
+        self.positions = {name: (p.x, p.y) for name, p in network.places.items()}
+
+    def __call__(self, request: DispatchRequest) -> Behaviour | None:
+        places = request.places
+        if request.kind == "route":
+            return self._route(list(places))
+        if request.kind == "wait":
+            return Wait(until=request.end)
+        if request.kind == "hold":
+            place = self.network.places[places[0]]
+            return Hold(place.x, place.y, place.radius, until=request.end)
+        if request.kind == "visit":
+            return Survey(turn=Surveillance.turn in self.network.places[places[0]].surveillance)
+        return None
+
+    def _route(self, places: list[str]) -> RouteLegs:
+        last = self.network.places[places[-1]]
+        heading = None if last.heading is None else math.radians(last.heading)
+        stretches: list[tuple[list[str], str, float]] = []  # places, procedure, speed
+        for a, b in pairwise(places):
+            edge = self.graph[a][b]
+            procedure, speed = str(edge["procedure"]), float(edge["speed"])
+            if stretches and procedure != "straight" and stretches[-1][1:] == (procedure, speed):
+                stretches[-1][0].append(b)
+            else:
+                stretches.append(([a, b], procedure, speed))
+        if not stretches:
+            stretches.append((places, "straight", SINGLE_PLACE_SPEED))
+        behaviours = []
+        for index, (names, procedure, speed) in enumerate(stretches):
+            ahead = names if index == 0 else names[1:]  # the first goes to where it starts
+            end = heading if index == len(stretches) - 1 else None
+            points = [self.positions[name] for name in ahead]
+            behaviours.append((names, FollowRoute(points, speed, procedure, heading=end)))
+        return RouteLegs(behaviours, self.positions)
+
+
+class SupervisorCore:
+    """The supervisor of one robot on one mission: the rule base over the network and the
+    plan, and the behaviours it dispatches."""
+
+    def __init__(
+        self,
+        network: PlaceNetwork,
+        graph: nx.DiGraph,
+        mission: Mission,
+        plan: Plan,
+        rule_dirs: Sequence[Path] = (),
+        behaviour_factory: BehaviourFactory | None = None,
+    ) -> None:
+        self._rules = RuleBase(rule_dirs)
+        self._rules.assert_network(network, graph)
+        self._rules.assert_mission(mission)
+        ids = self._rules.assert_plan(plan)
+        start = network.places[plan.start_place]
+        self._rules.set_robot(start.x, start.y, math.radians(start.heading or 0.0))
+        self._factory = behaviour_factory or Behaviours(network, graph)
+        self._labels = {task.id: task_label(task) for task in mission.tasks}
+        self._goals: dict[str, GoalView] = {}
+        self._dispatched: set[str] = set()
+        self._active: dict[str, Behaviour] = {}  # goal id -> its running behaviour
+        self._moving: str | None = None  # the goal whose behaviour moves the robot
+        self._t = 0.0
+        self._pending = StepOutput()  # the goals formulated, told with the first step
+        self._rules.settle()
+        order = {goal: index for index, goal in enumerate(ids)}
+        changes = sorted(self._rules.take_changes(), key=lambda change: order[change.goal])
+        self._report_changes(self._pending, changes)
+
+    def step(self, obs: Observation) -> StepOutput:
+        """One supervisor cycle at the vehicle's observation `obs`."""
+        out, self._pending = self._pending, StepOutput()
+        self._t = obs.t
+        self._rules.set_clock(obs.t)
+        self._rules.set_robot(obs.x, obs.y, obs.theta)
+        for goal in list(self._active):
+            self._step_behaviour(goal, obs, out)
+        for _ in range(MAX_ROUNDS):
+            self._rules.cycle()
+            self._report_changes(out, self._rules.take_changes())
+            requests = self._rules.take_requests()
+            if not requests:
+                break
+            for request in requests:
+                self._carry_out(request, obs, out)
+        return out
+
+    def percept(self, kind: str, x: float, y: float, t: float) -> None:
+        """A perception event of `kind` at (x, y), time t; the rules see it next step."""
+        self._rules.assert_percept(kind, x, y, t)
+
+    def goals(self) -> list[GoalView]:
+        """Every goal as the rules last left it, in the order they were formulated."""
+        return list(self._goals.values())
+
+    def explain(self) -> list[str]:
+        """For each goal not dispatched, the conditions that held it back."""
+        return explain(self.goals(), self._rules.hold_backs(), self._labels, self._dispatched)
+
+    @property
+    def finished(self) -> bool:
+        """Whether every goal has been evaluated."""
+        return all(goal.status == "evaluated" for goal in self._goals.values())
+
+    def _step_behaviour(self, goal: str, obs: Observation, out: StepOutput) -> None:
+        behaviour = self._active[goal]
+        out.commands += behaviour.step(obs)
+        if behaviour.status is not Status.running:
+            leg = getattr(behaviour, "leg", None)  # where a route behaviour was blocked
+            self._end(goal, str(behaviour.status), behaviour.reason, leg)
+
+    def _end(self, goal: str, status: str, reason: str, leg: tuple[str, str] | None) -> None:
+        self._active.pop(goal, None)
+        if goal == self._moving:
+            self._moving = None
+            self._rules.set_behaviour(None)
+        self._rules.assert_outcome(goal, status, reason, leg or ())
+
+    def _carry_out(self, request: Request, obs: Observation, out: StepOutput) -> None:
+        task = self._goals[request.goal].task if request.goal in self._goals else None
+        if request.kind == "dispatch":
+            self._dispatch(request.goal, obs, out)
+        elif request.kind == "raise-cost":
+            a, b, factor = request.args
+            self._rules.costs[(str(a), str(b))] = float(factor)
+            detail = {"from": str(a), "to": str(b), "cost": float(factor)}
+            out.events.append(wire.SupervisorEvent(t=self._t, kind="route-cost", detail=detail))
+        elif request.kind == "restore-cost":
+            a, b = request.args
+            self._rules.costs.pop((str(a), str(b)), None)
+            detail = {"from": str(a), "to": str(b), "cost": 1.0}
+            out.events.append(wire.SupervisorEvent(t=self._t, kind="route-cost", detail=detail))
+        elif request.kind == "replan":
+            a, b = request.args
+            detail = {"goal": request.goal, "blocked": f"{a}→{b}"}
+            out.events.append(
+                wire.SupervisorEvent(t=self._t, kind="replan", task=task, detail=detail)
+            )
+        elif request.kind == "alarm":
+            event, region, x, y, t = request.args
+            alarm = wire.Alarm(
+                t=float(t), event=str(event), region=str(region), x=float(x), y=float(y)
+            )
+            out.alarms.append(alarm)
+        else:
+            detail = {"goal": request.goal, "args": [_plain(arg) for arg in request.args]}
+            out.events.append(
+                wire.SupervisorEvent(t=self._t, kind=request.kind, task=task, detail=detail)
+            )
+
+    def _dispatch(self, goal: str, obs: Observation, out: StepOutput) -> None:
+        """§2.1 activate: the goal's behaviour, stepped at once."""
+        view = self._goals[goal]
+        self._dispatched.add(goal)
+        request = DispatchRequest(goal, view.task, view.kind, view.places, view.start, view.end)
+        try:
+            behaviour = self._factory(request)
+        except ValueError as error:
+            self._end(goal, "failed", f"cannot dispatch: {error}", None)
+            return
+        if behaviour is None:
+            return
+        self._active[goal] = behaviour
+        if view.kind != "watch":
+            self._moving = goal
+            self._rules.set_behaviour(behaviour.name)
+        self._step_behaviour(goal, obs, out)
+
+    def _report_changes(self, out: StepOutput, changes: list[GoalChange]) -> None:
+        for change in changes:
+            before = self._goals.get(change.goal)
+            view = GoalView(
+                change.goal,
+                change.task,
+                change.kind,
+                change.status,
+                change.verdict,
+                change.reason,
+                change.places,
+                change.start,
+                change.end,
+            )
+            self._goals[change.goal] = view
+            if before and before.status == view.status and before.verdict == view.verdict:
+                continue  # a change of places or order, not of the lifecycle
+            detail = {"goal": view.id, "kind": view.kind, "status": view.status}
+            if view.verdict != "none":
+                detail["verdict"] = view.verdict
+            if view.reason:
+                detail["reason"] = view.reason
+            out.events.append(
+                wire.SupervisorEvent(t=self._t, kind="goal", task=view.task, detail=detail)
+            )
+        for line in self._rules.take_output():
+            out.events.append(wire.SupervisorEvent(t=self._t, kind="rules", detail={"text": line}))
+
+
+def _plain(value: object) -> object:
+    """A CLIPS value as JSON takes it."""
+    return value if isinstance(value, int | float) else str(value)

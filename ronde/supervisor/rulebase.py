@@ -1,0 +1,378 @@
+"""The supervisor's CLIPS rule base (paper §2.1, §2.2): the shipped contexts in
+`ronde/rules/`, then a user's own `.clp` files, in one CLIPS environment.
+
+Python's part is thin: it asserts the facts (the network of places, the tasks, the plan's
+subgoals as goals, the robot, the clock, percepts, behaviour outcomes), answers the graph
+queries the rules call (`ronde-route`, `ronde-in-region`, `ronde-time`), hears every goal
+change (`ronde-goal-changed`) and hands back the `request` facts the rules assert. What
+to do, and when, the rules decide.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass
+from importlib.resources import as_file, files
+from pathlib import Path
+from typing import Any
+
+import clips
+import networkx as nx
+
+from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.places.model import PlaceNetwork, Point
+from ronde.places.planner import Infeasible, Plan, SubgoalKind, route_between
+from ronde.supervisor.mission import Mission, format_time
+
+MAIN_FILE = "main.clp"
+CONTEXT_FILES = (
+    "report.clp",
+    "evaluate.clp",
+    "select.clp",
+    "expand.clp",
+    "commit.clp",
+    "dispatch.clp",
+)
+REGION_MARGIN = 1.5  # m: a region's area is the hull of its places widened by this
+RULES_FILE = "<rules>"  # where a run-time error of the rules is reported
+CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's messages starts
+CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
+TEMPLATES = ("place", "route", "region", "task", "goal", "hold-back", "robot", "clock")
+TEMPLATES += ("percept", "alarm", "outcome", "request")
+
+
+@dataclass(frozen=True)
+class GoalChange:
+    """A goal as a rule just made it."""
+
+    goal: str
+    task: str
+    kind: str
+    places: tuple[str, ...]
+    start: float
+    end: float
+    status: str
+    verdict: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Request:
+    """A command the rules asserted for Python to carry out."""
+
+    kind: str
+    goal: str
+    args: tuple[Any, ...]
+
+
+class _Capture(clips.Router):
+    """Everything CLIPS writes, kept instead of printed: rule output, warnings, errors."""
+
+    def __init__(self) -> None:
+        super().__init__("ronde-capture", 30)  # below clipspy's error router, which shares
+        self.output = ""
+        self.errors = ""
+
+    def query(self, name: str) -> bool:
+        return name in ("stdout", "stdwrn", "stderr")
+
+    def write(self, name: str, message: str) -> None:
+        if name == "stderr":
+            self.errors += message
+        else:
+            self.output += message
+
+
+class RuleBase:
+    """The shipped rule files in a fixed order, then every `*.clp` of each of `rule_dirs`
+    in name order. A user file CLIPS refuses raises InvalidInput naming it and the line.
+
+    A user's rule goes into a context by its name, `(defrule EVALUATE::mine ...)`; one
+    outside any context is MAIN's and runs at the end of each cycle. Rules of a module of
+    the user's own run only when they declare `(auto-focus TRUE)`."""
+
+    def __init__(self, rule_dirs: Sequence[Path] = ()) -> None:
+        self.env = clips.Environment()
+        self._capture = _Capture()
+        self.env.add_router(self._capture)
+        self.graph = nx.DiGraph()
+        self.costs: dict[tuple[str, str], float] = {}  # route time factors the rules set
+        self._regions: dict[str, list[Point]] = {}
+        self._changes: list[GoalChange] = []
+        user_files = _user_files(rule_dirs)
+        with ExitStack() as stack:
+            rules = files("ronde") / "rules"
+            self._load(stack.enter_context(as_file(rules / MAIN_FILE)), shipped=True)
+            self._define_functions()
+            for name in CONTEXT_FILES:
+                self._load(stack.enter_context(as_file(rules / name)), shipped=True)
+        main = self.env.find_module("MAIN")
+        for path in user_files:
+            self.env.current_module = main  # a file's rules outside any context are MAIN's
+            self._load(path, shipped=False)
+        self.env.reset()
+        self._templates = {name: self.env.find_template(name) for name in TEMPLATES}
+        self._clock = self._templates["clock"].assert_fact(t=0.0)
+        self._robot = self._templates["robot"].assert_fact(x=0.0, y=0.0, theta=0.0)
+        self._percepts = 0
+
+    # Facts (§2.2): the network of places, the mission, the plan.
+
+    def assert_network(self, network: PlaceNetwork, graph: nx.DiGraph) -> None:
+        """A place fact per place, a route fact per direction of each route, a region fact
+        per region; `graph` answers the route queries."""
+        self.graph = graph
+        for name, place in network.places.items():
+            self._templates["place"].assert_fact(
+                name=clips.Symbol(name), x=place.x, y=place.y, radius=place.radius
+            )
+        for a, b, data in graph.edges(data=True):
+            self._templates["route"].assert_fact(
+                **{"from": clips.Symbol(a), "to": clips.Symbol(b)},
+                length=float(data["length"]),
+                time=float(data["time"]),
+                procedure=clips.Symbol(str(data["procedure"])),
+            )
+        for name, places in network.regions.items():
+            self._templates["region"].assert_fact(name=clips.Symbol(name), places=_symbols(places))
+            self._regions[name] = [(network.places[p].x, network.places[p].y) for p in places]
+
+    def assert_mission(self, mission: Mission) -> None:
+        """A task fact per task."""
+        for task in mission.tasks:
+            self._templates["task"].assert_fact(
+                id=clips.Symbol(task.id),
+                kind=clips.Symbol(str(task.kind)),
+                place=_symbol(task.place),
+                region=_symbol(task.region),
+                event=_symbol(task.event),
+                start=float(task.window.start),
+                end=float(task.window.end),
+            )
+
+    def assert_plan(self, plan: Plan) -> list[str]:
+        """The plan's subgoals as formulated goals g1, g2, ... in plan order, each
+        positional one after the positional one before it; their ids."""
+        ids = []
+        before = "none"
+        for number, subgoal in enumerate(plan.subgoals, start=1):
+            goal = f"g{number}"
+            positional = subgoal.kind is not SubgoalKind.watch
+            self._templates["goal"].assert_fact(
+                id=clips.Symbol(goal),
+                task=clips.Symbol(subgoal.task),
+                kind=clips.Symbol(str(subgoal.kind)),
+                places=_symbols(subgoal.places),
+                region=_symbol(subgoal.region),
+                start=float(subgoal.start),
+                end=float(subgoal.end),
+                after=clips.Symbol(before if positional else "none"),
+                origin=clips.Symbol(goal),
+            )
+            if positional:
+                before = goal
+            ids.append(goal)
+        return ids
+
+    # Facts that change as the robot runs.
+
+    def set_clock(self, t: float) -> None:
+        self._clock.modify_slots(t=float(t))
+
+    def set_robot(self, x: float, y: float, theta: float) -> None:
+        self._robot.modify_slots(x=float(x), y=float(y), theta=float(theta))
+
+    def set_behaviour(self, name: str | None) -> None:
+        """The positional behaviour the robot is running, or None when it runs none."""
+        self._robot.modify_slots(
+            busy=clips.Symbol("TRUE" if name else "FALSE"), behaviour=clips.Symbol(name or "none")
+        )
+
+    def assert_percept(self, kind: str, x: float, y: float, t: float) -> str:
+        """A perception event; its id."""
+        self._percepts += 1
+        percept = f"p{self._percepts}"
+        self._templates["percept"].assert_fact(
+            id=clips.Symbol(percept), kind=clips.Symbol(kind), x=float(x), y=float(y), t=float(t)
+        )
+        return percept
+
+    def assert_outcome(self, goal: str, status: str, reason: str, leg: Sequence[str] = ()) -> None:
+        """How a dispatched goal's behaviour ended: done or failed, why, on which leg."""
+        self._templates["outcome"].assert_fact(
+            goal=clips.Symbol(goal), status=clips.Symbol(status), reason=reason, leg=_symbols(leg)
+        )
+
+    # Running the rules.
+
+    def settle(self) -> None:
+        """Let the rules hear of the facts asserted so far, without running a cycle."""
+        self._run()
+
+    def cycle(self) -> int:
+        """One servo cycle through the contexts (§2.1); the number of rules fired."""
+        self.env.call("servo-cycle")
+        return self._run()
+
+    def _run(self) -> int:
+        """Run the agenda; a rule that fails raises InvalidInput with CLIPS's message."""
+        fired = self.env.run()
+        if self._capture.errors:
+            message, self._capture.errors = self._capture.errors, ""
+            self.env.clear_focus()
+            raise InvalidInput.single(RULES_FILE, " ".join(message.split()))
+        return fired
+
+    def take_requests(self) -> list[Request]:
+        """The requests the rules asserted, retracted as they are handed over."""
+        taken = []
+        for fact in list(self._templates["request"].facts()):
+            taken.append(Request(str(fact["kind"]), str(fact["goal"]), tuple(fact["args"])))
+            fact.retract()
+        return taken
+
+    def take_changes(self) -> list[GoalChange]:
+        """Every goal change since the last call, in the order the rules made them."""
+        changes, self._changes = self._changes, []
+        return changes
+
+    def take_output(self) -> list[str]:
+        """The lines the rules printed since the last call."""
+        output, self._capture.output = self._capture.output, ""
+        return [line for line in output.splitlines() if line.strip()]
+
+    def hold_backs(self) -> dict[str, list[str]]:
+        """Goal id -> the conditions holding it back, in the order they were recorded."""
+        held: dict[str, list[str]] = {}
+        for fact in self._templates["hold-back"].facts():
+            held.setdefault(str(fact["goal"]), []).append(str(fact["condition"]))
+        return held
+
+    # Loading.
+
+    def _load(self, path: Path, shipped: bool) -> None:
+        try:
+            self.env.load(str(path))
+        except clips.CLIPSError as error:
+            if shipped:
+                raise
+            raise InvalidInput(_diagnostics(path, str(error))) from None
+        finally:
+            self._capture.errors = ""
+
+    def _define_functions(self) -> None:
+        """The graph queries and hooks the rules call, in MAIN, before any rule uses them."""
+        functions = {
+            "ronde-route": self._route,
+            "ronde-in-region": self._in_region,
+            "ronde-time": format_time,
+            "ronde-goal-changed": self._goal_changed,
+        }
+        for name, function in functions.items():
+            self.env.define_function(function, name=name)
+
+    def _route(self, a: str, b: str) -> list[clips.Symbol]:
+        """§2.2: the quickest place sequence from a to b under the current costs; empty if
+        there is none."""
+        if str(a) not in self.graph or str(b) not in self.graph:
+            return []
+        try:
+            places, _, _ = route_between(self.graph, str(a), str(b), self.costs)
+        except Infeasible:
+            return []
+        return _symbols(places)
+
+    def _in_region(self, region: str, x: float, y: float) -> bool:
+        points = self._regions.get(str(region))
+        return points is not None and in_area(points, (float(x), float(y)), REGION_MARGIN)
+
+    def _goal_changed(self, *slots: Any) -> None:
+        goal, task, kind, start, end, status, verdict, reason, *places = slots  # places spliced
+        names = tuple(str(place) for place in places)
+        change = GoalChange(
+            str(goal), str(task), str(kind), names, start, end, str(status), str(verdict), reason
+        )
+        self._changes.append(change)
+
+
+def _user_files(rule_dirs: Sequence[Path]) -> list[Path]:
+    paths: list[Path] = []
+    for directory in rule_dirs:
+        if not directory.is_dir():
+            raise InvalidInput.single(directory, "no such directory of rule files")
+        found = sorted(directory.glob("*.clp"))
+        if not found:
+            raise InvalidInput.single(directory, "no .clp rule files in this directory")
+        paths += found
+    return paths
+
+
+def _diagnostics(path: Path, message: str) -> list[Diagnostic]:
+    """Each of CLIPS's "[CODE] file, Line N: what" as file:line: what."""
+    found = []
+    for part in CLIPS_MESSAGE.split(" ".join(message.split())):
+        if not part.strip():
+            continue
+        match = CLIPS_LOCATION.match(part)
+        line = int(match.group(1)) if match else None
+        text = part[match.end() :] if match else part
+        found.append(Diagnostic(str(path), line, None, None, text))
+    return found
+
+
+def _symbol(value: str | None) -> clips.Symbol:
+    return clips.Symbol(value if value is not None else "nil")
+
+
+def _symbols(values: Sequence[str]) -> list[clips.Symbol]:
+    return [clips.Symbol(str(value)) for value in values]
+
+
+# The area of a region: the convex hull of its places, widened by a margin.
+
+
+def in_area(points: Sequence[Point], p: Point, margin: float) -> bool:
+    """Whether p is inside the convex hull of `points` or within `margin` of it."""
+    hull = _convex_hull(points)
+    if len(hull) >= 3 and all(_cross(a, b, p) >= 0.0 for a, b in _edges(hull)):
+        return True
+    if len(hull) == 1:
+        return math.dist(hull[0], p) <= margin
+    return min(distance_to_segment(p, a, b) for a, b in _edges(hull)) <= margin
+
+
+def distance_to_segment(p: Point, a: Point, b: Point) -> float:
+    """The distance from p to the segment a-b."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    span = dx * dx + dy * dy
+    s = 0.0 if span == 0.0 else ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / span
+    s = min(max(s, 0.0), 1.0)
+    return math.hypot(p[0] - (a[0] + s * dx), p[1] - (a[1] + s * dy))
+
+
+def _convex_hull(points: Sequence[Point]) -> list[Point]:
+    """Counter-clockwise, without collinear points (Andrew's monotone chain)."""
+    ordered = sorted(set(points))
+    if len(ordered) <= 2:
+        return ordered
+
+    def half(chain: list[Point]) -> list[Point]:
+        kept: list[Point] = []
+        for q in chain:
+            while len(kept) >= 2 and _cross(kept[-2], kept[-1], q) <= 0.0:
+                kept.pop()
+            kept.append(q)
+        return kept[:-1]
+
+    return half(ordered) + half(ordered[::-1])
+
+
+def _cross(o: Point, a: Point, b: Point) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _edges(hull: list[Point]) -> list[tuple[Point, Point]]:
+    return [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]

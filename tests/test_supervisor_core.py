@@ -1,0 +1,347 @@
+"""The supervisor core: goals through the symbolic servo loop of the rule base (§2.1)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from ronde.diagnostics import InvalidInput
+from ronde.places.graph import build_graph
+from ronde.places.model import Place, PlaceNetwork, Route
+from ronde.places.planner import plan_mission
+from ronde.supervisor.behaviours import FollowRoute, Hold, Observation, Status, Survey, Wait
+from ronde.supervisor.core import (
+    BehaviourFactory,
+    Behaviours,
+    DispatchRequest,
+    GoalView,
+    RouteLegs,
+    StepOutput,
+    SupervisorCore,
+)
+from ronde.supervisor.mission import parse_mission
+from ronde.wire import SupervisorEvent
+
+DT = 0.5  # s between steps
+LIFECYCLE = [
+    "formulated",
+    "selected",
+    "expanded",
+    "committed",
+    "dispatched",
+    "finished",
+    "evaluated",
+]
+
+# A square of places with two ways round from a to c: by b (quicker) or by d.
+RING = PlaceNetwork(
+    name="ring",
+    places={
+        "a": Place(x=0.0, y=0.0),
+        "b": Place(x=10.0, y=0.0),
+        "c": Place(x=10.0, y=10.0, surveillance=["turn"]),
+        "d": Place(x=0.0, y=10.0),
+    },
+    routes=[
+        Route(from_="a", to="b", speed=0.5),
+        Route(from_="b", to="c", speed=0.5),
+        Route(from_="c", to="d", speed=0.4),
+        Route(from_="d", to="a", speed=0.4),
+    ],
+    regions={"east": ["b", "c"]},
+)
+# The same without d: one way only.
+LINE = PlaceNetwork(
+    name="line",
+    places={name: RING.places[name] for name in ("a", "b", "c")},
+    routes=RING.routes[:2],
+    regions={"east": ["b", "c"]},
+)
+
+TWO_VISITS = """\
+be at c during 00:01:30-00:02:00
+be at a during 00:04:00-00:04:30
+"""
+
+
+class Scripted:
+    """A stand-in behaviour: done at its goal's planned end plus `late` seconds, or failed
+    on `leg` at time `fail_at`."""
+
+    name = "scripted"
+
+    def __init__(
+        self,
+        request: DispatchRequest,
+        late: float = 0.0,
+        fail_at: float | None = None,
+        leg: tuple[str, str] | None = None,
+    ) -> None:
+        self.request = request
+        self.late = late
+        self.fail_at = fail_at
+        self.status = Status.running
+        self.reason = "running"
+        self.leg: tuple[str, str] | None = None
+        self._leg = leg
+
+    def step(self, obs: Observation) -> list[str]:
+        if self.fail_at is not None and obs.t >= self.fail_at:
+            self.status, self.reason, self.leg = Status.failed, "no progress", self._leg
+        elif obs.t >= self.request.end + self.late:
+            self.status, self.reason = Status.done, "done"
+        return [f"cmd {self.request.goal}"]
+
+
+def scripted(**scripts: dict) -> BehaviourFactory:
+    """A factory of Scripted behaviours, with per-goal options; none for watches."""
+
+    def factory(request: DispatchRequest) -> Scripted | None:
+        if request.kind == "watch":
+            return None
+        return Scripted(request, **scripts.get(request.goal, {}))
+
+    return factory
+
+
+SCRIPTED = scripted()
+
+
+def supervisor(
+    tasks: str,
+    network: PlaceNetwork = RING,
+    factory: BehaviourFactory | None = SCRIPTED,
+    rule_dirs: tuple[Path, ...] = (),
+) -> SupervisorCore:
+    """A supervisor of the robot at a; `factory` None for the real behaviours."""
+    graph = build_graph(network)
+    mission = parse_mission(tasks)
+    plan = plan_mission(mission, network, graph, "a")
+    return SupervisorCore(network, graph, mission, plan, rule_dirs, factory)
+
+
+def observe(t: float) -> Observation:
+    """The robot standing still at a, whatever it was told."""
+    return Observation(t, 0.0, 0.0, 0.0, 0.0, 0.0, "HOLD", "HOLD")
+
+
+def run(
+    core: SupervisorCore, until: float, start: float = 0.0
+) -> Iterator[tuple[float, StepOutput]]:
+    """Step the core every DT from `start` up to `until`, yielding (t, output)."""
+    steps = round((until - start) / DT)
+    for k in range(steps + 1):
+        t = start + k * DT
+        yield t, core.step(observe(t))
+
+
+def statuses(events: list[SupervisorEvent], goal: str) -> list[str]:
+    return [e.detail["status"] for e in events if e.kind == "goal" and e.detail["goal"] == goal]
+
+
+def goal(core: SupervisorCore, goal_id: str) -> GoalView:
+    return next(view for view in core.goals() if view.id == goal_id)
+
+
+def test_a_goal_goes_through_its_whole_lifecycle_in_order() -> None:
+    core = supervisor(TWO_VISITS)
+    events = [e for _, out in run(core, 300.0) for e in out.events]
+    assert core.finished
+    assert [view.id for view in core.goals()] == [f"g{n}" for n in range(1, 7)]
+    for view in core.goals():
+        assert statuses(events, view.id) == LIFECYCLE
+        assert view.verdict == "done"
+    there, back = goal(core, "g1"), goal(core, "g4")
+    assert (there.task, there.kind, there.places) == ("t1", "route", ("a", "b", "c"))
+    assert (back.task, back.kind, back.places) == ("t2", "route", ("c", "b", "a"))
+
+
+def test_the_first_step_reports_every_goal_formulated_in_plan_order() -> None:
+    core = supervisor(TWO_VISITS)
+    events = core.step(observe(0.0)).events
+    formulated = [e.detail["goal"] for e in events if e.detail.get("status") == "formulated"]
+    assert formulated == [f"g{n}" for n in range(1, 7)]
+
+
+def test_a_goal_whose_start_is_to_come_is_held_back_until_then() -> None:
+    core = supervisor("be at a during 00:01:00-00:02:00\n")  # g1 wait at a, g2 hold a
+    for _ in run(core, 10.0):
+        pass
+    assert goal(core, "g1").status == "dispatched"
+    assert goal(core, "g2").status == "formulated"
+    assert core.explain() == ["g2 (t1 be-at a): held back: waiting for 00:01:00"]
+    for _ in run(core, 59.5, start=10.5):
+        pass
+    assert goal(core, "g2").status == "formulated"
+    core.step(observe(60.0))
+    assert goal(core, "g2").status == "dispatched"
+    assert core.explain() == []
+
+
+def test_goals_queued_behind_others_say_so() -> None:
+    core = supervisor(TWO_VISITS)
+    core.step(observe(0.0))
+    explained = core.explain()
+    assert explained[0] == "g2 (t1 be-at c): held back: waiting for 00:00:46"
+    assert explained[1:] == [
+        f"g{n} ({'t1 be-at c' if n == 3 else 't2 be-at a'}): held back: queued after g{n - 1}"
+        for n in range(3, 7)
+    ]
+
+
+def test_one_positional_goal_at_a_time() -> None:
+    core = supervisor(TWO_VISITS, factory=scripted(g1={"late": 30.0}))  # g1 30 s late
+    busy_seen = False
+    for t, _ in run(core, 330.0):
+        active = [
+            view.id
+            for view in core.goals()
+            if view.status in ("committed", "dispatched", "finished")
+        ]
+        assert len(active) <= 1, (t, active)
+        if t == 60.0:
+            assert goal(core, "g2").status == "expanded"  # its start has come
+            assert "g2 (t1 be-at c): held back: robot busy with g1" in core.explain()
+            busy_seen = True
+    assert busy_seen
+    assert core.finished
+
+
+def test_a_failed_route_raises_its_cost_and_replans_the_other_way_round() -> None:
+    core = supervisor(TWO_VISITS, factory=scripted(g1={"fail_at": 20.0, "leg": ("b", "c")}))
+    events = [e for t, out in run(core, 300.0) for e in out.events]
+    assert core.finished
+    failed = goal(core, "g1")
+    assert (failed.verdict, failed.reason) == ("failed", "no progress on b→c")
+    costs = [
+        (e.detail["from"], e.detail["to"], e.detail["cost"])
+        for e in events
+        if e.kind == "route-cost"
+    ]
+    assert costs == [("b", "c", 1000.0), ("c", "b", 1000.0)]  # and kept: there is another way
+    replans = [e.detail for e in events if e.kind == "replan"]
+    assert replans == [{"goal": "g1", "blocked": "b→c"}]
+    retry = goal(core, "g1-2")  # from where the blocked leg starts, round by a and d
+    assert (retry.places, retry.verdict) == (("b", "a", "d", "c"), "done")
+    changes = [(e.detail["goal"], e.detail["status"]) for e in events if e.kind == "goal"]
+    assert changes.index(("g2", "dispatched")) > changes.index(("g1-2", "evaluated"))
+    assert goal(core, "g4").places == ("c", "d", "a")  # c, b, a unblocked
+
+
+def test_a_blocked_route_with_no_other_way_holds_the_goal_back_then_is_tried_again() -> None:
+    core = supervisor(
+        "be at c during 00:01:30-00:02:00\n",
+        network=LINE,
+        factory=scripted(g1={"fail_at": 20.0, "leg": ("b", "c")}),
+    )
+    for _ in run(core, 30.0):
+        pass
+    assert goal(core, "g1-2").places == ("b", "c")
+    assert "g1-2 (t1 be-at c): held back: route b→c blocked" in core.explain()
+    for _ in run(core, 200.0, start=30.5):
+        pass
+    assert goal(core, "g1-2").verdict == "done"  # tried again 60 s after the block
+    assert core.finished
+
+
+def test_a_goal_that_ended_without_being_dispatched_is_explained() -> None:
+    mission = parse_mission("be at c during 00:01:30-00:02:00\n")
+    plan = plan_mission(mission, RING, build_graph(RING), "a")
+    graph = build_graph(RING)
+    graph.remove_edges_from([("b", "c"), ("d", "c")])  # c cannot be reached any more
+    core = SupervisorCore(RING, graph, mission, plan, behaviour_factory=SCRIPTED)
+    core.step(observe(0.0))
+    assert goal(core, "g1").verdict == "failed"
+    assert core.explain()[0] == "g1 (t1 be-at c): not dispatched: no route from a to c"
+
+
+def test_a_watch_turns_one_percept_inside_its_region_and_window_into_one_alarm() -> None:
+    core = supervisor("signal intruder within east during 00:01:00-00:02:00\n")
+    alarms = []
+    for t, out in run(core, 150.0):
+        alarms += out.alarms
+        if t == 30.0:
+            core.percept("intruder", 10.5, 5.0, t)  # inside, before the window
+        if t == 70.0:
+            core.percept("intruder", 10.5, 5.0, t)  # inside, in the window
+            core.percept("intruder", 3.0, 5.0, t)  # outside the region
+            core.percept("box", 10.0, 5.0, t)  # not the event watched for
+        if t == 130.0:
+            core.percept("intruder", 10.0, 4.0, t)  # inside, after the window
+    assert [(a.t, a.event, a.region, a.x, a.y) for a in alarms] == [
+        (70.0, "intruder", "east", 10.5, 5.0)
+    ]
+    watch = goal(core, "g1")
+    assert (watch.kind, watch.status, watch.reason) == ("watch", "evaluated", "window closed")
+
+
+def test_a_users_rules_fire_alongside_the_shipped_ones(tmp_path: Path) -> None:
+    (tmp_path / "praise.clp").write_text(
+        """
+(defrule EVALUATE::praise
+   (goal (id ?id) (status evaluated) (verdict done))
+   =>
+   (assert (request (kind praise) (goal ?id) (args "well done"))))
+
+(defrule arrived
+   (goal (id ?id) (kind route) (status evaluated))
+   =>
+   (printout t "arrived after " ?id crlf))
+"""
+    )
+    core = supervisor("be at c during 00:01:00-00:01:30\n", rule_dirs=(tmp_path,))
+    events = [e for _, out in run(core, 100.0) for e in out.events]
+    praise = [(e.task, e.detail) for e in events if e.kind == "praise"]
+    assert praise[0] == ("t1", {"goal": "g1", "args": ["well done"]})
+    assert [detail["goal"] for _, detail in praise] == [view.id for view in core.goals()]
+    printed = [e.detail["text"] for e in events if e.kind == "rules"]
+    assert printed == ["arrived after g1"]
+
+
+def test_a_users_file_with_a_syntax_error_is_refused_with_its_name(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.clp"
+    bad.write_text("(defrule oops\n   (goal (status\n   =>\n")
+    with pytest.raises(InvalidInput) as error:
+        supervisor(TWO_VISITS, rule_dirs=(tmp_path,))
+    assert error.value.diagnostics[0].file == str(bad)
+
+
+def test_the_default_factory_dispatches_the_real_behaviours() -> None:
+    graph = build_graph(RING)
+    behaviours = Behaviours(RING, graph)
+    route = behaviours(DispatchRequest("g1", "t1", "route", ("a", "b", "c"), 0.0, 50.0))
+    assert isinstance(route, RouteLegs)
+    assert isinstance(behaviours(DispatchRequest("g2", "t1", "wait", ("c",), 50, 60)), Wait)
+    assert isinstance(behaviours(DispatchRequest("g3", "t1", "hold", ("c",), 60, 90)), Hold)
+    visit = behaviours(DispatchRequest("g4", "t1", "visit", ("c",), 90, 100))
+    assert isinstance(visit, Survey) and visit.status is Status.running  # c: turn
+    assert behaviours(DispatchRequest("g5", "t2", "watch", ("b", "c"), 0, 300)) is None
+
+
+def test_a_route_of_clothoid_legs_is_one_follow_route() -> None:
+    network = PlaceNetwork(
+        name="bend",
+        places={"a": Place(x=0, y=0), "b": Place(x=4, y=0), "c": Place(x=8, y=2)},
+        routes=[
+            Route(from_="a", to="b", procedure="clothoid", speed=0.4),
+            Route(from_="b", to="c", procedure="clothoid", speed=0.4),
+        ],
+    )
+    route = Behaviours(network, build_graph(network))(
+        DispatchRequest("g1", "t1", "route", ("a", "b", "c"), 0.0, 30.0)
+    )
+    assert isinstance(route, RouteLegs)
+    assert [places for places, _ in route.stretches] == [["a", "b", "c"]]
+    assert all(isinstance(behaviour, FollowRoute) for _, behaviour in route.stretches)
+
+
+def test_a_robot_that_cannot_move_fails_its_route_on_the_first_leg() -> None:
+    core = supervisor("be at c during 00:01:30-00:02:00\n", factory=None)
+    commands = [command for _, out in run(core, 40.0) for command in out.commands]
+    assert commands[0].startswith("m 10.000")
+    failed = goal(core, "g1")
+    assert failed.verdict == "failed"
+    assert failed.reason.endswith("on a→b")
+    assert goal(core, "g1-2").places == ("a", "d", "c")

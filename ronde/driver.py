@@ -82,12 +82,14 @@ class ScriptDriver:
             clocks: queue.SimpleQueue[wire.Clock] = queue.SimpleQueue()
             keys = node.keys
             node.subscribe(
-                keys.all,
+                keys.sim,  # one subscriber: a tick's truth comes before its clock
                 {
                     keys.clock: lambda p: clocks.put(wire.decode(p, wire.Clock)),
-                    keys.pose: lambda p: drive.poses.append(wire.decode(p, wire.Pose)),
                     keys.truth: lambda p: drive.truths.append(wire.decode(p, wire.Truth)),
                 },
+            )
+            node.subscribe(
+                keys.pose, {keys.pose: lambda p: drive.poses.append(wire.decode(p, wire.Pose))}
             )
             if not node.join_lockstep():
                 raise DriveError("stopped before the sim answered")

@@ -63,12 +63,13 @@ class Node:
         return self.session
 
     def subscribe(self, scope: str, handlers: dict[str, Handler]) -> None:
-        """Queue samples under `scope` (a key expression ending in `/**`) for the handler of
-        their key, run by the node's loop; a handler key ending in `/*` takes one more chunk.
+        """Queue samples on `scope` (a key, or a key expression such as `ronde/r1/sim/**`)
+        for the handler of their key, run by the node's loop; a handler key ending in `/*`
+        takes one more chunk.
 
         One subscriber covers the whole scope: zenoh hands one subscriber's samples over in
-        the order each publisher sent them, so a member's wheel orders always come before
-        its acknowledgement of the tick, whatever their keys.
+        the order each publisher sent them (two subscribers' callbacks may interleave), so
+        a sim's sonar batch of a tick always comes before that tick's clock.
         """
         exact = {k: h for k, h in handlers.items() if not k.endswith("/*")}
         chunks = {k[:-1]: h for k, h in handlers.items() if k.endswith("/*")}
@@ -101,7 +102,7 @@ class Node:
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self._publishers[key] = self._session().declare_publisher(
-                key, congestion_control=zenoh.CongestionControl.BLOCK
+                key, congestion_control=zenoh.CongestionControl.BLOCK, express=True
             )
         publisher.put(wire.encode(message))
 
@@ -132,9 +133,10 @@ class Node:
         while not self.stopping.is_set():
             self.run_once(0.05)
 
-    def join_lockstep(self) -> bool:
+    def join_lockstep(self, via: str = "ack", every: int = 1) -> bool:
         """Register with the sim's lockstep clock, retrying until the sim answers or a stop."""
-        request = wire.encode(wire.LockstepRequest(op="join", node=self.name))
+        join = wire.LockstepRequest(op="join", node=self.name, via=via, every=every)
+        request = wire.encode(join)
         while not self.stopping.is_set():
             for payload in self.get(self.keys.lockstep, request, timeout=0.25):
                 if wire.decode(payload, wire.Reply).ok:

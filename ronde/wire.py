@@ -150,10 +150,26 @@ class Ack(Message, kw_only=True):
 
 
 class LockstepRequest(Message, kw_only=True):
-    """Join or leave the sim's lockstep: `op` is "join" or "leave"."""
+    """Join or leave the sim's lockstep: `op` is "join" or "leave". A member acknowledges
+    ticks with Ack messages, or (`via` "motors") with its wheel orders stamped with the
+    tick's time, which it publishes every tick anyway; one that joins with `every` n acts on
+    ticks n, 2n, ... only, and the sim waits for it on those ticks alone."""
 
     op: str
     node: str
+    via: str = "ack"
+    every: int = 1  # the member acts on (and acknowledges) every n-th tick only
+
+
+class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
+    """Something perception noticed: an unexpected object ("obstacle"), a moving one
+    ("intruder"), at (x, y) in the building's frame, from the estimated pose."""
+
+    t: float
+    kind: str
+    x: float
+    y: float
+    detail: dict[str, Any] = {}
 
 
 class Reply(Message, kw_only=True, omit_defaults=True):
@@ -187,6 +203,32 @@ class Alarm(Message, kw_only=True):
     region: str
     x: float
     y: float
+
+
+TOPIC_TYPES: dict[str, type[Message]] = {
+    "sim/clock": Clock,
+    "sim/encoders": Encoders,
+    "sim/sonar": SonarBatch,
+    "sim/beacons": BeaconBatch,
+    "sim/truth": Truth,
+    "sim/events": SimEvent,
+    "sim/doors": DoorCommand,
+    "vehicle/pose": Pose,
+    "vehicle/motors": Motors,
+    "perception/events": PerceptionEvent,
+    "supervisor/events": SupervisorEvent,
+    "supervisor/alarms": Alarm,
+}
+
+
+def topic_type(key: str) -> type[Message] | None:
+    """The message type published on `key` (ronde/<robot>/<node>/<topic>), if it has one."""
+    parts = key.split("/")
+    if len(parts) == 4 and parts[0] == ROOT:
+        return TOPIC_TYPES.get(f"{parts[2]}/{parts[3]}")
+    if len(parts) == 5 and parts[0] == ROOT and parts[2:4] == ["sim", "ack"]:
+        return Ack
+    return None
 
 
 M = TypeVar("M", bound=msgspec.Struct)

@@ -28,7 +28,7 @@ class CommandError(Exception):
 def main() -> None:
     """Console entry point: user errors print as `file:line:col: field: message`, exit 2."""
     from ronde.bus import BusError
-    from ronde.cli import missions, places, robot  # noqa: F401  (registers the commands)
+    from ronde.cli import missions, places, robot, run  # noqa: F401  (registers the commands)
 
     try:
         app()

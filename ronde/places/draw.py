@@ -16,7 +16,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch, Patch, Polygon
 
-from ronde.places.model import Place, PlaceNetwork, Point, Procedure
+from ronde.places.model import PlaceNetwork, Point, Procedure
+from ronde.places.regions import region_outline, ring
 
 WALL_COLOUR = "#222222"
 OPEN_DOOR_COLOUR = "#2ca02c"
@@ -30,18 +31,19 @@ ROUTE_STYLES = {
     Procedure.clothoid: (0, (1.5, 1.5)),
     Procedure.follow_wall: "-.",
 }
-REGION_MARGIN = 0.9  # m around each place of a region
 DPI = 150
+
+
+def figure_size(network: PlaceNetwork) -> tuple[float, float]:
+    """Inches for a map of `network`: its longer side 11 in, room for legend and labels."""
+    (x0, y0), (x1, y1) = _extent(network)
+    scale = 11.0 / max(x1 - x0, y1 - y0)  # inches per metre
+    return (x1 - x0) * scale + 3.0, (y1 - y0) * scale + 1.2
 
 
 def draw_network(network: PlaceNetwork, out: Path) -> None:
     """Save the map of `network` as a PNG at `out`, creating its parent directories."""
-    (x0, y0), (x1, y1) = _extent(network)
-    scale = 11.0 / max(x1 - x0, y1 - y0)  # inches per metre: the longer side 11 in
-    fig = Figure(
-        figsize=((x1 - x0) * scale + 3.0, (y1 - y0) * scale + 1.2),  # room for legend, labels
-        layout="constrained",
-    )
+    fig = Figure(figsize=figure_size(network), layout="constrained")
     FigureCanvasAgg(fig)  # off-screen: no display needed
     draw_map(fig.add_subplot(), network)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -80,7 +82,7 @@ def _draw_regions(ax: Axes, network: PlaceNetwork) -> None:
         if not places:
             continue
         colour = REGION_COLOURS[i % len(REGION_COLOURS)]
-        hull = _convex_hull([p for place in places for p in _ring(place, REGION_MARGIN)])
+        hull = region_outline(network, name)
         ax.add_patch(
             Polygon(
                 hull,
@@ -316,41 +318,8 @@ def _extent(network: PlaceNetwork) -> tuple[Point, Point]:
     points: list[Point] = [p for wall in network.walls for p in wall]
     points += [p for door in network.doors.values() for p in door.segment]
     points += [(b.x, b.y) for b in network.beacons.values()]
-    points += [p for place in network.places.values() for p in _ring(place, place.radius)]
+    points += [p for place in network.places.values() for p in ring(place.x, place.y, place.radius)]
     if not points:
         return (-1.0, -1.0), (1.0, 1.0)
     xs, ys = zip(*points, strict=True)
     return (min(xs) - 1.0, min(ys) - 1.0), (max(xs) + 1.0, max(ys) + 1.0)
-
-
-def _ring(place: Place, radius: float, count: int = 16) -> list[Point]:
-    """Points on a circle of `radius` around the place."""
-    return [
-        (
-            place.x + radius * math.cos(2 * math.pi * i / count),
-            place.y + radius * math.sin(2 * math.pi * i / count),
-        )
-        for i in range(count)
-    ]
-
-
-def _convex_hull(points: list[Point]) -> list[Point]:
-    """Andrew's monotone chain: the hull's vertices counter-clockwise."""
-    pts = sorted(set(points))
-    if len(pts) <= 2:
-        return pts
-
-    def cross(o: Point, a: Point, b: Point) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[Point] = []
-    upper: list[Point] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]

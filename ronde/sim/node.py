@@ -22,17 +22,20 @@ from ronde.sim.core import SimCore, TickOutput
 
 @dataclass
 class Lockstep:
-    """Who must acknowledge each tick, and what they have acknowledged."""
+    """Who must acknowledge which ticks, and what they have acknowledged."""
 
     expect: set[str]
     acked: dict[str, int] = field(default_factory=dict)
+    every: dict[str, int] = field(default_factory=dict)
     waiting_since: float = 0.0
 
-    def join(self, node: str, tick: int) -> None:
+    def join(self, node: str, tick: int, every: int = 1) -> None:
         self.acked[node] = tick
+        self.every[node] = every
 
     def leave(self, node: str) -> None:
         self.acked.pop(node, None)
+        self.every.pop(node, None)
 
     def ack(self, node: str, tick: int) -> None:
         if node in self.acked:
@@ -42,11 +45,17 @@ class Lockstep:
         """Every expected member has joined and acknowledged the start-up tick."""
         return self.expect <= self.acked.keys() and all(t >= 0 for t in self.acked.values())
 
+    def _due(self, node: str, tick: int) -> int:
+        """The last tick up to `tick` that `node` must have acknowledged."""
+        return tick - tick % self.every[node]
+
     def ready(self, tick: int) -> bool:
-        return self.expect <= self.acked.keys() and all(t >= tick for t in self.acked.values())
+        return self.expect <= self.acked.keys() and all(
+            t >= self._due(n, tick) for n, t in self.acked.items()
+        )
 
     def laggards(self, tick: int) -> list[str]:
-        return sorted(n for n, t in self.acked.items() if t < tick)
+        return sorted(n for n, t in self.acked.items() if t < self._due(n, tick))
 
 
 class SimNode:
@@ -68,11 +77,11 @@ class SimNode:
         self.duration = duration
         self.lost_after = lost_after
         self.started = False
+        self.via_motors: set[str] = set()
         keys = node.keys
-        node.subscribe(
-            keys.all,
-            {keys.motors: self._on_motors, keys.doors: self._on_door, keys.acks: self._on_ack},
-        )
+        node.subscribe(keys.motors, {keys.motors: self._on_motors})
+        node.subscribe(keys.doors, {keys.doors: self._on_door})
+        node.subscribe(keys.acks, {keys.acks: self._on_ack})
         node.queryable(keys.lockstep, self._on_lockstep)
 
     def _on_motors(self, payload: bytes) -> None:
@@ -80,6 +89,9 @@ class SimNode:
         if not (math.isfinite(order.left) and math.isfinite(order.right)):
             raise wire.WireError("Motors: left and right must be finite numbers")
         self.core.set_motors(order.left, order.right)
+        if order.t >= self.core.t - 1e-9:
+            for member in self.via_motors:
+                self.lockstep.ack(member, self.core.tick_count)
 
     def _on_door(self, payload: bytes) -> None:
         command = wire.decode(payload, wire.DoorCommand)
@@ -97,15 +109,25 @@ class SimNode:
         if request.op not in ("join", "leave"):
             error = f"LockstepRequest.op: {request.op!r}, expected 'join' or 'leave'"
             return wire.encode(wire.Reply(ok=False, error=error))
+        if request.via not in ("ack", "motors"):
+            error = f"LockstepRequest.via: {request.via!r}, expected 'ack' or 'motors'"
+            return wire.encode(wire.Reply(ok=False, error=error))
+        if not 1 <= request.every <= 1000:
+            error = f"LockstepRequest.every: {request.every}, expected 1 to 1000 ticks"
+            return wire.encode(wire.Reply(ok=False, error=error))
         self.node.work.put((self.node.keys.lockstep, self._apply_lockstep, payload))
         return wire.encode(wire.Reply(ok=True, command=request.op, tick=self.core.tick_count))
 
     def _apply_lockstep(self, payload: bytes) -> None:
         request = wire.decode(payload, wire.LockstepRequest)
         if request.op == "join":
-            self.lockstep.join(request.node, self.core.tick_count if self.started else -1)
+            tick = self.core.tick_count if self.started else -1
+            self.lockstep.join(request.node, tick, request.every)
+            if request.via == "motors":
+                self.via_motors.add(request.node)
         else:
             self.lockstep.leave(request.node)
+            self.via_motors.discard(request.node)
 
     def _publish(self, out: TickOutput) -> None:
         keys, put = self.node.keys, self.node.put

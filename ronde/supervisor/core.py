@@ -21,6 +21,7 @@ import networkx as nx
 from ronde import wire
 from ronde.places.model import PlaceNetwork, Point, Surveillance
 from ronde.places.planner import Plan
+from ronde.places.regions import distance_to_segment
 from ronde.supervisor.behaviours import (
     Behaviour,
     FollowRoute,
@@ -32,7 +33,7 @@ from ronde.supervisor.behaviours import (
 )
 from ronde.supervisor.explain import GoalView, explain, task_label
 from ronde.supervisor.mission import Mission
-from ronde.supervisor.rulebase import GoalChange, Request, RuleBase, distance_to_segment
+from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
 SINGLE_PLACE_SPEED = 0.3  # m/s: a route goal of one place goes to it at this speed

@@ -10,7 +10,6 @@ to do, and when, the rules decide.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Sequence
 from contextlib import ExitStack
@@ -25,6 +24,7 @@ import networkx as nx
 from ronde.diagnostics import Diagnostic, InvalidInput
 from ronde.places.model import PlaceNetwork, Point
 from ronde.places.planner import Infeasible, Plan, SubgoalKind, route_between
+from ronde.places.regions import REGION_MARGIN, in_area, region_points
 from ronde.supervisor.mission import Mission, format_time
 
 MAIN_FILE = "main.clp"
@@ -36,7 +36,6 @@ CONTEXT_FILES = (
     "commit.clp",
     "dispatch.clp",
 )
-REGION_MARGIN = 1.5  # m: a region's area is the hull of its places widened by this
 RULES_FILE = "<rules>"  # where a run-time error of the rules is reported
 CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's messages starts
 CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
@@ -138,7 +137,7 @@ class RuleBase:
             )
         for name, places in network.regions.items():
             self._templates["region"].assert_fact(name=clips.Symbol(name), places=_symbols(places))
-            self._regions[name] = [(network.places[p].x, network.places[p].y) for p in places]
+            self._regions[name] = region_points(network, name)
 
     def assert_mission(self, mission: Mission) -> None:
         """A task fact per task."""
@@ -329,50 +328,3 @@ def _symbol(value: str | None) -> clips.Symbol:
 
 def _symbols(values: Sequence[str]) -> list[clips.Symbol]:
     return [clips.Symbol(str(value)) for value in values]
-
-
-# The area of a region: the convex hull of its places, widened by a margin.
-
-
-def in_area(points: Sequence[Point], p: Point, margin: float) -> bool:
-    """Whether p is inside the convex hull of `points` or within `margin` of it."""
-    hull = _convex_hull(points)
-    if len(hull) >= 3 and all(_cross(a, b, p) >= 0.0 for a, b in _edges(hull)):
-        return True
-    if len(hull) == 1:
-        return math.dist(hull[0], p) <= margin
-    return min(distance_to_segment(p, a, b) for a, b in _edges(hull)) <= margin
-
-
-def distance_to_segment(p: Point, a: Point, b: Point) -> float:
-    """The distance from p to the segment a-b."""
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    span = dx * dx + dy * dy
-    s = 0.0 if span == 0.0 else ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / span
-    s = min(max(s, 0.0), 1.0)
-    return math.hypot(p[0] - (a[0] + s * dx), p[1] - (a[1] + s * dy))
-
-
-def _convex_hull(points: Sequence[Point]) -> list[Point]:
-    """Counter-clockwise, without collinear points (Andrew's monotone chain)."""
-    ordered = sorted(set(points))
-    if len(ordered) <= 2:
-        return ordered
-
-    def half(chain: list[Point]) -> list[Point]:
-        kept: list[Point] = []
-        for q in chain:
-            while len(kept) >= 2 and _cross(kept[-2], kept[-1], q) <= 0.0:
-                kept.pop()
-            kept.append(q)
-        return kept[:-1]
-
-    return half(ordered) + half(ordered[::-1])
-
-
-def _cross(o: Point, a: Point, b: Point) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-def _edges(hull: list[Point]) -> list[tuple[Point, Point]]:
-    return [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]

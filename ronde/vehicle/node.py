@@ -1,7 +1,7 @@
 """The `vehicle` node: the standard vehicle controller on the bus.
 
-Each encoder reading runs one controller cycle (80 ms of sim time), publishes the wheel
-orders and the pose estimate; each clock tick is acknowledged for the sim's lockstep. Text
+Each encoder reading runs one controller cycle (80 ms of sim time) and publishes the pose
+estimate and the wheel orders, which also acknowledge the tick to the sim's lockstep. Text
 commands arrive on the `vehicle/cmd` queryable and are answered with a JSON Reply.
 """
 
@@ -23,31 +23,31 @@ class VehicleNode:
         self.core = core
         self._lock = threading.Lock()
         self.last_t = -math.inf
+        self.motors: wire.Motors | None = None
+        self.pose: wire.Pose | None = None
         keys = node.keys
-        node.subscribe(keys.sim, {keys.encoders: self._on_encoders, keys.clock: self._on_clock})
+        node.subscribe(keys.encoders, {keys.encoders: self._on_encoders})
         node.queryable(keys.cmd, self._on_command)
 
     def _on_encoders(self, payload: bytes) -> None:
         encoders = wire.decode(payload, wire.Encoders)
-        if encoders.t <= self.last_t:  # the sim's start-up announcement, repeated
+        if encoders.t > self.last_t:
+            self.last_t = encoders.t
             with self._lock:
-                self.node.put(self.node.keys.pose, self.core.pose)
-            return
-        self.last_t = encoders.t
-        with self._lock:
-            motors, pose = self.core.step(encoders)
-        self.node.put(self.node.keys.motors, motors)
-        self.node.put(self.node.keys.pose, pose)
-
-    def _on_clock(self, payload: bytes) -> None:
-        self.node.ack(wire.decode(payload, wire.Clock).tick)
+                self.motors, self.pose = self.core.step(encoders)
+        elif self.pose is not None:  # the sim's start-up announcement, repeated
+            with self._lock:
+                self.pose = self.core.pose
+        if self.pose is not None and self.motors is not None:
+            self.node.put(self.node.keys.pose, self.pose)
+            self.node.put(self.node.keys.motors, self.motors)
 
     def _on_command(self, payload: bytes) -> bytes:
         with self._lock:
             return wire.encode(self.core.command(payload))
 
     def run(self) -> None:
-        if not self.node.join_lockstep():
+        if not self.node.join_lockstep(via="motors"):
             return
         try:
             self.node.spin()

@@ -1,0 +1,170 @@
+"""Commands that fly missions: `supervisor` (the node) and `run` (the whole robot)."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn
+
+from ronde.cli import CommandError, app, errors
+from ronde.cli.robot import Connect, Listen, Places, Robot, ZenohConfig, _network, _options
+
+if TYPE_CHECKING:
+    from ronde.places.model import PlaceNetwork
+    from ronde.run import RunSpec
+
+out = Console(highlight=False)
+INFEASIBLE = 2
+FAILED = 1
+
+Rules = Annotated[
+    list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
+]
+
+
+def _start_place(network: PlaceNetwork, start: str | None) -> str:
+    start = start or next(iter(network.places))
+    if start not in network.places:
+        close = difflib.get_close_matches(start, list(network.places), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
+    return start
+
+
+@app.command()
+def supervisor(
+    mission: Annotated[Path, typer.Option("--mission", help="Task file.")],
+    places: Places = None,
+    start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
+    rules: Rules = None,
+    robot: Robot = "r1",
+    listen: Listen = None,
+    connect: Connect = None,
+    zenoh_config: ZenohConfig = None,
+) -> None:
+    """Run the supervisor: plan the mission, then fly it with the rule base (a node)."""
+    import math
+
+    from ronde.node import Node
+    from ronde.places.graph import build_graph
+    from ronde.places.planner import Infeasible, plan_mission
+    from ronde.supervisor.core import SupervisorCore
+    from ronde.supervisor.mission import check_against, load_mission
+    from ronde.supervisor.node import SupervisorNode
+
+    network = _network(places)
+    start = _start_place(network, start)
+    tasks = load_mission(mission)
+    check_against(tasks, network)
+    graph = build_graph(network)
+    try:
+        plan = plan_mission(tasks, network, graph, start)
+    except Infeasible as exc:
+        raise CommandError("; ".join(exc.reasons)) from None
+    core = SupervisorCore(network, graph, tasks, plan, rule_dirs=tuple(rules or ()))
+    place = network.places[start]
+    pose = (place.x, place.y, math.radians(place.heading or 0.0))
+    with Node("supervisor", robot, _options(False, listen, connect, zenoh_config)) as node:
+        SupervisorNode(node, core, pose).run()
+
+
+@app.command()
+def run(
+    mission: Annotated[
+        Path | None, typer.Argument(help="Task file (default: the demo night round).")
+    ] = None,
+    places: Places = None,
+    start: Annotated[str | None, typer.Option(help="Start place (default: the dock).")] = None,
+    out_dir: Annotated[Path, typer.Option("--out", help="Where the run's files go.")] = Path(
+        "out/run"
+    ),
+    seed: Annotated[int, typer.Option(help="Seed of the simulated world.")] = 0,
+    realtime: Annotated[
+        float | None,
+        typer.Option(
+            "--realtime",
+            flag_value=1.0,
+            is_flag=False,
+            metavar="[FACTOR]",
+            help="Pace on the wall clock (default factor 1); lockstep otherwise.",
+        ),
+    ] = None,
+    world: Annotated[
+        Path | None, typer.Option(help="World script: doors, boxes, intruders.")
+    ] = None,
+    rules: Rules = None,
+    explain: Annotated[
+        bool, typer.Option(help="Print what held back every goal not dispatched.")
+    ] = False,
+    robot: Robot = "r1",
+) -> None:
+    """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
+    exit 0 if and only if every task succeeded."""
+    from ronde.places.bundled import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
+    from ronde.run import RobotRun, RunSpec
+    from ronde.supervisor.mission import load_mission
+
+    demo = mission is None
+    places = places or DEMO_BUILDING
+    network = _network(places)
+    mission = mission or DEMO_MISSION
+    if demo and start is None:
+        start = DEMO_START
+    if demo and world is None:
+        world = DEMO_WORLD
+    start = _start_place(network, start)
+    tasks = load_mission(mission)
+    robots = (RobotRun(robot, start, tasks, mission.resolve()),)
+    spec = RunSpec(
+        places=places.resolve(),
+        network=network,
+        robots=robots,
+        out=out_dir,
+        seed=seed,
+        realtime=realtime,
+        rules=tuple(r.resolve() for r in rules or ()),
+        world=world.resolve() if world else None,
+    )
+    if not fly(spec, explain):
+        raise typer.Exit(FAILED)
+
+
+def fly(spec: RunSpec, explain: bool) -> bool:
+    """Run with a progress bar and the event stream, then write and print the report;
+    True when every task of every robot succeeded."""
+    from ronde.places.planner import Infeasible
+    from ronde.report import write_report
+    from ronde.run import run as run_mission
+    from ronde.supervisor.mission import format_time
+    from ronde.wire import SupervisorEvent
+
+    with Progress(
+        TextColumn("[bold]sim[/bold] {task.fields[t]}"),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        console=out,
+        transient=True,
+    ) as progress:
+        bar = progress.add_task("run", total=1.0, t="00:00:00")
+
+        def on_event(robot: str, event: SupervisorEvent) -> None:
+            task = f" {event.task}" if event.task else ""
+            detail = " ".join(f"{k}={v}" for k, v in event.detail.items())
+            line = f"{format_time(event.t)} {robot} {event.kind}{task} {detail}"
+            progress.console.print(escape(line))
+
+        def on_progress(t: float, end: float) -> None:
+            progress.update(bar, completed=min(t / end, 1.0), t=format_time(t))
+
+        try:
+            result = run_mission(spec, on_event, on_progress, explain)
+        except Infeasible as exc:
+            for reason in exc.reasons:
+                errors.print(f"[red]infeasible[/red]: {escape(reason)}")
+            raise typer.Exit(INFEASIBLE) from None
+    return write_report(result, out)

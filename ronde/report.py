@@ -1,0 +1,122 @@
+"""What a run leaves behind (DESIGN §5): `report.json`, `run.png`, and the verdicts printed."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from itertools import pairwise
+from typing import Any
+
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from ronde.picture import draw_run
+from ronde.run import RobotLog, RunResult
+from ronde.scoring import Verdict, judge
+
+
+def localization(log: RobotLog) -> dict[str, float]:
+    """Error of the vehicle's estimate against truth at the same sim times, from the first
+    tick on (before it the vehicle has not yet been told where it was put)."""
+    truth = {round(s.t, 6): s for s in log.truths}
+    pairs = [(p, truth[round(p.t, 6)]) for p in log.poses if p.t > 0 and round(p.t, 6) in truth]
+    if not pairs:
+        return {"samples": 0}
+    errors = [math.hypot(p.x - s.x, p.y - s.y) for p, s in pairs]
+    heading = [abs(math.degrees(math.remainder(p.theta - s.theta, math.tau))) for p, s in pairs]
+    return {
+        "samples": len(pairs),
+        "mean_m": sum(errors) / len(errors),
+        "rms_m": math.sqrt(sum(e * e for e in errors) / len(errors)),
+        "max_m": max(errors),
+        "final_m": errors[-1],
+        "heading_rms_deg": math.sqrt(sum(h * h for h in heading) / len(heading)),
+        "heading_max_deg": max(heading),
+    }
+
+
+def travelled(log: RobotLog) -> float:
+    """The length of the robot's true path."""
+    return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in pairwise(log.truths))
+
+
+def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
+    network = result.spec.network
+    return {
+        robot.name: judge(
+            network,
+            robot.mission,
+            result.logs[robot.name].truths,
+            result.logs[robot.name].sim_events,
+            result.logs[robot.name].alarms,
+        )
+        for robot in result.spec.robots
+    }
+
+
+def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, Any]:
+    sim = min((log.t for log in result.logs.values()), default=0.0)
+    robots = {}
+    for robot in result.spec.robots:
+        log, plan = result.logs[robot.name], result.plans[robot.name]
+        robots[robot.name] = {
+            "start": robot.start,
+            "mission": str(robot.mission_file),
+            "success": all(v.success for v in judged[robot.name]),
+            "tasks": [asdict(v) for v in judged[robot.name]],
+            "distance_m": travelled(log),
+            "planned": {"distance_m": plan.distance, "duration_s": plan.duration},
+            "localization": localization(log),
+            "alarms": [{"t": a.t, "event": a.event, "region": a.region} for a in log.alarms],
+            "percepts": len(log.percepts),
+            "events": len(log.events),
+            "explain": result.explain.get(robot.name, []),
+        }
+    return {
+        "building": result.spec.network.name,
+        "places": str(result.spec.places),
+        "seed": result.spec.seed,
+        "stopped_by": result.stopped_by,
+        "sim_s": sim,
+        "wall_s": result.wall,
+        "real_time_factor": sim / result.wall if result.wall > 0 else 0.0,
+        "exits": result.exits,
+        "success": all(r["success"] for r in robots.values()),
+        "robots": robots,
+    }
+
+
+def write_report(result: RunResult, console: Console) -> bool:
+    """Write report.json and run.png into the run's folder, print the verdicts; True when
+    every task succeeded."""
+    judged = verdicts(result)
+    report = summary(result, judged)
+    out = result.spec.out
+    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    draw_run(result, judged, out / "run.png")
+    table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
+    for column in ("robot", "task", "verdict", "detail"):
+        table.add_column(column)
+    for name, robot_verdicts in judged.items():
+        for v in robot_verdicts:
+            mark = "[green]success[/green]" if v.success else "[red]failure[/red]"
+            table.add_row(
+                name, escape(f"{v.task} {v.text.split('#')[0].strip()}"), mark, escape(v.detail)
+            )
+    console.print(table)
+    for name, robot in report["robots"].items():
+        where = robot["localization"]
+        console.print(
+            f"{name}: {robot['distance_m']:.1f} m driven; localization error "
+            f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m"
+        )
+        for line in robot["explain"]:
+            console.print(escape(f"{name}: {line}"))
+    console.print(
+        f"{report['sim_s']:.0f} sim s in {report['wall_s']:.1f} wall s "
+        f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
+        f"in {escape(str(out))}"
+    )
+    return bool(report["success"])

@@ -1,0 +1,118 @@
+"""The `supervisor` node: the rule base and its behaviours on the bus, in lockstep.
+
+Each tick, once the vehicle's pose of that tick is in, the core steps; its vehicle
+commands are sent (and answered) before the tick is acknowledged, so a run is
+reproducible. Perception events become percepts; goal changes go out on
+`supervisor/events`, alarms on `supervisor/alarms`. The `supervisor/mission` queryable
+answers `status` with every goal and, for those not dispatched, what held them back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import msgspec
+
+from ronde import wire
+from ronde.diagnostics import InvalidInput
+from ronde.node import Node
+from ronde.supervisor.behaviours import Observation
+from ronde.supervisor.core import SupervisorCore
+
+START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
+EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
+
+
+class SupervisorNode:
+    """Runs a SupervisorCore on the bus."""
+
+    def __init__(self, node: Node, core: SupervisorCore, start: tuple[float, float, float]) -> None:
+        self.node = node
+        self.core = core
+        self.start = start
+        self.pose: wire.Pose | None = None
+        self.clocks: list[wire.Clock] = []
+        self.finished_told = False
+        self.placed = False
+        keys = node.keys
+        node.subscribe(keys.clock, {keys.clock: self._on_clock})
+        node.subscribe(keys.pose, {keys.pose: self._on_pose})
+        node.subscribe(keys.perception_events, {keys.perception_events: self._on_percept})
+        node.queryable(keys.mission, self._on_mission)
+
+    def _on_clock(self, payload: bytes) -> None:
+        self.clocks.append(wire.decode(payload, wire.Clock))
+
+    def _on_pose(self, payload: bytes) -> None:
+        self.pose = wire.decode(payload, wire.Pose)
+
+    def _on_percept(self, payload: bytes) -> None:
+        event = wire.decode(payload, wire.PerceptionEvent)
+        self.core.percept(event.kind, event.x, event.y, event.t)
+
+    def _on_mission(self, payload: bytes) -> bytes:
+        if payload.strip() != b"status":
+            return msgspec.json.encode({"ok": False, "error": "expected 'status'"})
+        goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
+        status = {"finished": self.core.finished, "goals": goals, "explain": self.core.explain()}
+        return msgspec.json.encode({"ok": True, **status})
+
+    def _send(self, command: str, t: float) -> None:
+        replies = self.node.get(self.node.keys.cmd, command.encode(), timeout=2.0)
+        reply = json.loads(replies[0]) if replies else {"ok": False, "error": "no reply"}
+        if not reply.get("ok"):
+            detail = {"command": command, "error": reply.get("error")}
+            self._event(wire.SupervisorEvent(t=t, kind="command-refused", detail=detail))
+
+    def _event(self, event: wire.SupervisorEvent) -> None:
+        self.node.put(self.node.keys.supervisor_events, event)
+
+    def _tick(self, clock: wire.Clock) -> bool:
+        """Step the core on this tick's pose; False while that pose has not arrived."""
+        if clock.tick % EVERY:
+            return True
+        pose = self.pose
+        if pose is None or pose.t < clock.t - 1e-9:
+            return False
+        if clock.tick == 0 and not self.placed:
+            self._place(clock.t)
+        if clock.tick > 0:
+            try:
+                out = self.core.step(Observation.from_pose(pose))
+            except InvalidInput as exc:
+                detail = {"error": str(exc)}
+                self._event(wire.SupervisorEvent(t=clock.t, kind="rules-failed", detail=detail))
+                self.node.stopping.set()
+                return True
+            for command in out.commands:
+                self._send(command, clock.t)
+            for event in out.events:
+                self._event(event)
+            for alarm in out.alarms:
+                self.node.put(self.node.keys.alarms, alarm)
+            if self.core.finished and not self.finished_told:
+                self.finished_told = True
+                self._event(wire.SupervisorEvent(t=clock.t, kind="mission-finished"))
+        self.node.ack(clock.tick)
+        return True
+
+    def _place(self, t: float) -> None:
+        """Tell the vehicle where it was put: the start place, known to START_SIGMA."""
+        x, y, theta = self.start
+        cov = [[START_SIGMA[i] ** 2 if i == j else 0.0 for j in range(3)] for i in range(3)]
+        self._send(f"ResetPos [{x!r}, {y!r}, {theta!r}], {json.dumps(cov)}", t)
+        self.placed = True
+
+    def run(self) -> None:
+        if not self.node.join_lockstep(every=EVERY):
+            return
+        try:
+            while not self.node.stopping.is_set():
+                if self.clocks and self._tick(self.clocks[0]):
+                    self.clocks.pop(0)
+                    continue
+                self.node.run_once(0.05)
+        finally:
+            self.node.leave_lockstep()

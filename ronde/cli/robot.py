@@ -67,6 +67,9 @@ def sim(
     ] = None,
     duration: Annotated[float | None, typer.Option(help="Stop after this many sim s.")] = None,
     sonars: Annotated[bool, typer.Option(help="Fire the sonar ring.")] = True,
+    world: Annotated[
+        Path | None, typer.Option(help="World script: timed doors, boxes and intruders.")
+    ] = None,
     robot: Robot = "r1",
     listen: Listen = None,
     connect: Connect = None,
@@ -77,6 +80,7 @@ def sim(
     from ronde.robot import RobotConfig
     from ronde.sim.core import SimConfig, SimCore, start_pose
     from ronde.sim.node import SimNode
+    from ronde.sim.script import load_world
 
     if realtime is not None and not (math.isfinite(realtime) and realtime > 0):
         raise CommandError(f"--realtime: {realtime}, expected a positive factor")
@@ -87,6 +91,8 @@ def sim(
         raise CommandError(f"--start: {exc}") from None
     config = SimConfig(sonars_on=sonars)
     core = SimCore(network, RobotConfig(), start=pose, seed=seed, config=config)
+    if world is not None:
+        core.schedule(load_world(world, network))
     expected = {"vehicle"} if expect is None else {e for e in expect if e}
     with Node("sim", robot, _options(True, listen, connect, zenoh_config)) as node:
         SimNode(node, core, expected, realtime=realtime, duration=duration).run()

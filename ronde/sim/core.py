@@ -5,11 +5,14 @@ rotation at the nominal one), adds slip in the filter's own form (DESIGN §3), a
 pymunk move the body and find its collisions. Sonars fire one at a time every
 `sonar_period`; the beacon sensor reads once per tick. Randomness comes from one seed,
 split into one stream per source so that, say, turning the sonars off leaves the slip alone.
+A world script's events (sim.script) apply before the first step at or after their time;
+intruders use no randomness, so the same seed and script give the same world.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import msgspec
@@ -19,6 +22,8 @@ from ronde.places.model import PlaceNetwork
 from ronde.robot import OdometryNoise, RobotConfig
 from ronde.sim.beacons import BeaconSensor
 from ronde.sim.drive import EncoderCounter, WheelMotors, slip, wheel_motion
+from ronde.sim.intruders import Intruders, Walk
+from ronde.sim.script import BoxEvent, DoorEvent, IntruderEvent, WorldEvent, WorldScript
 from ronde.sim.sonar import SonarRing
 from ronde.sim.world import Contact, Pose, World, did_you_mean, wrap
 from ronde.wire import BeaconBatch, Clock, Encoders, SimEvent, SonarBatch, SonarRange, Truth
@@ -74,8 +79,8 @@ def start_pose(network: PlaceNetwork, place_name: str) -> Pose:
 class SimCore:
     """A simulated robot in a building; `tick()` advances it and returns what it sensed.
 
-    When the robot's bumper touches a wall, door or box the motors stop at once and a
-    "collision" event (x, y where the bumper touched, "with" what) is reported, one per
+    When the robot's bumper touches a wall, door, box or intruder the motors stop at once and
+    a "collision" event (x, y where the bumper touched, "with" what) is reported, one per
     obstacle kind per contact begun; while the contact lasts, wheel motion pressing into the
     obstacle is blocked (the wheels stall, the encoders stand still) and motion away is free.
     """
@@ -111,6 +116,8 @@ class SimCore:
         self._step_count = 0
         self._speed = (0.0, 0.0)  # true v_s, v_theta over the last step
         self._events: list[SimEvent] = []
+        self._script: deque[WorldEvent] = deque()  # events to come, in time order
+        self._intruders = Intruders(self.world)
 
     @property
     def t(self) -> float:
@@ -143,6 +150,19 @@ class SimCore:
         detail = {"x": x, "y": y, "width": width, "height": height}
         self._events.append(SimEvent(t=self.t, kind="box", detail=detail))
 
+    def schedule(self, script: WorldScript) -> None:
+        """Play a world script: each event applies before the first physics step at or after
+        its time (the next step, for a time already past). Doors and boxes change as
+        `set_door` and `add_box` change them; an intruder walks its path (sim.intruders),
+        reported as "intruder" events: "enter", then "move" at the end of every tick, then
+        "leave"."""
+        doors = list(self.network.doors)
+        for event in script.events:
+            if isinstance(event, DoorEvent) and event.door not in doors:
+                raise ValueError(f"unknown door {event.door!r}{did_you_mean(event.door, doors)}")
+        events = sorted([*self._script, *script.events], key=lambda event: event.at)
+        self._script = deque(events)
+
     def current(self) -> TickOutput:
         """The clock, encoders and truth of this instant, without advancing: what the sim
         announces while lockstep members gather before the first tick."""
@@ -166,11 +186,13 @@ class SimCore:
         for z_s, z_theta in draws:
             self._step(z_s, z_theta)
             if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
-                ranges.append(self.sonars.fire(self.t, self.pose(), world.segments(), world.clear))
+                segments, circles = world.segments(), world.circles()
+                ranges.append(self.sonars.fire(self.t, self.pose(), segments, world.clear, circles))
         self.tick_count += 1
         t = self.t
         left, right = self.encoders.counts
         beacons = self.beacons.read(t, self.pose(), world.clear) if config.beacons_on else None
+        self._events += self._intruders.moves(t)
         events, self._events = self._events, []
         return TickOutput(
             clock=Clock(t=t, tick=self.tick_count, dt=config.tick),
@@ -188,8 +210,23 @@ class SimCore:
         heading = self.body.angle + dtheta / 2
         return ds / dt * math.cos(heading), ds / dt * math.sin(heading), dtheta / dt
 
+    def _play(self) -> None:
+        """Apply the script's events due by now, and move the intruders for the next step."""
+        t = self.t
+        while self._script and self._script[0].at <= t + STEP_SLACK:
+            event = self._script.popleft()
+            if isinstance(event, DoorEvent):
+                self.set_door(event.door, event.open)
+            elif isinstance(event, BoxEvent):
+                box = event.box
+                self.add_box(box.x, box.y, box.width, box.height)
+            elif isinstance(event, IntruderEvent):
+                self._events.append(self._intruders.enter(Walk(event), t))
+        self._events += self._intruders.step(t, self.config.physics_dt)
+
     def _step(self, z_s: float, z_theta: float) -> None:
         """One physics step; z_s, z_theta are the step's standard normal slip draws."""
+        self._play()
         dt, robot, body = self.config.physics_dt, self.robot, self.body
         left, right = self.motors.step(self.t, dt)
         turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad

@@ -1,9 +1,12 @@
-"""The sonar ring: a specular echo model over obstacle segments, fired one sensor at a time.
+"""The sonar ring: a specular echo model over obstacle segments and circles, fired one
+sensor at a time.
 
 A sonar hears a wall only along the wall's normal (specular reflection; sonars, paper §2.4):
 the echo comes back when the perpendicular from the sensor to the segment's line falls on
 the segment, lies within the beam's half-angle of the sensor's axis and is not occluded.
-The range is that perpendicular distance.
+The range is that perpendicular distance. A circle (an intruder) has a normal facing the
+sensor wherever it is: it echoes whenever its centre lies within the half-angle, at the
+distance to its near side. The nearest echo not occluded is heard.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import numpy as np
 
 from ronde.places.model import Point
 from ronde.robot import RobotConfig, SonarMount
-from ronde.sim.world import LineOfSight, Pose, Segment
+from ronde.sim.world import Circle, LineOfSight, Pose, Segment
 from ronde.wire import SonarRange
 
 
@@ -32,6 +35,7 @@ def specular_range(
     half_angle: float,
     max_range: float,
     clear: LineOfSight,
+    circles: Sequence[Circle] = (),
 ) -> float | None:
     """The nearest specular echo's range within max_range, or None."""
     sx, sy, st = sensor
@@ -53,6 +57,16 @@ def specular_range(
         if not 0.0 <= along <= length:
             continue
         echoes.append((distance, (x0 + ux * along, y0 + uy * along)))
+    for circle in circles:
+        (cx, cy), radius = circle.centre, circle.radius
+        centre = math.hypot(cx - sx, cy - sy)
+        distance = centre - radius
+        if distance <= 0.0 or distance > max_range:
+            continue
+        towards_x, towards_y = (cx - sx) / centre, (cy - sy) / centre
+        if towards_x * ax + towards_y * ay < min_cos:
+            continue
+        echoes.append((distance, (sx + towards_x * distance, sy + towards_y * distance)))
     for distance, foot in sorted(echoes):
         if clear((sx, sy), foot):
             return distance
@@ -68,7 +82,12 @@ class SonarRing:
         self.next_sensor = 0
 
     def fire(
-        self, t: float, body: Pose, segments: Sequence[Segment], clear: LineOfSight
+        self,
+        t: float,
+        body: Pose,
+        segments: Sequence[Segment],
+        clear: LineOfSight,
+        circles: Sequence[Circle] = (),
     ) -> SonarRange:
         """Fire the next sensor at sim time t from the body pose; every firing draws the same."""
         robot = self.robot
@@ -76,7 +95,9 @@ class SonarRing:
         self.next_sensor = (sensor + 1) % len(robot.sonars)
         dropout, z = self.rng.random(), self.rng.standard_normal()
         pose = sensor_pose(body, robot.sonars[sensor])
-        true = specular_range(pose, segments, robot.sonar_half_angle, robot.sonar_max_range, clear)
+        true = specular_range(
+            pose, segments, robot.sonar_half_angle, robot.sonar_max_range, clear, circles
+        )
         if true is None or dropout < robot.sonar_dropout:
             return SonarRange(t=t, sensor=sensor, range=None)
         return SonarRange(t=t, sensor=sensor, range=max(0.0, true + robot.sonar_sigma * z))

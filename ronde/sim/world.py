@@ -1,11 +1,15 @@
-"""The building as a pymunk space: walls, doors and boxes as static segments, the robot's body.
+"""The building as a pymunk space: walls, doors and boxes as static segments, intruders as
+moving circles, the robot's body.
 
-Every obstacle is a thin static segment labelled for what it is ("wall", "door:<name>",
-"box"). The robot is one dynamic box whose origin is on its wheel axis, wrapped in a
-bumper: a sensor shape standing BUMPER_MARGIN proud of the body. A bumper contact is the
+Every fixed obstacle is a thin static segment labelled for what it is ("wall",
+"door:<name>", "box"); an intruder is a circle on a kinematic body ("intruder:<name>"),
+moved by its script. The robot is one dynamic box whose origin is on its wheel axis, wrapped
+in a bumper: a sensor shape standing BUMPER_MARGIN proud of the body. Only the bumper meets
+intruders, never the solid body: an intruder cannot shove the robot, and one walking into a
+standing robot passes through it, the bumper reporting the touch. A bumper contact is the
 robot touching an obstacle; it is recorded as it begins and, while it lasts, any motion
-pressing into it is refused, so the solid body (which pymunk keeps out of every obstacle)
-is never driven into one. Lines of sight are pymunk segment queries.
+pressing into it is refused, so the solid body (which pymunk keeps out of walls, doors
+and boxes) is never driven into an obstacle. Lines of sight are pymunk segment queries.
 """
 
 from __future__ import annotations
@@ -22,7 +26,8 @@ from ronde.places.model import PlaceNetwork, Point
 from ronde.robot import RobotConfig
 
 SEGMENT_RADIUS = 0.02  # m: the half-thickness of every wall, door and box side
-SIGHT_SKIN = SEGMENT_RADIUS + 0.005  # m: a line of sight stops this short of its target point
+SIGHT_SKIN = 0.1  # m: a line of sight first blocked this close to its target is clear (the
+# target's own wall, met at a slant: a wall-mounted beacon seen from along the corridor)
 COLLISION_SLOP = 0.001  # m of overlap pymunk tolerates before pushing bodies apart
 BUMPER_MARGIN = 0.01  # m: how far the bumper stands proud of the body
 ROBOT_MASS = 150.0  # kg; only collision response uses it
@@ -30,9 +35,10 @@ PUSH_TOLERANCE = 1e-9  # m/s: contact-point speed into an obstacle below this is
 
 BUMPER_TYPE = 1
 OBSTACLE_TYPE = 2
-OBSTACLE_CATEGORY = 0b01
-ROBOT_CATEGORY = 0b10
-SIGHT_FILTER = pymunk.ShapeFilter(mask=OBSTACLE_CATEGORY)
+OBSTACLE_CATEGORY = 0b001
+ROBOT_CATEGORY = 0b010
+INTRUDER_CATEGORY = 0b100
+SIGHT_FILTER = pymunk.ShapeFilter(mask=OBSTACLE_CATEGORY | INTRUDER_CATEGORY)
 
 Pose = tuple[float, float, float]  # x, y (m), theta (rad)
 LineOfSight = Callable[[Point, Point], bool]  # clear(p, q): nothing between p and surface point q
@@ -45,6 +51,15 @@ class Segment:
     a: Point
     b: Point
     label: str  # "wall", "door:<name>" or "box"
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A round obstacle: an intruder."""
+
+    centre: Point
+    radius: float
+    label: str  # "intruder:<name>"
 
 
 @dataclass(frozen=True)
@@ -98,6 +113,7 @@ class World:
         self._doors: dict[str, tuple[Segment, pymunk.Segment]] = {}
         self._door_open: dict[str, bool] = {}
         self._segments: list[Segment] | None = None
+        self._intruders: dict[str, pymunk.Circle] = {}
         self._contacts: list[Contact] = []
         self._pressures: list[Pressure] = []
         for i, polyline in enumerate(network.walls):
@@ -160,6 +176,41 @@ class World:
         for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
             self._add_fixed(Segment(a, b, "box"), f"box at ({x}, {y})")
 
+    def add_intruder(self, name: str, radius: float, at: Point) -> None:
+        """A circle of `radius` centred on `at`, on a kinematic body moved by `move_intruder`."""
+        if name in self._intruders:
+            raise ValueError(f"intruder {name!r} is already in the world")
+        if not radius > 0:
+            raise ValueError(f"intruder {name!r}: radius must be > 0, got {radius}")
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        body.position = at
+        shape = pymunk.Circle(body, radius)
+        shape.collision_type = OBSTACLE_TYPE
+        shape.filter = pymunk.ShapeFilter(categories=INTRUDER_CATEGORY)
+        self._labels[shape] = f"intruder:{name}"
+        self._intruders[name] = shape
+        self.space.add(body, shape)
+
+    def move_intruder(self, name: str, at: Point, velocity: Point) -> None:
+        """Put an intruder at `at`, moving at `velocity` (m/s) through the next step."""
+        body = self._intruders[name].body
+        body.position = at
+        body.velocity = velocity
+
+    def remove_intruder(self, name: str) -> None:
+        """The intruder leaves the world."""
+        shape = self._intruders.pop(name)
+        del self._labels[shape]
+        self.space.remove(shape.body, shape)
+        self._pressures = []  # the next step finds the contacts that remain
+
+    def circles(self) -> list[Circle]:
+        """Every intruder present now."""
+        return [
+            Circle((shape.body.position.x, shape.body.position.y), shape.radius, f"intruder:{name}")
+            for name, shape in self._intruders.items()
+        ]
+
     def add_robot(self, robot: RobotConfig, pose: Pose) -> pymunk.Body:
         """The robot's dynamic body and bumper, origin (centre of gravity too) on the wheel axis."""
         outline = robot_outline(robot)
@@ -170,8 +221,10 @@ class World:
         bumper = pymunk.Poly(body, outline, radius=BUMPER_MARGIN)
         bumper.sensor = True
         bumper.collision_type = BUMPER_TYPE
-        for shape in (solid, bumper):
-            shape.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY)
+        solid.filter = pymunk.ShapeFilter(
+            categories=ROBOT_CATEGORY, mask=pymunk.ShapeFilter.ALL_MASKS() ^ INTRUDER_CATEGORY
+        )
+        bumper.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY)
         self.space.add(body, solid, bumper)
         return body
 
@@ -182,13 +235,8 @@ class World:
 
     def clear(self, p: Point, q: Point) -> bool:
         """True when no obstacle lies on the line of sight from p to the surface point q."""
-        dx, dy = q[0] - p[0], q[1] - p[1]
-        length = math.hypot(dx, dy)
-        if length <= SIGHT_SKIN:
-            return True
-        scale = (length - SIGHT_SKIN) / length
-        end = (p[0] + dx * scale, p[1] + dy * scale)
-        return self.space.segment_query_first(p, end, 0.0, SIGHT_FILTER) is None
+        hit = self.space.segment_query_first(p, q, 0.0, SIGHT_FILTER)
+        return hit is None or math.dist(hit.point, q) <= SIGHT_SKIN
 
     def pushing(self, body: pymunk.Body, vx: float, vy: float, omega: float) -> bool:
         """Would moving `body` at (vx, vy, omega) press a bumper contact into its obstacle?"""

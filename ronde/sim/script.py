@@ -1,0 +1,267 @@
+"""World scripts (DESIGN §4, scenarios): what the simulated world does on its own, at set
+times, written as a YAML list of events:
+
+    - {at: 30, door: d-vision, open: false}
+    - {at: 10, box: {x: 5, y: 3, width: 0.6, height: 0.6}}
+    - {at: "+1m", intruder: {name: i1, path: [[20, 8], [24, 8]], speed: 0.8, radius: 0.25}}
+
+`at` is sim time: seconds, a clock time like 00:01:30 or an offset like +90s, read as task
+files read them. An intruder walks its path at constant speed from `at` and then leaves the
+world. Every mistake is reported at once with file, line, column and field, by the passes
+that read place networks (ronde.places.load).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from functools import cache
+from pathlib import Path
+
+import msgspec
+from lark import Token
+from ruamel.yaml import YAML
+from ruamel.yaml.comments import CommentedSeq
+from ruamel.yaml.error import YAMLError
+
+from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.places.load import (
+    MAX_BYTES,
+    FieldPath,
+    _did_you_mean,
+    _dotted,
+    _line_column,
+    _scan,
+    _show,
+    _Source,
+    _too_large,
+    _yaml_error,
+)
+from ronde.places.model import PlaceNetwork, Point
+from ronde.sim.world import did_you_mean
+from ronde.supervisor.mission import _parser, _seconds
+
+
+class Box(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """An axis-aligned box, centred on (x, y)."""
+
+    x: float
+    y: float
+    width: float
+    height: float
+
+
+class Intruder(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """Someone walking a polyline at constant speed, seen as a circle."""
+
+    name: str
+    path: list[Point]
+    speed: float = 0.8  # m/s
+    radius: float = 0.25  # m
+
+
+class DoorEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """A door opens or closes."""
+
+    at: float  # sim s
+    door: str
+    open: bool
+
+
+class BoxEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """A box appears."""
+
+    at: float
+    box: Box
+
+
+class IntruderEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """An intruder enters, walks its path and leaves."""
+
+    at: float
+    intruder: Intruder
+
+
+WorldEvent = DoorEvent | BoxEvent | IntruderEvent
+KINDS: dict[str, type[WorldEvent]] = {"door": DoorEvent, "box": BoxEvent, "intruder": IntruderEvent}
+TIMES = ("CLOCK", "OFFSET")  # the task-file grammar's terminals for a time
+
+
+class WorldScript(msgspec.Struct, frozen=True, kw_only=True):
+    """A world's scripted events, in the order written."""
+
+    events: tuple[WorldEvent, ...] = ()
+
+
+def load_world(path: Path, network: PlaceNetwork) -> WorldScript:
+    """Read and validate the world script in the YAML file at `path` against `network`."""
+    return parse_world(read_text(path), str(path), network)
+
+
+def parse_world(text: str, file: str, network: PlaceNetwork) -> WorldScript:
+    """Validate the world script written in `text`; `file` names it in diagnostics."""
+    document, root = yaml_document(text, file)
+    if document is None:
+        raise InvalidInput.single(file, "empty file: expected a list of world events", 1, 1)
+    if not isinstance(document, CommentedSeq):
+        raise InvalidInput.single(
+            file, f"expected a list of world events, got {_show(document)}", *root
+        )
+    return world_from_data(document, file, network)
+
+
+def world_from_data(
+    node: CommentedSeq, file: str, network: PlaceNetwork, field: FieldPath = ()
+) -> WorldScript:
+    """The world script in a round-trip YAML list, such as a scenario's `world`; its
+    diagnostics name `file`, the node's own positions and fields below `field`."""
+    source = _Source(file)
+    data = source.plain(node, field)
+    events = []
+    names: dict[str, int] = {}  # intruder name -> index of its event
+    for index, item in enumerate(data):
+        event = _event(source, item, (*field, index), network)
+        if isinstance(event, IntruderEvent):
+            first = names.setdefault(event.intruder.name, index)
+            if first != index:
+                source.report(
+                    (*field, index, "intruder", "name"),
+                    f"intruder {event.intruder.name!r} is already given by"
+                    f" {_dotted((*field, first))}",
+                )
+        if event is not None:
+            events.append(event)
+    if source.diagnostics:
+        raise InvalidInput(source.diagnostics)
+    return WorldScript(events=tuple(events))
+
+
+def read_text(path: Path) -> str:
+    """The UTF-8 text of the input file at `path`, refused if missing, binary or too large."""
+    file = str(path)
+    try:
+        with path.open("rb") as stream:
+            data = stream.read(MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise InvalidInput.single(file, "no such file") from None
+    except OSError as exc:
+        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_BYTES:
+        raise InvalidInput.single(file, _too_large())
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        prefix = data[: exc.start].decode("utf-8")
+        line, column = _line_column(prefix, len(prefix))
+        raise InvalidInput.single(
+            file,
+            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}",
+            line,
+            column,
+        ) from None
+
+
+def yaml_document(text: str, file: str) -> tuple[object, tuple[int, int]]:
+    """The round-trip YAML document in `text` and its root's 1-based line and column, after
+    the place loader's bounds on size, aliases and depth, and its duplicate-key check."""
+    if len(text) > MAX_BYTES:
+        raise InvalidInput.single(file, _too_large())
+    duplicates, root = _scan(text, file)
+    if duplicates:
+        raise InvalidInput(duplicates)
+    try:
+        return YAML(typ="rt").load(text), root
+    except YAMLError as exc:
+        raise _yaml_error(exc, text, file) from None
+
+
+def _event(
+    source: _Source, item: object, path: FieldPath, network: PlaceNetwork
+) -> WorldEvent | None:
+    """The event an item of the list describes; None (with diagnostics) if it is wrong."""
+    if not isinstance(item, dict):
+        source.report(path, f"expected a mapping for a world event, got {_show(item)}")
+        return None
+    kinds = [kind for kind in KINDS if kind in item]
+    if not kinds:
+        unknown = [str(key) for key in item if key != "at"]
+        hint = _did_you_mean(unknown[0], KINDS) if unknown else ""
+        source.report(path, f"an event needs one of: {', '.join(KINDS)}{hint}")
+        return None
+    if len(kinds) > 1:
+        source.report(
+            (*path, kinds[1]),
+            f"an event does one thing: give {kinds[0]!r} and {kinds[1]!r} as two events",
+            key=True,
+        )
+        return None
+    fields = dict(item)
+    fits = True
+    if "at" in fields:
+        at = _at(fields["at"])
+        if isinstance(at, str):
+            source.report((*path, "at"), at)
+            fits, at = False, 0.0
+        fields["at"] = at
+    kind = KINDS[kinds[0]]
+    if not source.check(fields, kind, path):
+        return None
+    event = msgspec.convert(fields, kind, strict=True)
+    return event if _sound(source, event, path, network) and fits else None
+
+
+def _sound(source: _Source, event: WorldEvent, path: FieldPath, network: PlaceNetwork) -> bool:
+    """The rules beyond types: known doors, boxes and intruders of positive size, paths
+    that go somewhere."""
+    problems: list[tuple[FieldPath, str]] = []
+    if isinstance(event, DoorEvent) and event.door not in network.doors:
+        hint = did_you_mean(event.door, list(network.doors)) or " (it has no doors)"
+        problems.append((("door",), f"unknown door {event.door!r} in {network.name}{hint}"))
+    elif isinstance(event, BoxEvent):
+        for name in ("width", "height"):
+            problems += _positive(("box", name), getattr(event.box, name))
+    elif isinstance(event, IntruderEvent):
+        intruder = event.intruder
+        problems += _positive(("intruder", "speed"), intruder.speed)
+        problems += _positive(("intruder", "radius"), intruder.radius)
+        if len(intruder.path) < 2:
+            count = len(intruder.path)
+            problems.append((("intruder", "path"), f"a path needs two or more points, got {count}"))
+        elif _length(intruder.path) == 0.0:
+            problems.append((("intruder", "path"), "the path has no length: its points coincide"))
+    for field, message in problems:
+        source.report((*path, *field), message)
+    return not problems
+
+
+def _positive(field: FieldPath, value: float) -> list[tuple[FieldPath, str]]:
+    return [] if value > 0 else [(field, f"must be positive, got {value!r}")]
+
+
+def _length(path: list[Point]) -> float:
+    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
+
+
+@cache
+def _time_patterns() -> dict[str, re.Pattern[str]]:
+    """The task-file grammar's own patterns for a clock time and an offset."""
+    parser = _parser()
+    return {name: re.compile(parser.get_terminal(name).pattern.to_regexp()) for name in TIMES}
+
+
+def _at(value: object) -> float | str:
+    """Sim seconds from an event's `at`, else what is wrong with it."""
+    expected = "expected seconds, a time like 00:01:30 or an offset like +90s"
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        if not math.isfinite(value) or value < 0:
+            return f"expected seconds from the start, 0 or more, got {value!r}"
+        return float(value)
+    if not isinstance(value, str):
+        return f"{expected}, got {_show(value)}"
+    kind = next((k for k, p in _time_patterns().items() if p.fullmatch(value.strip())), None)
+    if kind is None:
+        return f"{expected}, got {value!r}"
+    problems: list[Diagnostic] = []
+    seconds = _seconds(Token(kind, value.strip(), column=1), 1, "", problems)
+    return problems[0].message if seconds is None else seconds

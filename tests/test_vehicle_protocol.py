@@ -145,7 +145,7 @@ def test_bytes_are_utf8() -> None:
         ("ResetPos [0,0,0], [[1,0.5,0],[0,1,0],[0,0,1]]", "ResetPos: C must be symmetric"),
         ("ResetPos [0,0,0], [[1,2,0],[2,1,0],[0,0,1]]", "C must be positive definite"),
         ("ResetPos [0,0,0], [[0,0,0],[0,0,0],[0,0,0]]", "C must be positive definite"),
-        ("m " + "1" * 300, "command of 302 characters exceeds 256"),
+        ("m " + "1" * 600, "command of 602 characters exceeds 512"),
         ("m 1\n", "control character U+000A at column 4"),
         ("m\t1", "control character U+0009 at column 2"),
         ("stop\x00", "control character U+0000 at column 5"),

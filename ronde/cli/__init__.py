@@ -28,7 +28,8 @@ class CommandError(Exception):
 def main() -> None:
     """Console entry point: user errors print as `file:line:col: field: message`, exit 2."""
     from ronde.bus import BusError
-    from ronde.cli import missions, places, robot, run  # noqa: F401  (registers the commands)
+    from ronde.cli import missions, perception, places, robot, run  # noqa: F401  (the commands)
+    from ronde.wire import WireError
 
     try:
         app()
@@ -36,6 +37,6 @@ def main() -> None:
         for diagnostic in exc.diagnostics:
             errors.print(f"[red]error[/red]: {escape(str(diagnostic))}")
         sys.exit(INVALID)
-    except (CommandError, BusError) as exc:
+    except (CommandError, BusError, WireError) as exc:
         errors.print(f"[red]error[/red]: {escape(str(exc))}")
         sys.exit(INVALID)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ronde.vehicle.odometry import Matrix3, check_covariance
 
-MAX_LENGTH = 256  # characters
+MAX_LENGTH = 512  # characters: a CorrectPos at full float precision fits
 
 NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 NON_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)

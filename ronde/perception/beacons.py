@@ -1,0 +1,224 @@
+"""Position corrections from beacon sightings: range and bearing to a known landmark (§5.3).
+
+A sighting (D_o, a_o) of beacon B = (x_b, y_b) from the estimate X = (x_r, y_r, theta_r) with
+covariance C is compared with its prediction (DESIGN §3): dx = x_b - x_r, dy = y_b - y_r,
+D* = hypot(dx, dy), a* = atan2(dy, dx) - theta_r, H = [[-dx/D, -dy/D, 0], [dy/D^2, -dx/D^2, -1]],
+S = H C H^T + J_b C_b J_b^T + C_o, gated on nu^T S^-1 nu, K = C H^T S^-1.
+
+The vehicle takes corrections only in the pose-space form `CorrectPos Y, K` (§4.2):
+X += K Y, C := C - K C, with Y a 3-vector and K 3x3, so the covariance update is the simple
+form C := (I - K H) C rather than DESIGN's Joseph form (equal for the optimal K; the vehicle
+symmetrizes it and refuses it unless positive definite). One sighting becomes K3 = K H and
+Y3 = pinv(H) nu (H has full row rank, so K3 Y3 = K nu and C - K3 C = (I - K H) C). The
+sightings of one batch are applied in turn to a copy of (X, C) and sent as one command with
+K3 = (C - C_new) C^-1 and Y3 = K3^-1 (X_new - X), or one command per sighting when that K3 is
+too ill-conditioned. A command carries its numbers at full precision (repr) when it fits the
+protocol's MAX_LENGTH, else at the most significant digits that fit; what the vehicle will
+read back is checked as the vehicle will check it (C - K C symmetric positive definite)
+before anything is sent.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde.places.model import Beacon
+from ronde.robot import RobotConfig
+from ronde.vehicle import protocol
+from ronde.vehicle.odometry import check_covariance, wrap
+from ronde.wire import BeaconSighting
+
+GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (DESIGN §3)
+MIN_VARIANCE = 1e-12  # below this smallest eigenvalue C is (near) zero: nothing to correct
+MAX_CONDITION = 1e6  # of a combined K3; beyond it, one command per sighting
+MIN_RANGE = 0.1  # m: nearer than this to a beacon, its bearing means nothing
+DIGITS = (None, 16, 15, 14, 13, 12, 11, 10, 9, 8)  # None: repr, the full precision
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The predicted sighting z* = (D*, a*) and its Jacobians in X and in B (§5.3)."""
+
+    z: np.ndarray  # (D*, a*)
+    H: np.ndarray  # 2x3: d z* / d X
+    J_b: np.ndarray  # 2x2: d z* / d (x_b, y_b)
+
+
+@dataclass(frozen=True)
+class BeaconUpdate:
+    """One sighting's Kalman update of (X, C), gated on its Mahalanobis distance."""
+
+    beacon: str
+    nu: np.ndarray  # innovation z - z*, bearing wrapped
+    H: np.ndarray  # 2x3
+    S: np.ndarray  # 2x2 innovation covariance
+    K: np.ndarray  # 3x2 gain
+    nis: float  # nu^T S^-1 nu
+    accepted: bool  # nis within GATE_2D
+
+
+@dataclass(frozen=True)
+class BatchCorrection:
+    """A batch of sightings applied in turn to (X, C): each update and the result."""
+
+    X: np.ndarray  # before
+    C: np.ndarray
+    X_new: np.ndarray  # after (heading not wrapped: X_new - X is the correction)
+    C_new: np.ndarray
+    updates: list[BeaconUpdate]
+
+    @property
+    def accepted(self) -> list[BeaconUpdate]:
+        return [u for u in self.updates if u.accepted]
+
+
+@dataclass(frozen=True)
+class PoseCorrection:
+    """`CorrectPos Y, K` in the vehicle's pose space: X += K Y, C := C - K C."""
+
+    Y: np.ndarray  # 3
+    K: np.ndarray  # 3x3
+
+
+def predict(X: np.ndarray, beacon: Beacon) -> Prediction:
+    """z* = (D*, a*), H and J_b for a beacon seen from the estimate X (DESIGN §3, §5.3)."""
+    dx, dy = beacon.x - X[0], beacon.y - X[1]
+    D2 = dx * dx + dy * dy
+    D = math.sqrt(D2)
+    z = np.array([D, wrap(math.atan2(dy, dx) - X[2])])
+    H = np.array([[-dx / D, -dy / D, 0.0], [dy / D2, -dx / D2, -1.0]])
+    J_b = -H[:, :2]  # the beacon moves z* opposite to the robot
+    return Prediction(z=z, H=H, J_b=J_b)
+
+
+def observation_noise(robot: RobotConfig) -> np.ndarray:
+    """C_o of the beacon sensor: range and bearing variances."""
+    return np.diag([robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2])
+
+
+def update(
+    X: np.ndarray, C: np.ndarray, sighting: BeaconSighting, beacon: Beacon, robot: RobotConfig
+) -> BeaconUpdate:
+    """The Kalman update of one sighting (§5.2-5.3): innovation, S, K, gate."""
+    p = predict(X, beacon)
+    z = np.array([sighting.range, sighting.bearing])
+    nu = z - p.z
+    nu[1] = wrap(nu[1])
+    C_b = beacon.sigma**2 * np.eye(2)
+    S = p.H @ C @ p.H.T + p.J_b @ C_b @ p.J_b.T + observation_noise(robot)  # S = HCH' + JCbJ' + Co
+    nis = float(nu @ np.linalg.solve(S, nu))
+    K = C @ p.H.T @ np.linalg.inv(S)  # K = C H^T S^-1
+    return BeaconUpdate(sighting.beacon, nu, p.H, S, K, nis, accepted=nis <= GATE_2D)
+
+
+def usable(C: np.ndarray) -> bool:
+    """Whether C is positive definite and not (near) zero: something to correct."""
+    return bool(np.all(np.isfinite(C))) and float(np.linalg.eigvalsh(C)[0]) >= MIN_VARIANCE
+
+
+def correct(
+    X: np.ndarray,
+    C: np.ndarray,
+    sightings: Sequence[BeaconSighting],
+    beacons: Mapping[str, Beacon],
+    robot: RobotConfig,
+) -> BatchCorrection:
+    """Apply the sightings of known beacons one after another to a copy of (X, C), each
+    gated against the state the ones before it left."""
+    X_new, C_new = np.array(X, dtype=float), np.array(C, dtype=float)
+    updates = []
+    for sighting in sightings:
+        beacon = beacons.get(sighting.beacon)
+        if beacon is None or math.hypot(beacon.x - X_new[0], beacon.y - X_new[1]) < MIN_RANGE:
+            continue
+        u = update(X_new, C_new, sighting, beacon, robot)
+        updates.append(u)
+        if u.accepted:
+            X_new = X_new + u.K @ u.nu  # X += K nu
+            C_new = C_new - u.K @ u.H @ C_new  # C := (I - K H) C
+            C_new = (C_new + C_new.T) / 2
+    return BatchCorrection(
+        np.array(X, dtype=float), np.array(C, dtype=float), X_new, C_new, updates
+    )
+
+
+def pose_space(u: BeaconUpdate) -> PoseCorrection:
+    """One update as K3 = K H, Y3 = pinv(H) nu: K3 Y3 = K nu and C - K3 C = (I - K H) C."""
+    return PoseCorrection(Y=np.linalg.pinv(u.H) @ u.nu, K=u.K @ u.H)
+
+
+def combined(batch: BatchCorrection) -> PoseCorrection | None:
+    """The whole batch as one K3 = (C - C_new) C^-1, Y3 = K3^-1 (X_new - X); None when K3
+    is too ill-conditioned to carry the batch."""
+    K3 = np.linalg.solve(batch.C, batch.C - batch.C_new).T  # C symmetric: (C^-1 (C - C_new))^T
+    if not np.linalg.cond(K3) <= MAX_CONDITION:
+        return None
+    dX = batch.X_new - batch.X
+    Y3 = np.linalg.solve(K3, dX)
+    scale = float(np.max(np.abs(batch.C)))
+    reproduced = np.allclose(K3 @ Y3, dX, rtol=1e-9, atol=1e-12) and np.allclose(
+        batch.C - K3 @ batch.C, batch.C_new, rtol=1e-9, atol=1e-9 * scale
+    )
+    return PoseCorrection(Y=Y3, K=K3) if reproduced else None
+
+
+def _number(value: float, digits: int | None) -> str:
+    """A float as a JSON number: repr (exact) or `digits` significant digits."""
+    text = repr(value) if digits is None else format(value, f".{digits}g")
+    mantissa, e, exponent = text.partition("e")
+    return f"{mantissa}e{int(exponent)}" if e else text
+
+
+def _text(Y: list[str], K: list[list[str]]) -> str:
+    rows = ",".join("[" + ",".join(row) + "]" for row in K)
+    return f"CorrectPos [{','.join(Y)}],[{rows}]"
+
+
+def command(correction: PoseCorrection) -> tuple[str, PoseCorrection]:
+    """The `CorrectPos` text at the most precision the protocol's length allows, and the
+    correction exactly as the vehicle will read it back."""
+    for digits in DIGITS:
+        Y = [_number(v, digits) for v in correction.Y.tolist()]
+        K = [[_number(v, digits) for v in row] for row in correction.K.tolist()]
+        text = _text(Y, K)
+        if len(text) <= protocol.MAX_LENGTH:
+            break
+    read = PoseCorrection(
+        Y=np.array([float(v) for v in Y]), K=np.array([[float(v) for v in row] for row in K])
+    )
+    return text, read
+
+
+def accepted_by_vehicle(C: np.ndarray, corrections: Sequence[PoseCorrection]) -> bool:
+    """Whether the vehicle, holding covariance C, takes every correction in turn: its
+    C - K C must stay symmetric positive definite (ronde.vehicle.odometry)."""
+    for correction in corrections:
+        try:
+            C = check_covariance(C - correction.K @ C, "C - K C")
+        except ValueError:
+            return False
+        if not np.all(np.isfinite(correction.K @ correction.Y)):
+            return False
+    return True
+
+
+def commands(batch: BatchCorrection) -> list[str]:
+    """The `CorrectPos` commands that apply the batch on the vehicle: one when it can be,
+    else one per accepted sighting; none when nothing is accepted or the vehicle would
+    refuse (C near zero, or a correction it cannot take)."""
+    accepted = batch.accepted
+    if not accepted or not usable(batch.C):
+        return []
+    candidates: list[list[PoseCorrection]] = []
+    if len(accepted) > 1 and (whole := combined(batch)) is not None:
+        candidates.append([whole])
+    candidates.append([pose_space(u) for u in accepted])
+    for corrections in candidates:
+        sent = [command(c) for c in corrections]
+        if accepted_by_vehicle(batch.C, [c for _, c in sent]):
+            return [text for text, _ in sent]
+    return []

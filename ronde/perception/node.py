@@ -1,0 +1,121 @@
+"""The `perception` node: the perception core on the bus, a lockstep member.
+
+One subscriber on the robot's namespace keeps each publisher's order: a tick's beacon and
+sonar batches arrive before the sim's clock of that tick. On each tick the node waits for
+the vehicle's pose of that tick, sends the tick's `CorrectPos` commands and takes the
+vehicle's answers (before acknowledging, so a correction applies to the estimate it was
+computed from, whatever the machine's speed), publishes the perception events, then
+acknowledges the tick. Anything malformed on a key is dropped with a line on stderr.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import deque
+from typing import TypeVar
+
+from ronde import wire
+from ronde.node import Node
+from ronde.perception.core import PerceptionCore
+
+COMMAND_TIMEOUT = 0.5  # s for the vehicle to answer a CorrectPos
+TIME_SLACK = 1e-9  # s
+
+Batch = TypeVar("Batch", wire.BeaconBatch, wire.SonarBatch)
+
+
+class PerceptionNode:
+    """Runs a PerceptionCore on the bus."""
+
+    def __init__(self, node: Node, core: PerceptionCore) -> None:
+        self.node = node
+        self.core = core
+        self.clocks: deque[wire.Clock] = deque()
+        self.beacons: list[wire.BeaconBatch] = []
+        self.sonar: list[wire.SonarBatch] = []
+        self.pose_t = -math.inf
+        keys = node.keys
+        node.subscribe(
+            keys.all,
+            {
+                keys.pose: self._on_pose,
+                keys.beacons: self._on_beacons,
+                keys.sonar: self._on_sonar,
+                keys.clock: self._on_clock,
+            },
+        )
+
+    def _on_pose(self, payload: bytes) -> None:
+        pose = wire.decode(payload, wire.Pose)
+        self.core.on_pose(pose)
+        self.pose_t = pose.t
+
+    def _on_beacons(self, payload: bytes) -> None:
+        batch = wire.decode(payload, wire.BeaconBatch)
+        self.core.check_beacons(batch)
+        self.beacons.append(batch)
+
+    def _on_sonar(self, payload: bytes) -> None:
+        batch = wire.decode(payload, wire.SonarBatch)
+        self.core.check_sonar(batch)
+        self.sonar.append(batch)
+
+    def _on_clock(self, payload: bytes) -> None:
+        clock = wire.decode(payload, wire.Clock)
+        if not math.isfinite(clock.t):
+            raise wire.WireError("Clock.t: expected a finite number")
+        self.clocks.append(clock)
+
+    def _warn(self, message: str) -> None:
+        print(f"{self.node.name}: {message}", file=sys.stderr)
+
+    def _next_tick(self) -> wire.Clock | None:
+        """The next clock tick once the vehicle's pose of that tick is in; None on a stop."""
+        while not self.node.stopping.is_set():
+            if self.clocks and self.pose_t >= self.clocks[0].t - TIME_SLACK:
+                return self.clocks.popleft()
+            self.node.run_once(0.05)
+        return None
+
+    def _due(self, batches: list[Batch], t: float) -> list[Batch]:
+        """Take the batches of instants up to t off `batches`; later ones are dropped."""
+        due = [b for b in batches if b.t <= t + TIME_SLACK]
+        if len(due) < len(batches):
+            self._warn(f"dropped {len(batches) - len(due)} batch(es) stamped after tick t={t}")
+        batches.clear()
+        return due
+
+    def _correct(self, text: str) -> None:
+        """Send one CorrectPos and give the vehicle's answer to the core."""
+        replies = self.node.get(self.node.keys.cmd, text.encode(), timeout=COMMAND_TIMEOUT)
+        if not replies:
+            self._warn(f"no vehicle answered {text!r}")
+            return
+        try:
+            reply = wire.decode(replies[0], wire.Reply)
+            if not reply.ok:
+                self._warn(f"the vehicle refused a correction: {reply.error}")
+            self.core.on_correction(reply)
+        except ValueError as exc:
+            self._warn(f"bad answer to a correction: {exc}")
+
+    def _process(self, clock: wire.Clock) -> None:
+        for batch in self._due(self.beacons, clock.t):
+            for text in self.core.on_beacons(batch):
+                self._correct(text)
+        for batch in self._due(self.sonar, clock.t):
+            for event in self.core.on_sonar(batch):
+                self.node.put(self.node.keys.perception_events, event)
+
+    def run(self) -> None:
+        """Join the lockstep and perceive every tick until SIGTERM or SIGINT."""
+        if not self.node.join_lockstep():
+            return
+        try:
+            while (clock := self._next_tick()) is not None:
+                if clock.tick > 0:  # tick 0: the sim gathering its members
+                    self._process(clock)
+                self.node.ack(clock.tick)
+        finally:
+            self.node.leave_lockstep()

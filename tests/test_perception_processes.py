@@ -1,0 +1,171 @@
+"""`ronde perception` as a process, a lockstep member beside `ronde sim` and `ronde vehicle`:
+its corrections reach the vehicle, its events reach the bus, garbage does not kill it."""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ronde import wire
+from ronde.bus import open_session, peer_options
+from ronde.driver import Drive
+from ronde.launch import Launch
+from ronde.node import Node
+
+from conftest import run_ronde
+from robot_network import ARENA, drive
+
+BOX = "- {at: 0, box: {x: 12.6, y: 10.1, width: 0.5, height: 0.5}}\n"
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Launch]:
+    """sim, vehicle and perception in the arena (a beacon mid-way up its west wall), the
+    robot at its centre facing east, a box 2 m ahead of it."""
+    logs = tmp_path_factory.mktemp("perception")
+    world = logs / "box.yaml"
+    world.write_text(BOX)
+    sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", "2", "--world", str(world)]
+    sim += ["--expect", "vehicle", "--expect", "perception", "--expect", "driver"]
+    with Launch(log_dir=logs) as launch:
+        launch.start("sim", sim, hub=True)
+        launch.start("vehicle", ["vehicle"])
+        launch.start("perception", ["perception", "--places", str(ARENA)])
+        yield launch
+
+
+def _cov(run: Drive) -> np.ndarray:
+    return np.array(run.steps[-1].replies[0]["cov"])
+
+
+def _log(launch: Launch, name: str) -> str:
+    assert launch.log_dir is not None
+    return (launch.log_dir / f"{name}.log").read_text(errors="replace")
+
+
+def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
+    events: list[wire.PerceptionEvent] = []
+    acks: list[bytes] = []
+    with Node("listener", "r1", peer_options(connect=(robot.hub,))) as listener:
+        keys = listener.keys
+        listener.subscribe(
+            keys.all,
+            {
+                keys.perception_events: lambda p: events.append(
+                    wire.decode(p, wire.PerceptionEvent)
+                ),
+                keys.ack("perception"): acks.append,
+            },
+        )
+        while not acks:  # perception acknowledging the sim's start-up ticks: its samples reach us
+            assert listener.run_once(10.0), "nothing heard from perception in 10 s"
+        watched = drive(robot, "ResetPos [10.0, 10.0, 0.0]", "after 8", "GetEstPos")
+        listener.drain()
+    assert watched.truth is not None and watched.truth.t >= 8.0
+    assert events, f"no perception events; perception log:\n{_log(robot, 'perception')}"
+    assert {e.kind for e in events} == {"obstacle"}
+    assert (events[-1].x, events[-1].y) == pytest.approx((12.35, 10.1), abs=0.2)
+
+    # north, far from the beacon at (0, 10): odometry alone
+    north = drive(robot, "t 90, 45, 45", "m 5, 0.5, 0.5", "GetEstPos")
+    before = _cov(north)
+    # west, then south to (5, 10), the beacon in sight for the last metres (only from
+    # nearly head-on: the sim's line of sight to a point on a wall grazes the wall)
+    back = drive(
+        robot, "t 90, 45, 45", "m 5, 0.5, 0.5", "t 90, 45, 45", "m 5, 0.5, 0.5", "GetEstPos"
+    )
+    after = _cov(back)
+    assert np.trace(after) < np.trace(before) / 3
+    assert back.truth is not None
+    estimate = back.steps[-1].replies[0]
+    assert np.hypot(back.truth.x - estimate["x"], back.truth.y - estimate["y"]) < 0.15
+    assert robot.failed() == {}
+
+
+KEYS = ("sim/beacons", "sim/sonar", "vehicle/pose", "sim/clock")
+
+
+def _garbage() -> dict[str, list[bytes]]:
+    keys = wire.Keys("r1")
+    sighting = {"beacon": "b1", "range": -1.0, "bearing": 0.0}
+    far = {"t": 1.0, "sensor": 99, "range": 1.0}
+    return {
+        keys.beacons: [
+            b"",
+            b"\xff\xfe",
+            b"[1, 2]",
+            b'{"v": 1, "t": 1.0}',
+            json.dumps({"v": 1, "t": 1.0, "sightings": [sighting]}).encode(),
+            b'{"v": 1, "t": 1e999, "sightings": []}',
+            b"x" * 70_000,
+        ],
+        keys.sonar: [
+            b"null",
+            json.dumps({"v": 1, "t": 1.0, "ranges": [far]}).encode(),
+            b'{"v": 1, "t": 1.0, "ranges": [{"t": 1.0, "sensor": 2, "range": -2.0}]}',
+        ],
+        keys.pose: [b"garbage", b'{"v": 1, "t": 0.0}', b'{"v": 9, "t": 0.0}'],
+        keys.clock: [b"tick", b'{"v": 1, "t": "soon", "tick": 1, "dt": 0.08}'],
+    }
+
+
+def test_garbage_on_its_keys_is_dropped_and_perception_goes_on(robot: Launch) -> None:
+    rejected = [f"rejected a message on ronde/r1/{key}" for key in KEYS]
+    with open_session(peer_options(connect=(robot.hub,))) as session:
+        for _ in range(50):  # until the new session's samples are seen to reach perception
+            for key, payloads in _garbage().items():
+                for payload in payloads:
+                    session.put(key, payload)
+            time.sleep(0.1)
+            if all(line in _log(robot, "perception") for line in rejected):
+                break
+    again = drive(robot, "t -90, 45, 45", "m 1, 0.5, 0.5", "GetEstPos")
+    assert again.steps[-1].replies[0]["ok"]
+    assert robot.failed() == {}
+    log = _log(robot, "perception")
+    for line in rejected:
+        assert line in log, log
+    assert "Traceback" not in log
+
+
+def test_perception_exits_within_a_second_of_sigterm(robot: Launch) -> None:
+    perception = robot.processes["perception"]
+    perception.send_signal(signal.SIGTERM)
+    assert perception.wait(timeout=1.0) == 0
+
+
+def _corrected_drive(seed: int) -> wire.Pose:
+    """A fresh sim, vehicle and perception; the robot turns and drives 4 m towards the
+    beacon: the estimate of the last tick."""
+    sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", str(seed)]
+    sim += ["--expect", "vehicle", "--expect", "perception", "--expect", "driver"]
+    with Launch() as launch:
+        launch.start("sim", sim, hub=True)
+        launch.start("vehicle", ["vehicle"])
+        launch.start("perception", ["perception", "--places", str(ARENA)])
+        run = drive(launch, "ResetPos [10.0, 10.0, 0.0]", "t 180, 45, 45", "m 4, 0.5, 0.5")
+    assert run.pose is not None
+    return run.pose
+
+
+def test_the_same_seed_gives_the_same_corrected_estimate() -> None:
+    """Corrections are sent and answered before the tick is acknowledged: lockstep keeps
+    them in step with the estimate they were computed from, bit for bit."""
+    first, second = _corrected_drive(3), _corrected_drive(3)
+    assert first == second
+    assert np.trace(np.array(first.cov)) < 5e-4  # corrected: odometry alone, about 2e-3
+
+
+def test_the_perception_command_names_what_is_wrong(tmp_path: Path) -> None:
+    done = run_ronde("perception", "--places", str(tmp_path / "missing.yaml"))
+    assert done.returncode == 2
+    assert "missing.yaml" in done.stderr and "no such file" in done.stderr
+    done = run_ronde("perception", "--robot", "r 1")
+    assert done.returncode == 2
+    assert "--robot" in done.stderr and "Traceback" not in done.stderr

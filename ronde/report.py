@@ -88,9 +88,8 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
     }
 
 
-def write_report(result: RunResult, console: Console) -> bool:
-    """Write report.json and run.png into the run's folder, print the verdicts; True when
-    every task succeeded."""
+def write_report(result: RunResult, console: Console) -> dict[str, list[Verdict]]:
+    """Write report.json and run.png into the run's folder, print and return the verdicts."""
     judged = verdicts(result)
     report = summary(result, judged)
     out = result.spec.out
@@ -119,4 +118,4 @@ def write_report(result: RunResult, console: Console) -> bool:
         f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
         f"in {escape(str(out))}"
     )
-    return bool(report["success"])
+    return judged

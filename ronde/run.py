@@ -27,8 +27,9 @@ from ronde.places.model import PlaceNetwork
 from ronde.places.planner import Infeasible, Plan, plan_mission
 from ronde.supervisor.mission import Mission, check_against
 
-NODES = ("vehicle", "supervisor")
+NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
+RECORD_EVERY = 25  # ticks: the recorder holds the sim back every 2 s at most
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,11 @@ def plan_robots(spec: RunSpec) -> dict[str, Plan]:
 
 
 class Recorder:
-    """Every sample on ronde/** into an MCAP file, and the robots' logs."""
+    """Every sample on ronde/** into an MCAP file, and the robots' logs.
+
+    It is a lockstep member of every robot's sim, acknowledging every RECORD_EVERY-th
+    tick: no sim starts before the recorder hears it, nor runs far ahead of it.
+    """
 
     def __init__(self, path: Path, robots: list[str]) -> None:
         self.samples: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
@@ -107,6 +112,27 @@ class Recorder:
         self._channels: dict[str, int] = {}
         self._schemas: dict[type, int] = {}
         self._sequence = 0
+        self.session: zenoh.Session | None = None
+
+    def join(self, session: zenoh.Session, stopped: Callable[[], dict[str, int]]) -> None:
+        """Join every robot's lockstep, retrying until each sim answers or a node exits."""
+        self.session = session
+        request = wire.encode(wire.LockstepRequest(op="join", node="recorder", every=RECORD_EVERY))
+        waiting = set(self.logs)
+        while waiting and not stopped():
+            for robot in sorted(waiting):
+                for reply in session.get(wire.Keys(robot).lockstep, payload=request, timeout=0.25):
+                    if (
+                        reply.ok is not None
+                        and wire.decode(reply.ok.payload.to_bytes(), wire.Reply).ok
+                    ):
+                        waiting.discard(robot)
+            time.sleep(0.05)
+
+    def _ack(self, robot: str, clock: wire.Clock) -> None:
+        if self.session is not None and clock.tick % RECORD_EVERY == 0:
+            ack = wire.Ack(node="recorder", tick=clock.tick)
+            self.session.put(wire.Keys(robot).ack("recorder"), wire.encode(ack))
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         self.samples.put((str(sample.key_expr), sample.payload.to_bytes()))
@@ -155,13 +181,13 @@ class Recorder:
         self._sequence += 1
         self._writer.add_message(self._channel(key, kind), stamp, payload, stamp, self._sequence)
         if log is not None and message is not None:
-            self._file_message(log, message)
+            self._file_message(robot, log, message)
 
-    @staticmethod
-    def _file_message(log: RobotLog, message: msgspec.Struct) -> None:
+    def _file_message(self, robot: str, log: RobotLog, message: msgspec.Struct) -> None:
         match message:
             case wire.Clock():
                 log.t = max(log.t, message.t)
+                self._ack(robot, message)
             case wire.Truth():
                 log.truths.append(message)
             case wire.Pose():
@@ -186,7 +212,7 @@ def _node_args(spec: RunSpec, robot: RobotRun, index: int) -> dict[str, list[str
     common = ["--robot", robot.name]
     sim = ["sim", "--places", str(spec.places), "--start", robot.start]
     sim += ["--seed", str(spec.seed + index), *common]
-    for node in NODES:
+    for node in (*NODES, "recorder"):
         sim += ["--expect", node]
     if spec.realtime is not None:
         sim += ["--realtime", str(spec.realtime)]
@@ -201,6 +227,7 @@ def _node_args(spec: RunSpec, robot: RobotRun, index: int) -> dict[str, list[str
     return {
         "sim": sim,
         "vehicle": ["vehicle", *common],
+        "perception": ["perception", "--places", str(spec.places), *common],
         "supervisor": supervisor,
     }
 
@@ -242,6 +269,7 @@ def run(
                             launch.start(
                                 f"{robot.name}-{node}", args, hub=index == 0 and node == "sim"
                             )
+                    recorder.join(session, launch.failed)
                     seen = {name: 0 for name in names}
                     while True:
                         recorder.drain(0.05)

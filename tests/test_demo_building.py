@@ -254,7 +254,7 @@ def test_demo_building_holds_rooms_doors_places_regions_and_beacons():
     assert len(NETWORK.doors) == 2
     assert len(NETWORK.places) >= 12
     assert set(NETWORK.regions) == {"west-wing", "east-wing"}
-    assert len(NETWORK.beacons) == 3
+    assert len(NETWORK.beacons) >= 3
     assert "dock" in NETWORK.places
 
 

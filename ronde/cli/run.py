@@ -17,6 +17,7 @@ from ronde.cli.robot import Connect, Listen, Places, Robot, ZenohConfig, _networ
 if TYPE_CHECKING:
     from ronde.places.model import PlaceNetwork
     from ronde.run import RunSpec
+    from ronde.scoring import Verdict
 
 out = Console(highlight=False)
 INFEASIBLE = 2
@@ -130,13 +131,14 @@ def run(
         rules=tuple(r.resolve() for r in rules or ()),
         world=world.resolve() if world else None,
     )
-    if not fly(spec, explain):
+    judged = fly(spec, explain)
+    if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)
 
 
-def fly(spec: RunSpec, explain: bool) -> bool:
+def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     """Run with a progress bar and the event stream, then write and print the report;
-    True when every task of every robot succeeded."""
+    every robot's verdicts."""
     from ronde.places.planner import Infeasible
     from ronde.report import write_report
     from ronde.run import run as run_mission
@@ -168,3 +170,69 @@ def fly(spec: RunSpec, explain: bool) -> bool:
                 errors.print(f"[red]infeasible[/red]: {escape(reason)}")
             raise typer.Exit(INFEASIBLE) from None
     return write_report(result, out)
+
+
+@app.command()
+def scenario(
+    file: Annotated[Path, typer.Argument(help="Scenario file (YAML).")],
+    out_dir: Annotated[Path, typer.Option("--out", help="Where the runs' files go.")] = Path(
+        "out/scenario"
+    ),
+    explain: Annotated[
+        bool, typer.Option(help="Print what held back every goal not dispatched.")
+    ] = False,
+) -> None:
+    """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
+    import msgspec
+
+    from ronde.places.planner import Infeasible
+    from ronde.run import RobotRun, RunSpec, plan_robots
+    from ronde.scenario import load_scenario
+
+    found = load_scenario(file)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    robots = []
+    for robot in found.robots:
+        mission_file = out_dir / f"{robot.name}.mission"
+        mission_file.write_text(robot.mission_text)
+        robots.append(RobotRun(robot.name, robot.start, robot.mission, mission_file.resolve()))
+    world = None
+    if found.world.events:
+        world = (out_dir / "world.yaml").resolve()
+        world.write_bytes(msgspec.json.encode(list(found.world.events)))
+    mismatches = []
+    for seed in found.seeds:
+        spec = RunSpec(
+            places=found.places.resolve(),
+            network=found.network,
+            robots=tuple(robots),
+            out=out_dir / f"seed-{seed}",
+            seed=seed,
+            world=world,
+            timeout=found.timeout,
+        )
+        out.print(f"[bold]{escape(found.name)}[/bold], seed {seed}")
+        if found.expect_infeasible:
+            try:
+                plan_robots(spec)
+            except Infeasible as exc:
+                for reason in exc.reasons:
+                    out.print(f"refused as expected: {escape(reason)}")
+                continue
+            mismatches.append(f"seed {seed}: the planner accepted a mission expected infeasible")
+            continue
+        judged = fly(spec, explain)
+        for robot in found.robots:
+            for verdict in judged[robot.name]:
+                got = "success" if verdict.success else "failure"
+                expected = robot.expect.get(verdict.task)
+                if expected is not None and got != expected:
+                    mismatches.append(
+                        f"seed {seed}: {robot.name} {verdict.task} expected {expected}, got {got}"
+                        f" ({verdict.detail})"
+                    )
+    for line in mismatches:
+        errors.print(f"[red]mismatch[/red]: {escape(line)}")
+    if mismatches:
+        raise typer.Exit(FAILED)
+    out.print(f"{escape(found.name)}: every verdict as expected over {len(found.seeds)} seed(s)")

@@ -86,7 +86,13 @@ doors:
   d-robotics: {segment: [[10.45, 6], [12.05, 6]], open: true}
   d-vision:   {segment: [[17.95, 6], [19.55, 6]], open: true}
 
-beacons:
+beacons:                # on walls; the robot sees one within 8 m in every room and the corridor
   b-west: {x: 0.0, y: 7.5, sigma: 0.02}
   b-mid:  {x: 15.0, y: 9.0, sigma: 0.02}
   b-east: {x: 30.0, y: 7.5, sigma: 0.02}
+  b-robotics: {x: 7.5, y: 0.0, sigma: 0.02}
+  b-vision: {x: 22.5, y: 0.0, sigma: 0.02}
+  b-office-1: {x: 3.75, y: 15.0, sigma: 0.02}
+  b-office-2: {x: 11.25, y: 15.0, sigma: 0.02}
+  b-office-3: {x: 18.75, y: 15.0, sigma: 0.02}
+  b-office-4: {x: 26.25, y: 15.0, sigma: 0.02}

@@ -34,6 +34,8 @@ STEER_RANGE = 0.5  # m: closer to the target, the bearing is too noisy to steer 
 PROGRESS = 0.05  # m: getting this much closer counts as progress
 MIN_STEER_SPEED = 1.0  # deg/s: the slowest correction, when barely moving
 TIMING_SLACK = 1e-6  # s: refresh periods are sums of cycle times
+REVERSE_ANGLE = math.radians(150.0)  # a target this far behind and close is backed up to
+REVERSE_RANGE = 1.5  # m: no room to turn in front of an obstacle; a short way back is
 
 
 def steer(
@@ -134,6 +136,10 @@ class GoTo:
             return [STOP]
         bearing = math.atan2(self.y - obs.y, self.x - obs.x)
         error = angle_wrap(bearing - obs.theta)
+        if abs(error) > REVERSE_ANGLE and distance <= REVERSE_RANGE:
+            self._watch = Watch("move", obs.t)
+            self.reason = f"backing up {distance:.2f} m to {at(self.x, self.y)}"
+            return [move(-distance * abs(math.cos(error)), self.speed, self.accel)]
         if abs(error) > ALIGN:
             self._turning = TurnTo(bearing, self.turn_speed, self.turn_accel)
             self.reason = f"turning {math.degrees(error):.0f}° toward {at(self.x, self.y)}"

@@ -50,6 +50,7 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
     lines = []
     for i, robot in enumerate(result.spec.robots):
         log, colour = result.logs[robot.name], COLOURS[i % len(COLOURS)]
+        poses = [p for p in log.poses if p.t > 0]  # from the first tick: the vehicle is placed
         if log.truths:
             ax.plot(
                 [s.x for s in log.truths],
@@ -71,7 +72,7 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
                 label=f"{robot.name} estimate",
             )
         next_t = 0.0
-        for pose in log.poses:
+        for pose in poses:
             if pose.t >= next_t:
                 ax.add_patch(covariance_ellipse(pose, colour))
                 next_t = pose.t + ELLIPSE_EVERY

@@ -3,7 +3,9 @@
 - be at P during T: the robot's true position inside P's radius for all of T;
 - survey R during T: every place of R visited (inside its radius) within T;
 - signal X within R during T: every scripted X inside R's area during T signalled by an
-  alarm within `SIGNAL_DELAY`, and no alarm for R while no X was there.
+  alarm within `SIGNAL_DELAY` of the robot's sonar first hearing it there (an X the robot
+  never hears cannot be signalled, and is not asked to be), and no alarm for R further
+  than `SIGNAL_DELAY` from any time an X was there.
 """
 
 from __future__ import annotations
@@ -84,20 +86,24 @@ def _signal(
     region = task.region or ""
     window = task.window
     inside: dict[str, list[float]] = {}
+    heard: dict[str, float] = {}  # when the robot first heard each X inside R
     for event in events:
         if event.kind != task.event or event.detail.get("state") == "leave":
             continue
         x, y = float(event.detail.get("x", math.nan)), float(event.detail.get("y", math.nan))
         if window.start <= event.t <= window.end and in_region(network, region, (x, y)):
-            inside.setdefault(str(event.detail.get("name", "")), []).append(event.t)
+            name = str(event.detail.get("name", ""))
+            inside.setdefault(name, []).append(event.t)
+            if event.detail.get("heard") and name not in heard:
+                heard[name] = event.t
     ours = [a for a in alarms if a.event == task.event and a.region == region]
     late = []
     delays = {}
-    for name, times in inside.items():
-        first = times[0]
+    for name, first in heard.items():
         signalled = [a.t - first for a in ours if first - 1e-9 <= a.t <= first + SIGNAL_DELAY]
-        if signalled:
-            delays[name] = min(signalled)
+        earlier = [a for a in ours if inside[name][0] - 1e-9 <= a.t < first]
+        if signalled or earlier:
+            delays[name] = min(signalled) if signalled else 0.0
         else:
             late.append(name)
     present = sorted(t for times in inside.values() for t in times)
@@ -105,7 +111,7 @@ def _signal(
         a
         for a in ours
         if window.start <= a.t <= window.end
-        and not any(a.t - SIGNAL_DELAY - 0.1 <= t <= a.t + 1e-9 for t in present)
+        and not any(abs(a.t - t) <= SIGNAL_DELAY for t in present)
     ]
     problems = []
     if late:
@@ -114,10 +120,13 @@ def _signal(
         problems.append(f"{len(false)} false alarm(s), first at {format_time(false[0].t)}")
     if problems:
         return Verdict(task.id, task.kind, task.text, False, "; ".join(problems))
-    if not inside:
-        detail = f"no {task.event} in {region} during the window, and no alarm"
+    if not heard:
+        unheard = f" ({', '.join(sorted(inside))} never heard)" if inside else ""
+        detail = f"no {task.event} heard in {region} during the window, and no alarm{unheard}"
     else:
-        detail = ", ".join(f"{n} signalled after {d:.2f} s" for n, d in sorted(delays.items()))
+        detail = ", ".join(
+            f"{n} signalled {d:.2f} s after first heard" for n, d in sorted(delays.items())
+        )
     numbers = {"delay_max": max(delays.values(), default=0.0)}
     return Verdict(task.id, task.kind, task.text, True, detail, numbers)
 

@@ -60,14 +60,15 @@ def test_survey_needs_every_place_within_the_window() -> None:
 
 
 def _intruder(t: float, x: float) -> SimEvent:
-    return SimEvent(t=t, kind="intruder", detail={"name": "i1", "x": x, "y": 0.0, "state": "move"})
+    detail = {"name": "i1", "x": x, "y": 0.0, "state": "move", "heard": True}
+    return SimEvent(t=t, kind="intruder", detail=detail)
 
 
 def test_signal_within_two_seconds_succeeds() -> None:
     events = [_intruder(t, -10 + t) for t in range(0, 30)]  # enters east's area at t ~ 18.5
     alarm = Alarm(t=20.0, event="intruder", region="east", x=9.0, y=0.0)
     verdict = _one("signal intruder within east during 00:00:00-00:01:00", [], events, [alarm])
-    assert verdict.success and "i1 signalled after" in verdict.detail
+    assert verdict.success and "i1 signalled 1.00 s after first heard" in verdict.detail
 
 
 def test_signal_too_late_or_false_alarm_fails() -> None:
@@ -82,4 +83,21 @@ def test_signal_too_late_or_false_alarm_fails() -> None:
 
 def test_signal_with_no_intruder_and_no_alarm_succeeds() -> None:
     verdict = _one("signal intruder within east during 00:00:00-00:01:00", [], [], [])
-    assert verdict.success and "no intruder in east" in verdict.detail
+    assert verdict.success and "no intruder heard in east" in verdict.detail
+
+
+def test_an_intruder_never_heard_need_not_be_signalled() -> None:
+    events = [_intruder(t, -10 + t) for t in range(0, 30)]
+    unheard = [SimEvent(t=e.t, kind=e.kind, detail={**e.detail, "heard": False}) for e in events]
+    verdict = _one("signal intruder within east during 00:00:00-00:01:00", [], unheard, [])
+    assert verdict.success and "i1 never heard" in verdict.detail
+
+
+def test_the_delay_counts_from_the_first_echo_inside_the_region() -> None:
+    events = [_intruder(t, -10 + t) for t in range(0, 30)]
+    late_echo = [
+        SimEvent(t=e.t, kind=e.kind, detail={**e.detail, "heard": e.t >= 22}) for e in events
+    ]
+    alarm = Alarm(t=23.0, event="intruder", region="east", x=12.0, y=0.0)
+    verdict = _one("signal intruder within east during 00:00:00-00:01:00", [], late_echo, [alarm])
+    assert verdict.success and "1.00 s after first heard" in verdict.detail

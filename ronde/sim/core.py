@@ -183,16 +183,19 @@ class SimCore:
         ranges: list[SonarRange] = []
         draws = self._slip_rng.standard_normal((self._steps_per_tick, 2)).tolist()
         world = self.world
+        heard: set[str] = set()
         for z_s, z_theta in draws:
             self._step(z_s, z_theta)
             if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
                 segments, circles = world.segments(), world.circles()
                 ranges.append(self.sonars.fire(self.t, self.pose(), segments, world.clear, circles))
+                if self.sonars.heard is not None:
+                    heard.add(self.sonars.heard)
         self.tick_count += 1
         t = self.t
         left, right = self.encoders.counts
         beacons = self.beacons.read(t, self.pose(), world.clear) if config.beacons_on else None
-        self._events += self._intruders.moves(t)
+        self._events += self._intruders.moves(t, heard)
         events, self._events = self._events, []
         return TickOutput(
             clock=Clock(t=t, tick=self.tick_count, dt=config.tick),

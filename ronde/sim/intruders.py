@@ -12,6 +12,7 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
+from collections.abc import Set as AbstractSet
 
 from ronde.places.model import Point
 from ronde.sim.script import IntruderEvent
@@ -74,9 +75,15 @@ class Intruders:
             self.world.move_intruder(walk.name, (x, y), ((x1 - x) / dt, (y1 - y) / dt))
         return left
 
-    def moves(self, t: float) -> list[SimEvent]:
-        """Where every intruder present is at t (once per tick)."""
-        return [_event(walk, t, walk.position(t), "move") for walk in self.walking]
+    def moves(self, t: float, heard: AbstractSet[str] = frozenset()) -> list[SimEvent]:
+        """Where every intruder present is at t (once per tick), and whether a sonar echo
+        came back from it during the tick (`heard`: the labels of what returned echoes)."""
+        events = []
+        for walk in self.walking:
+            event = _event(walk, t, walk.position(t), "move")
+            event.detail["heard"] = f"intruder:{walk.name}" in heard
+            events.append(event)
+        return events
 
 
 def _event(walk: Walk, t: float, at: Point, state: str) -> SimEvent:

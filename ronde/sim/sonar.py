@@ -29,15 +29,15 @@ def sensor_pose(body: Pose, mount: SonarMount) -> Pose:
     return x + c * mount.x - s * mount.y, y + s * mount.x + c * mount.y, theta + mount.theta
 
 
-def specular_range(
+def specular_echo(
     sensor: Pose,
     segments: Sequence[Segment],
     half_angle: float,
     max_range: float,
     clear: LineOfSight,
     circles: Sequence[Circle] = (),
-) -> float | None:
-    """The nearest specular echo's range within max_range, or None."""
+) -> tuple[float, str] | None:
+    """The nearest specular echo within max_range: its range and what returned it."""
     sx, sy, st = sensor
     ax, ay = math.cos(st), math.sin(st)
     min_cos = math.cos(half_angle)
@@ -56,7 +56,7 @@ def specular_range(
         along = (sx - x0) * ux + (sy - y0) * uy
         if not 0.0 <= along <= length:
             continue
-        echoes.append((distance, (x0 + ux * along, y0 + uy * along)))
+        echoes.append((distance, (x0 + ux * along, y0 + uy * along), seg.label))
     for circle in circles:
         (cx, cy), radius = circle.centre, circle.radius
         centre = math.hypot(cx - sx, cy - sy)
@@ -66,11 +66,25 @@ def specular_range(
         towards_x, towards_y = (cx - sx) / centre, (cy - sy) / centre
         if towards_x * ax + towards_y * ay < min_cos:
             continue
-        echoes.append((distance, (sx + towards_x * distance, sy + towards_y * distance)))
-    for distance, foot in sorted(echoes):
+        foot = (sx + towards_x * distance, sy + towards_y * distance)
+        echoes.append((distance, foot, circle.label))
+    for distance, foot, label in sorted(echoes):
         if clear((sx, sy), foot):
-            return distance
+            return distance, label
     return None
+
+
+def specular_range(
+    sensor: Pose,
+    segments: Sequence[Segment],
+    half_angle: float,
+    max_range: float,
+    clear: LineOfSight,
+    circles: Sequence[Circle] = (),
+) -> float | None:
+    """The nearest specular echo's range within max_range, or None."""
+    echo = specular_echo(sensor, segments, half_angle, max_range, clear, circles)
+    return None if echo is None else echo[0]
 
 
 class SonarRing:
@@ -80,6 +94,7 @@ class SonarRing:
         self.robot = robot
         self.rng = rng
         self.next_sensor = 0
+        self.heard: str | None = None  # the label of what returned the last echo (truth)
 
     def fire(
         self,
@@ -95,9 +110,11 @@ class SonarRing:
         self.next_sensor = (sensor + 1) % len(robot.sonars)
         dropout, z = self.rng.random(), self.rng.standard_normal()
         pose = sensor_pose(body, robot.sonars[sensor])
-        true = specular_range(
+        echo = specular_echo(
             pose, segments, robot.sonar_half_angle, robot.sonar_max_range, clear, circles
         )
-        if true is None or dropout < robot.sonar_dropout:
+        self.heard = None
+        if echo is None or dropout < robot.sonar_dropout:
             return SonarRange(t=t, sensor=sensor, range=None)
+        true, self.heard = echo
         return SonarRange(t=t, sensor=sensor, range=max(0.0, true + robot.sonar_sigma * z))

@@ -1,0 +1,41 @@
+"""The bundled scenarios, each flown by real processes: `ronde scenario FILE` exits 0."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from conftest import run_ronde
+
+SCENARIOS = sorted((Path(__file__).parent / "scenarios").glob("*.yaml"))
+
+
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=[s.stem for s in SCENARIOS])
+def test_scenario_verdicts_are_as_expected(scenario: Path, tmp_path: Path) -> None:
+    done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "every verdict as expected" in done.stdout
+
+
+def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> None:
+    scenario = Path(__file__).parent / "scenarios" / "be-at.yaml"
+    done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    run = tmp_path / "seed-0"
+    report = json.loads((run / "report.json").read_text())
+    assert report["success"] is True
+    assert report["robots"]["r1"]["tasks"][0]["success"] is True
+    assert report["robots"]["r1"]["localization"]["rms_m"] < 0.2
+    assert (run / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    topics = {}
+    with (run / "run.mcap").open("rb") as stream:
+        for _, channel, message in make_reader(stream).iter_messages():
+            topics[channel.topic] = topics.get(channel.topic, 0) + 1
+            assert channel.message_encoding == "json"
+            json.loads(message.data)
+    for key in ("sim/truth", "sim/clock", "vehicle/pose", "supervisor/events"):
+        assert topics.get(f"ronde/r1/{key}", 0) > 0, key

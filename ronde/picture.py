@@ -61,10 +61,10 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
                 zorder=7,
                 label=f"{robot.name} true path",
             )
-        if log.poses:
+        if poses:
             ax.plot(
-                [p.x for p in log.poses],
-                [p.y for p in log.poses],
+                [p.x for p in poses],
+                [p.y for p in poses],
                 "--",
                 color="black",
                 linewidth=0.9,

@@ -30,6 +30,15 @@ from ronde.supervisor.mission import Mission, check_against
 NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
 RECORD_EVERY = 25  # ticks: the recorder holds the sim back every 2 s at most
+FILED = {  # what the run reads while it records; the rest is only written (stamped by the clock)
+    wire.Clock,
+    wire.Truth,
+    wire.Pose,
+    wire.SimEvent,
+    wire.SupervisorEvent,
+    wire.Alarm,
+    wire.PerceptionEvent,
+}
 
 
 @dataclass(frozen=True)
@@ -169,7 +178,7 @@ class Recorder:
         robot = key.split("/")[1] if key.count("/") >= 3 else ""
         log = self.logs.get(robot)
         message = None
-        if kind is not None:
+        if kind in FILED:
             try:
                 message = wire.decode(payload, kind)
             except wire.WireError:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -140,6 +141,10 @@ def test_garbage_is_refused_and_changes_nothing(robot: Launch) -> None:
     drive(robot, "m 0, 0.35, 0.25 & t 0, 20, 40")
     settings, before = _settings(robot), _estimate(robot)
     with Node("garbage", "r1", peer_options(connect=(robot.hub,))) as node:
+        for _ in range(100):  # a new session finds its route to the queryable a moment late
+            if node.get(node.keys.cmd, b"GetEstSpeed", 1.0):
+                break
+            time.sleep(0.05)
         for text in GARBAGE:
             replies = node.get(node.keys.cmd, text.encode("utf-8", "surrogateescape"), 2.0)
             assert len(replies) == 1, f"no reply to {text!r}"

@@ -124,17 +124,27 @@ def send(
     zenoh_config: ZenohConfig = None,
 ) -> None:
     """Send one text command to the vehicle and print its JSON reply."""
+    import time
+
+    import zenoh
+
     from ronde.bus import open_session
     from ronde.wire import Keys
 
     key = Keys(robot).cmd
+    deadline = time.monotonic() + timeout
+    answers: list[zenoh.Sample] = []
     with open_session(_options(False, listen, connect, zenoh_config)) as session:
-        replies = [r.ok for r in session.get(key, payload=command.encode(), timeout=timeout)]
-    answers = [r for r in replies if r is not None]
+        while not answers and time.monotonic() < deadline:  # a new session finds routes late
+            remaining = max(deadline - time.monotonic(), 0.01)
+            replies = session.get(key, payload=command.encode(), timeout=remaining)
+            answers = [r.ok for r in replies if r.ok is not None]
+            if not answers:
+                time.sleep(0.05)
     if not answers:
         raise CommandError(f"no vehicle answered on {key} within {timeout:g} s")
     reply = msgspec.json.decode(answers[0].payload.to_bytes())
-    out.print(json.dumps(reply))
+    print(json.dumps(reply))  # one line, machine-readable: no console wrapping
     if not reply.get("ok"):
         raise typer.Exit(2)
 

@@ -1,11 +1,12 @@
 """The `perception` node: the perception core on the bus, a lockstep member.
 
-One subscriber on the robot's namespace keeps each publisher's order: a tick's beacon and
-sonar batches arrive before the sim's clock of that tick. On each tick the node waits for
+One subscriber on the sim's keys keeps its order: a tick's beacon and sonar batches arrive
+before the sim's clock of that tick. On every third tick the node waits for
 the vehicle's pose of that tick, sends the tick's `CorrectPos` commands and takes the
 vehicle's answers (before acknowledging, so a correction applies to the estimate it was
 computed from, whatever the machine's speed), publishes the perception events, then
-acknowledges the tick. Anything malformed on a key is dropped with a line on stderr.
+acknowledges the tick; it corrects from the latest beacon sightings, and interprets every
+sonar batch since its last turn. Anything malformed on a key is dropped with a line on stderr.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from ronde.node import Node
 from ronde.perception.core import PerceptionCore
 
 COMMAND_TIMEOUT = 0.5  # s for the vehicle to answer a CorrectPos
+EVERY = 3  # ticks: perception runs every 240 ms (DESIGN §1: on each sonar batch, ~200 ms)
 TIME_SLACK = 1e-9  # s
 
 Batch = TypeVar("Batch", wire.BeaconBatch, wire.SonarBatch)
@@ -37,14 +39,14 @@ class PerceptionNode:
         self.pose_t = -math.inf
         keys = node.keys
         node.subscribe(
-            keys.all,
+            keys.sim,
             {
-                keys.pose: self._on_pose,
                 keys.beacons: self._on_beacons,
                 keys.sonar: self._on_sonar,
                 keys.clock: self._on_clock,
             },
         )
+        node.subscribe(keys.pose, {keys.pose: self._on_pose})
 
     def _on_pose(self, payload: bytes) -> None:
         pose = wire.decode(payload, wire.Pose)
@@ -101,7 +103,7 @@ class PerceptionNode:
             self._warn(f"bad answer to a correction: {exc}")
 
     def _process(self, clock: wire.Clock) -> None:
-        for batch in self._due(self.beacons, clock.t):
+        for batch in self._due(self.beacons, clock.t)[-1:]:  # the sightings from this pose
             for text in self.core.on_beacons(batch):
                 self._correct(text)
         for batch in self._due(self.sonar, clock.t):
@@ -110,10 +112,12 @@ class PerceptionNode:
 
     def run(self) -> None:
         """Join the lockstep and perceive every tick until SIGTERM or SIGINT."""
-        if not self.node.join_lockstep():
+        if not self.node.join_lockstep(every=EVERY):
             return
         try:
             while (clock := self._next_tick()) is not None:
+                if clock.tick % EVERY:
+                    continue
                 if clock.tick > 0:  # tick 0: the sim gathering its members
                     self._process(clock)
                 self.node.ack(clock.tick)

@@ -1,0 +1,88 @@
+"""`ronde send` and `ronde sim --realtime` through real processes, and their refusals."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+
+from conftest import RONDE, run_ronde
+from robot_network import ARENA
+
+
+def _send(hub: str, command: str) -> subprocess.CompletedProcess[str]:
+    return run_ronde("send", command, "--connect", hub, "--timeout", "2")
+
+
+def test_send_prints_the_reply_and_exits_2_when_refused(hub: str) -> None:
+    sim = subprocess.Popen(
+        [*RONDE, "sim", "--places", str(ARENA), "--start", "centre", "--listen", hub],
+        stdin=subprocess.DEVNULL,
+    )
+    vehicle = subprocess.Popen([*RONDE, "vehicle", "--connect", hub], stdin=subprocess.DEVNULL)
+    try:
+        for _ in range(50):
+            done = _send(hub, "GetEstSpeed")
+            if done.returncode == 0:
+                break
+            time.sleep(0.2)
+        assert done.returncode == 0, done.stderr
+        reply = json.loads(done.stdout)
+        assert reply["ok"] is True and reply["command"] == "GetEstSpeed"
+        moved = json.loads(_send(hub, "m 0.5, 0.2").stdout)
+        assert moved == {
+            "v": 1,
+            "ok": True,
+            "command": "move",
+            "d": 0.5,
+            "speed": 0.2,
+            "accel": 0.3,
+        }
+        refused = _send(hub, "m fast")
+        assert refused.returncode == 2
+        assert json.loads(refused.stdout)["ok"] is False
+    finally:
+        for process in (sim, vehicle):
+            process.terminate()
+            process.wait(timeout=5)
+
+
+def test_send_without_a_vehicle_says_so(hub: str) -> None:
+    done = run_ronde("send", "GetEstPos", "--connect", hub, "--timeout", "0.5")
+    assert done.returncode == 2
+    assert "no vehicle answered on ronde/r1/vehicle/cmd" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_realtime_paces_the_clock_on_the_wall(hub: str) -> None:
+    start = time.monotonic()
+    done = run_ronde(
+        "sim",
+        "--places",
+        str(ARENA),
+        "--start",
+        "centre",
+        "--listen",
+        hub,
+        "--expect",
+        "",
+        "--realtime",
+        "4",
+        "--duration",
+        "4",
+    )
+    wall = time.monotonic() - start
+    assert done.returncode == 0, done.stderr
+    assert wall >= 1.0  # 4 sim s at 4x take at least a wall second (start-up on top)
+
+
+def test_bad_options_are_refused_without_a_traceback(hub: str) -> None:
+    for args in (
+        ["sim", "--places", str(ARENA), "--start", "centre", "--realtime", "-1"],
+        ["sim", "--places", str(ARENA), "--start", "nowhere"],
+        ["vehicle", "--robot", "r/1"],
+        ["send", "m 1", "--robot", "bad robot"],
+    ):
+        done = run_ronde(*args, timeout=30)
+        assert done.returncode == 2, (args, done.stderr)
+        assert "Traceback" not in done.stderr, args

@@ -45,3 +45,26 @@ class InvalidInput(Exception):
         field: str | None = None,
     ) -> InvalidInput:
         return cls([Diagnostic(str(file), line, column, field, message)])
+
+
+def read_input(path: Path, max_bytes: int) -> str:
+    """The UTF-8 text of a user's input file, refused with a Diagnostic when it is missing,
+    unreadable, larger than `max_bytes` or not text (naming the first bad byte)."""
+    file = str(path)
+    try:
+        with path.open("rb") as stream:
+            data = stream.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise InvalidInput.single(file, "no such file") from None
+    except OSError as exc:
+        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        raise InvalidInput.single(file, f"file too large: more than {max_bytes // 1024} KiB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start].decode("utf-8")
+        line = before.count("\n") + 1
+        column = len(before) - (before.rfind("\n") + 1) + 1
+        message = f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}"
+        raise InvalidInput.single(file, message, line, column) from None

@@ -31,11 +31,11 @@ import msgspec
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 
-from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.bundled import DEMO_BUILDING
-from ronde.places.load import FieldPath, _dotted, _show, _Source, load_network
+from ronde.places.load import MAX_BYTES, FieldPath, _dotted, _show, _Source, load_network
 from ronde.places.model import PlaceNetwork
-from ronde.sim.script import WorldScript, read_text, world_from_data, yaml_document
+from ronde.sim.script import WorldScript, world_from_data, yaml_document
 from ronde.sim.world import did_you_mean
 from ronde.supervisor.mission import Mission, check_against, parse_mission
 from ronde.wire import ROBOT_NAME
@@ -100,7 +100,7 @@ class Scenario:
 
 def load_scenario(path: Path) -> Scenario:
     """Read and validate the scenario in the YAML file at `path`."""
-    return parse_scenario(read_text(path), str(path))
+    return parse_scenario(read_input(path, MAX_BYTES), str(path))
 
 
 def parse_scenario(text: str, file: str) -> Scenario:
@@ -264,7 +264,7 @@ class _Reader:
                 self.source.report((*path, "mission_file"), f"no such mission file: {file}")
                 return None
             try:
-                text = read_text(file).removeprefix("\ufeff")
+                text = read_input(file, MAX_BYTES).removeprefix("\ufeff")
             except InvalidInput as exc:
                 self.source.diagnostics += exc.diagnostics
                 return None

@@ -258,7 +258,7 @@ def test_unreadable_task_files(tmp_path: Path) -> None:
     binary.write_bytes(b"be at dock during +1m-+2m\nbe at \xff\n")
     with pytest.raises(InvalidInput) as caught:
         load_mission(binary)
-    assert str(caught.value) == f"{binary}:2:7: not UTF-8 text: byte 0xff"
+    assert str(caught.value) == f"{binary}:2:7: not UTF-8 text: byte 0xff at byte offset 32"
     huge = tmp_path / "huge.mission"
     huge.write_text("# padding\n" * 200_000)
     with pytest.raises(InvalidInput, match="file too large"):

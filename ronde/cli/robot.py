@@ -27,6 +27,16 @@ Connect = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endp
 ZenohConfig = Annotated[
     Path | None, typer.Option("--zenoh-config", help="A JSON5 zenoh config file.")
 ]
+Realtime = Annotated[
+    float | None,
+    typer.Option(
+        "--realtime",
+        flag_value=1.0,
+        is_flag=False,
+        metavar="[FACTOR]",
+        help="Pace on the wall clock (default factor 1); lockstep otherwise.",
+    ),
+]
 Places = Annotated[
     Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
 ]
@@ -51,16 +61,7 @@ def sim(
     places: Places = None,
     start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
     seed: Annotated[int, typer.Option(help="Seed of every random draw.")] = 0,
-    realtime: Annotated[
-        float | None,
-        typer.Option(
-            "--realtime",
-            flag_value=1.0,
-            is_flag=False,
-            metavar="[FACTOR]",
-            help="Pace on the wall clock (default factor 1); lockstep otherwise.",
-        ),
-    ] = None,
+    realtime: Realtime = None,
     expect: Annotated[
         list[str] | None,
         typer.Option(help="Nodes that must join before the clock starts (default: vehicle)."),

@@ -12,7 +12,16 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
 
 from ronde.cli import CommandError, app, errors
-from ronde.cli.robot import Connect, Listen, Places, Robot, ZenohConfig, _network, _options
+from ronde.cli.robot import (
+    Connect,
+    Listen,
+    Places,
+    Realtime,
+    Robot,
+    ZenohConfig,
+    _network,
+    _options,
+)
 
 if TYPE_CHECKING:
     from ronde.places.model import PlaceNetwork
@@ -85,16 +94,7 @@ def run(
         "out/run"
     ),
     seed: Annotated[int, typer.Option(help="Seed of the simulated world.")] = 0,
-    realtime: Annotated[
-        float | None,
-        typer.Option(
-            "--realtime",
-            flag_value=1.0,
-            is_flag=False,
-            metavar="[FACTOR]",
-            help="Pace on the wall clock (default factor 1); lockstep otherwise.",
-        ),
-    ] = None,
+    realtime: Realtime = None,
     world: Annotated[
         Path | None, typer.Option(help="World script: doors, boxes, intruders.")
     ] = None,

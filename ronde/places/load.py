@@ -39,7 +39,7 @@ from ruamel.yaml.events import (
 from ruamel.yaml.reader import ReaderError
 from ruamel.yaml.scalarbool import ScalarBoolean
 
-from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.graph import build_graph, unreachable_places
 from ronde.places.model import Beacon, Place, PlaceNetwork, Route
 
@@ -54,28 +54,7 @@ FieldPath = tuple[str | int, ...]  # a field's path: mapping keys as str, sequen
 
 def load_network(path: Path) -> PlaceNetwork:
     """Read and validate the place network in the YAML file at `path`."""
-    file = str(path)
-    try:
-        with path.open("rb") as stream:
-            data = stream.read(MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise InvalidInput.single(file, "no such file") from None
-    except OSError as exc:
-        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_BYTES:
-        raise InvalidInput.single(file, _too_large())
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        prefix = data[: exc.start].decode("utf-8")
-        line, column = _line_column(prefix, len(prefix))
-        raise InvalidInput.single(
-            file,
-            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}",
-            line,
-            column,
-        ) from None
-    return parse_network(text, file)
+    return parse_network(read_input(path, MAX_BYTES), str(path))
 
 
 def parse_network(text: str, file: str) -> PlaceNetwork:

@@ -25,13 +25,12 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedSeq
 from ruamel.yaml.error import YAMLError
 
-from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.load import (
     MAX_BYTES,
     FieldPath,
     _did_you_mean,
     _dotted,
-    _line_column,
     _scan,
     _show,
     _Source,
@@ -96,7 +95,7 @@ class WorldScript(msgspec.Struct, frozen=True, kw_only=True):
 
 def load_world(path: Path, network: PlaceNetwork) -> WorldScript:
     """Read and validate the world script in the YAML file at `path` against `network`."""
-    return parse_world(read_text(path), str(path), network)
+    return parse_world(read_input(path, MAX_BYTES), str(path), network)
 
 
 def parse_world(text: str, file: str, network: PlaceNetwork) -> WorldScript:
@@ -135,31 +134,6 @@ def world_from_data(
     if source.diagnostics:
         raise InvalidInput(source.diagnostics)
     return WorldScript(events=tuple(events))
-
-
-def read_text(path: Path) -> str:
-    """The UTF-8 text of the input file at `path`, refused if missing, binary or too large."""
-    file = str(path)
-    try:
-        with path.open("rb") as stream:
-            data = stream.read(MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise InvalidInput.single(file, "no such file") from None
-    except OSError as exc:
-        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_BYTES:
-        raise InvalidInput.single(file, _too_large())
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        prefix = data[: exc.start].decode("utf-8")
-        line, column = _line_column(prefix, len(prefix))
-        raise InvalidInput.single(
-            file,
-            f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}",
-            line,
-            column,
-        ) from None
 
 
 def yaml_document(text: str, file: str) -> tuple[object, tuple[int, int]]:

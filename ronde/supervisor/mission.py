@@ -19,7 +19,7 @@ from pathlib import Path
 
 from lark import Lark, Token, Tree, UnexpectedInput, UnexpectedToken
 
-from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.model import PlaceNetwork
 
 MAX_BYTES = 1024 * 1024
@@ -95,26 +95,7 @@ class Mission:
 
 def load_mission(path: Path) -> Mission:
     """Read and parse the task file at `path`."""
-    file = str(path)
-    try:
-        with path.open("rb") as stream:
-            data = stream.read(MAX_BYTES + 1)
-    except FileNotFoundError:
-        raise InvalidInput.single(file, "no such file") from None
-    except OSError as exc:
-        raise InvalidInput.single(file, f"cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_BYTES:
-        raise InvalidInput.single(file, f"file too large: more than {MAX_BYTES // 1024} KiB")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        before = data[: exc.start].decode("utf-8-sig")
-        line = before.count("\n") + 1
-        column = len(before) - (before.rfind("\n") + 1) + 1
-        raise InvalidInput.single(
-            file, f"not UTF-8 text: byte 0x{data[exc.start]:02x}", line, column
-        ) from None
-    return parse_mission(text, file)
+    return parse_mission(read_input(path, MAX_BYTES).removeprefix("\ufeff"), str(path))
 
 
 def parse_mission(text: str, file: str = "<mission>") -> Mission:

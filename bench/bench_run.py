@@ -41,6 +41,8 @@ def _sample(pid: int) -> tuple[str, float] | None:
     except OSError:
         return None
     words = [a.decode() for a in argv if a]
+    if not words:  # a process that is exiting
+        return None
     name = " ".join(words[words.index("ronde") + 1 :][:1]) if "ronde" in words else words[-1]
     robot = words[words.index("--robot") + 1] if "--robot" in words else ""
     peak = next((int(line.split()[1]) / 1024 for line in status if line.startswith("VmHWM")), 0.0)

@@ -114,7 +114,8 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
         for v in judged[robot.name]:
             mark = "ok" if v.success else "FAILED"
             lines.append(f"{robot.name} {v.task} {mark}: {v.text.split('#')[0].strip()}")
-    ax.legend(loc="lower left", bbox_to_anchor=(1.01, 0.0), fontsize=7, frameon=False)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower left", bbox_to_anchor=(1.01, 0.0), fontsize=7, frameon=False)
     ax.set_title(
         f"{network.name}: run of seed {result.spec.seed}\n" + "\n".join(lines),
         fontsize=8,

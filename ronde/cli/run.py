@@ -108,6 +108,7 @@ def run(
     exit 0 if and only if every task succeeded."""
     from ronde.places.bundled import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
     from ronde.run import RobotRun, RunSpec
+    from ronde.sim.script import load_world
     from ronde.supervisor.mission import load_mission
 
     demo = mission is None
@@ -120,6 +121,8 @@ def run(
         world = DEMO_WORLD
     start = _start_place(network, start)
     tasks = load_mission(mission)
+    if world is not None:
+        load_world(world, network)  # refused here, before a single process starts
     robots = (RobotRun(robot, start, tasks, mission.resolve()),)
     spec = RunSpec(
         places=places.resolve(),

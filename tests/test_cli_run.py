@@ -1,0 +1,38 @@
+"""`ronde run` refuses what it cannot fly before it starts a single process."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from conftest import DATA, run_ronde
+
+MISSIONS = DATA / "missions"
+
+
+def test_an_infeasible_mission_exits_2_with_its_reasons(tmp_path: Path) -> None:
+    done = run_ronde(
+        "run", str(MISSIONS / "late.mission"), "--start", "corridor-1", "--out", str(tmp_path)
+    )
+    assert done.returncode == 2
+    assert "infeasible" in done.stderr and "robotics-door cannot be reached" in done.stderr
+    assert not (tmp_path / "run.mcap").exists()
+
+
+def test_a_bad_task_file_exits_2_naming_the_lines(tmp_path: Path) -> None:
+    done = run_ronde("run", str(MISSIONS / "typos.mission"), "--out", str(tmp_path))
+    assert done.returncode == 2
+    for line in (2, 3, 4, 5):
+        assert f"typos.mission:{line}:" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_bad_places_start_and_world_exit_2(tmp_path: Path) -> None:
+    mission = MISSIONS / "patrol.mission"
+    for args in (
+        ["--places", str(DATA / "places" / "many-errors.yaml")],
+        ["--start", "nowhere"],
+        ["--world", str(DATA / "world" / "bad.yaml")],
+    ):
+        done = run_ronde("run", str(mission), *args, "--out", str(tmp_path))
+        assert done.returncode == 2, (args, done.stderr)
+        assert "Traceback" not in done.stderr, args

@@ -33,9 +33,17 @@ from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 
 from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.bundled import DEMO_BUILDING
-from ronde.places.load import MAX_BYTES, FieldPath, _dotted, _show, _Source, load_network
+from ronde.places.load import (
+    MAX_BYTES,
+    FieldPath,
+    _dotted,
+    _show,
+    _Source,
+    load_network,
+    yaml_document,
+)
 from ronde.places.model import PlaceNetwork
-from ronde.sim.script import WorldScript, world_from_data, yaml_document
+from ronde.sim.script import WorldScript, world_from_data
 from ronde.sim.world import did_you_mean
 from ronde.supervisor.mission import Mission, check_against, parse_mission
 from ronde.wire import ROBOT_NAME

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -11,7 +10,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ronde.cli import CommandError, app, errors
+from ronde.cli import app, errors
+from ronde.cli.robot import _start_place
 
 if TYPE_CHECKING:
     from ronde.places.planner import Plan, Subgoal
@@ -42,11 +42,7 @@ def plan(
     network = load_network(places or DEMO_BUILDING)
     tasks = load_mission(mission)
     check_against(tasks, network)
-    start = start or next(iter(network.places))
-    if start not in network.places:
-        close = difflib.get_close_matches(start, list(network.places), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
+    start = _start_place(network, start)
     try:
         result = plan_mission(tasks, network, build_graph(network), start)
     except Infeasible as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 from pathlib import Path
@@ -47,6 +48,15 @@ def _options(
 ) -> BusOptions:
     make = hub_options if hub else peer_options
     return make(tuple(listen or ()), tuple(connect or ()), config)
+
+
+def _start_place(network: PlaceNetwork, start: str | None) -> str:
+    start = start or next(iter(network.places))
+    if start not in network.places:
+        close = difflib.get_close_matches(start, list(network.places), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
+    return start
 
 
 def _network(places: Path | None) -> PlaceNetwork:

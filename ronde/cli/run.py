@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -21,10 +20,10 @@ from ronde.cli.robot import (
     ZenohConfig,
     _network,
     _options,
+    _start_place,
 )
 
 if TYPE_CHECKING:
-    from ronde.places.model import PlaceNetwork
     from ronde.run import RunSpec
     from ronde.scoring import Verdict
 
@@ -35,15 +34,6 @@ FAILED = 1
 Rules = Annotated[
     list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
 ]
-
-
-def _start_place(network: PlaceNetwork, start: str | None) -> str:
-    start = start or next(iter(network.places))
-    if start not in network.places:
-        close = difflib.get_close_matches(start, list(network.places), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
-    return start
 
 
 @app.command()

@@ -57,17 +57,23 @@ def load_network(path: Path) -> PlaceNetwork:
     return parse_network(read_input(path, MAX_BYTES), str(path))
 
 
-def parse_network(text: str, file: str) -> PlaceNetwork:
-    """Validate the place network written in `text`; `file` names it in diagnostics."""
+def yaml_document(text: str, file: str) -> tuple[object, tuple[int, int]]:
+    """The round-trip YAML document in `text` and its root's 1-based line and column, after
+    the bounds on size, aliases and depth, and the duplicate-key check."""
     if len(text) > MAX_BYTES:
         raise InvalidInput.single(file, _too_large())
     duplicates, root = _scan(text, file)
     if duplicates:
         raise InvalidInput(duplicates)
     try:
-        document = YAML(typ="rt").load(text)
+        return YAML(typ="rt").load(text), root
     except YAMLError as exc:
         raise _yaml_error(exc, text, file) from None
+
+
+def parse_network(text: str, file: str) -> PlaceNetwork:
+    """Validate the place network written in `text`; `file` names it in diagnostics."""
+    document, root = yaml_document(text, file)
     if document is None:
         raise InvalidInput.single(
             file, "empty file: expected a place network (a mapping with name and places)", 1, 1

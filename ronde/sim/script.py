@@ -21,9 +21,7 @@ from pathlib import Path
 
 import msgspec
 from lark import Token
-from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedSeq
-from ruamel.yaml.error import YAMLError
 
 from ronde.diagnostics import Diagnostic, InvalidInput, read_input
 from ronde.places.load import (
@@ -31,11 +29,9 @@ from ronde.places.load import (
     FieldPath,
     _did_you_mean,
     _dotted,
-    _scan,
     _show,
     _Source,
-    _too_large,
-    _yaml_error,
+    yaml_document,
 )
 from ronde.places.model import PlaceNetwork, Point
 from ronde.sim.world import did_you_mean
@@ -134,20 +130,6 @@ def world_from_data(
     if source.diagnostics:
         raise InvalidInput(source.diagnostics)
     return WorldScript(events=tuple(events))
-
-
-def yaml_document(text: str, file: str) -> tuple[object, tuple[int, int]]:
-    """The round-trip YAML document in `text` and its root's 1-based line and column, after
-    the place loader's bounds on size, aliases and depth, and its duplicate-key check."""
-    if len(text) > MAX_BYTES:
-        raise InvalidInput.single(file, _too_large())
-    duplicates, root = _scan(text, file)
-    if duplicates:
-        raise InvalidInput(duplicates)
-    try:
-        return YAML(typ="rt").load(text), root
-    except YAMLError as exc:
-        raise _yaml_error(exc, text, file) from None
 
 
 def _event(

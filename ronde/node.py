@@ -7,6 +7,7 @@ subscriber, queryable and the session are closed before the process exits.
 
 from __future__ import annotations
 
+import functools
 import queue
 import signal
 import sys
@@ -89,6 +90,18 @@ class Node:
         )
         self._declared.append(subscriber)
 
+    def tap(self, scope: str, handler: Callable[[str, bytes], None]) -> None:
+        """Queue every sample on `scope`, from other sessions, for `handler(key, payload)`."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            key = str(sample.key_expr)
+            self.work.put((key, functools.partial(handler, key), sample.payload.to_bytes()))
+
+        subscriber = self._session().declare_subscriber(
+            scope, on_sample, allowed_origin=zenoh.Locality.REMOTE
+        )
+        self._declared.append(subscriber)
+
     def queryable(self, key: str, answer: Callable[[bytes], bytes]) -> None:
         """Answer queries on `key` from the zenoh thread, under the caller's own locking."""
 
@@ -98,13 +111,16 @@ class Node:
 
         self._declared.append(self._session().declare_queryable(key, on_query))
 
-    def put(self, key: str, message: Any) -> None:
+    def put(self, key: str, message: Any) -> bytes:
+        """Publish `message` on `key`; the payload sent."""
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self._publishers[key] = self._session().declare_publisher(
                 key, congestion_control=zenoh.CongestionControl.BLOCK, express=True
             )
-        publisher.put(wire.encode(message))
+        payload = wire.encode(message)
+        publisher.put(payload)
+        return payload
 
     def get(self, key: str, payload: bytes, timeout: float) -> list[bytes]:
         replies = self._session().get(key, payload=payload, timeout=timeout)

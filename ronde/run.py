@@ -1,9 +1,11 @@
 """`ronde run`: a mission planned, then flown by separate node processes on loopback zenoh.
 
 For each robot the run starts `sim`, `vehicle`, `perception` and `supervisor` in that
-robot's namespace, all in lockstep with that robot's sim. The run process itself records
-every sample on the network into MCAP (one JSON channel per key), follows the sim clocks
-and the supervisors' events, and stops when every mission has finished or the time is up.
+robot's namespace, all in lockstep with that robot's sim, on the run's own zenoh endpoint
+(the nodes find each other through it). Each sim records its robot's traffic; the run
+process follows the sims' clocks and the supervisors' events, stops when every mission has
+finished or the time is up, and then reads the recordings back: they become `run.mcap`
+(one JSON channel per key) and the logs the verdicts and pictures are made from.
 """
 
 from __future__ import annotations
@@ -17,20 +19,20 @@ from pathlib import Path
 
 import msgspec
 import zenoh
-from mcap.writer import Writer
 
 from ronde import wire
-from ronde.bus import open_session, peer_options
+from ronde.bus import ANY_LOOPBACK, hub_options, open_session
 from ronde.launch import Launch
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
 from ronde.places.planner import Infeasible, Plan, plan_mission
+from ronde.recording import merge_recordings, read_recording
 from ronde.supervisor.mission import Mission, check_against
 
 NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
-RECORD_EVERY = 25  # ticks: the recorder holds the sim back every 2 s at most
-FILED = {  # what the run reads while it records; the rest is only written (stamped by the clock)
+POLL = 0.02  # s between two looks at the sims' clocks
+FILED = {  # what the run reads back from the recordings
     wire.Clock,
     wire.Truth,
     wire.Pose,
@@ -105,130 +107,99 @@ def plan_robots(spec: RunSpec) -> dict[str, Plan]:
     return plans
 
 
-class Recorder:
-    """Every sample on ronde/** into an MCAP file, and the robots' logs.
+def _file_message(log: RobotLog, message: msgspec.Struct) -> None:
+    match message:
+        case wire.Clock():
+            log.t = max(log.t, message.t)
+        case wire.Truth():
+            log.truths.append(message)
+        case wire.Pose():
+            log.poses.append(message)
+        case wire.SimEvent():
+            log.sim_events.append(message)
+        case wire.SupervisorEvent():
+            log.events.append(message)
+            log.finished = log.finished or message.kind == "mission-finished"
+        case wire.Alarm():
+            log.alarms.append(message)
+        case wire.PerceptionEvent():
+            log.percepts.append(message)
 
-    It is a lockstep member of every robot's sim, acknowledging every RECORD_EVERY-th
-    tick: no sim starts before the recorder hears it, nor runs far ahead of it.
-    """
 
-    def __init__(self, path: Path, robots: list[str]) -> None:
-        self.samples: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
-        self.logs = {name: RobotLog() for name in robots}
-        self._file = path.open("wb")
-        self._writer = Writer(self._file)
-        self._writer.start(profile="", library="ronde")
-        self._channels: dict[str, int] = {}
-        self._schemas: dict[type, int] = {}
-        self._sequence = 0
-        self.session: zenoh.Session | None = None
-
-    def join(self, session: zenoh.Session, stopped: Callable[[], dict[str, int]]) -> None:
-        """Join every robot's lockstep, retrying until each sim answers or a node exits."""
-        self.session = session
-        request = wire.encode(wire.LockstepRequest(op="join", node="recorder", every=RECORD_EVERY))
-        waiting = set(self.logs)
-        while waiting and not stopped():
-            for robot in sorted(waiting):
-                for reply in session.get(wire.Keys(robot).lockstep, payload=request, timeout=0.25):
-                    if (
-                        reply.ok is not None
-                        and wire.decode(reply.ok.payload.to_bytes(), wire.Reply).ok
-                    ):
-                        waiting.discard(robot)
-            time.sleep(0.05)
-
-    def _ack(self, robot: str, clock: wire.Clock) -> None:
-        if self.session is not None and clock.tick % RECORD_EVERY == 0:
-            ack = wire.Ack(node="recorder", tick=clock.tick)
-            self.session.put(wire.Keys(robot).ack("recorder"), wire.encode(ack))
-
-    def on_sample(self, sample: zenoh.Sample) -> None:
-        self.samples.put((str(sample.key_expr), sample.payload.to_bytes()))
-
-    def _channel(self, key: str, kind: type | None) -> int:
-        channel = self._channels.get(key)
-        if channel is None:
-            schema = 0
-            if kind is not None:
-                schema = self._schemas.get(kind, 0)
-                if not schema:
-                    data = msgspec.json.encode(msgspec.json.schema(kind))
-                    schema = self._writer.register_schema(kind.__name__, "jsonschema", data)
-                    self._schemas[kind] = schema
-            channel = self._writer.register_channel(key, "json", schema)
-            self._channels[key] = channel
-        return channel
-
-    def drain(self, timeout: float) -> None:
-        """Write and file every sample that came, waiting up to `timeout` for the first."""
-        try:
-            key, payload = self.samples.get(timeout=timeout)
-        except queue.Empty:
-            return
-        while True:
-            self._record(key, payload)
-            try:
-                key, payload = self.samples.get_nowait()
-            except queue.Empty:
-                return
-
-    def _record(self, key: str, payload: bytes) -> None:
+def read_log(path: Path) -> RobotLog:
+    """What a robot's recording says about it; an unreadable sample is skipped."""
+    log = RobotLog()
+    if not path.exists():
+        return log
+    for key, payload, _ in read_recording(path):
         kind = wire.topic_type(key)
-        robot = key.split("/")[1] if key.count("/") >= 3 else ""
-        log = self.logs.get(robot)
-        message = None
         if kind in FILED:
             try:
-                message = wire.decode(payload, kind)
+                _file_message(log, wire.decode(payload, kind))
             except wire.WireError:
-                message = None
-        t = getattr(message, "t", None)
-        if t is None and log is not None:
-            t = log.t
-        stamp = int(max(float(t or 0.0), 0.0) * 1e9)
-        self._sequence += 1
-        self._writer.add_message(self._channel(key, kind), stamp, payload, stamp, self._sequence)
-        if log is not None and message is not None:
-            self._file_message(robot, log, message)
+                continue
+    return log
 
-    def _file_message(self, robot: str, log: RobotLog, message: msgspec.Struct) -> None:
-        match message:
-            case wire.Clock():
-                log.t = max(log.t, message.t)
-                self._ack(robot, message)
-            case wire.Truth():
-                log.truths.append(message)
-            case wire.Pose():
-                log.poses.append(message)
-            case wire.SimEvent():
-                log.sim_events.append(message)
-            case wire.SupervisorEvent():
-                log.events.append(message)
-                if message.kind == "mission-finished":
-                    log.finished = True
-            case wire.Alarm():
-                log.alarms.append(message)
-            case wire.PerceptionEvent():
-                log.percepts.append(message)
+
+class Progress:
+    """The sims' clocks (asked for, not subscribed to: a subscriber would cost every tick a
+    delivery) and the supervisors' events as they come."""
+
+    def __init__(self, session: zenoh.Session, robots: list[str]) -> None:
+        self.session = session
+        self.t = {name: 0.0 for name in robots}
+        self.finished: set[str] = set()
+        self.events: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._status = wire.encode(wire.LockstepRequest(op="status", node="run"))
+        self._subscriber = session.declare_subscriber(
+            f"{wire.ROOT}/*/supervisor/events",
+            lambda s: self.events.put((str(s.key_expr), s.payload.to_bytes())),
+        )
+
+    def ask(self, timeout: float = 0.25) -> None:
+        """Every sim's time, kept where a sim does not answer."""
+        for name in self.t:
+            for reply in self.session.get(
+                wire.Keys(name).lockstep, payload=self._status, timeout=timeout
+            ):
+                if reply.ok is None:
+                    continue
+                answer = wire.decode(reply.ok.payload.to_bytes(), wire.Reply)
+                if answer.ok and answer.t is not None:
+                    self.t[name] = max(self.t[name], answer.t)
+
+    def news(self, wait: float) -> list[tuple[str, wire.SupervisorEvent]]:
+        """The supervisor events that came, waiting up to `wait` s for the first."""
+        found = []
+        try:
+            key, payload = self.events.get(timeout=wait)
+            while True:
+                robot = key.split("/")[1]
+                if robot in self.t:
+                    event = wire.decode(payload, wire.SupervisorEvent)
+                    found.append((robot, event))
+                    self.t[robot] = max(self.t[robot], event.t)
+                    if event.kind == "mission-finished":
+                        self.finished.add(robot)
+                key, payload = self.events.get_nowait()
+        except queue.Empty:
+            return found
 
     def close(self) -> None:
-        self._writer.finish()
-        self._file.close()
+        self._subscriber.undeclare()
 
 
-def _node_args(spec: RunSpec, robot: RobotRun, index: int) -> dict[str, list[str]]:
+def _node_args(spec: RunSpec, robot: RobotRun, index: int, record: Path) -> dict[str, list[str]]:
     common = ["--robot", robot.name]
     sim = ["sim", "--places", str(spec.places), "--start", robot.start]
-    sim += ["--seed", str(spec.seed + index), *common]
-    for node in (*NODES, "recorder"):
+    sim += ["--seed", str(spec.seed + index), "--record", str(record), *common]
+    for node in NODES:
         sim += ["--expect", node]
     if spec.realtime is not None:
         sim += ["--realtime", str(spec.realtime)]
     if spec.world is not None:
         sim += ["--world", str(spec.world)]
-    if index > 0:
-        sim += ["--listen", "tcp/127.0.0.1:0"]
+    sim += ["--listen", ANY_LOOPBACK]
     supervisor = ["supervisor", "--places", str(spec.places), "--start", robot.start]
     supervisor += ["--mission", str(robot.mission_file), *common]
     for rules in spec.rules:
@@ -255,7 +226,8 @@ def run(
     on_progress: Callable[[float, float], None] = lambda t, end: None,
     explain: bool = False,
 ) -> RunResult:
-    """Plan, start the nodes, record until every mission finished or the time is up."""
+    """Plan, start the nodes, follow them until every mission finished or the time is up;
+    then read what each sim recorded into `run.mcap` and the robots' logs."""
     plans = plan_robots(spec)
     end = max(
         [plan.duration for plan in plans.values()]
@@ -264,46 +236,48 @@ def run(
     deadline = spec.timeout if spec.timeout is not None else end + GRACE
     spec.out.mkdir(parents=True, exist_ok=True)
     names = [robot.name for robot in spec.robots]
-    recorder = Recorder(spec.out / "run.mcap", names)
+    records = {name: (spec.out / "logs" / f"{name}.mcap").resolve() for name in names}
     started = time.monotonic()
     stopped_by = "deadline"
     explained: dict[str, list[str]] = {}
-    try:
-        with Launch(log_dir=spec.out / "logs") as launch:
-            with open_session(peer_options(connect=(launch.hub,))) as session:
-                subscriber = session.declare_subscriber(f"{wire.ROOT}/**", recorder.on_sample)
-                try:
-                    for index, robot in enumerate(spec.robots):
-                        for node, args in _node_args(spec, robot, index).items():
-                            launch.start(
-                                f"{robot.name}-{node}", args, hub=index == 0 and node == "sim"
-                            )
-                    recorder.join(session, launch.failed)
-                    seen = {name: 0 for name in names}
-                    while True:
-                        recorder.drain(0.05)
-                        for name, log in recorder.logs.items():
-                            for event in log.events[seen[name] :]:
-                                on_event(name, event)
-                            seen[name] = len(log.events)
-                        t = min(log.t for log in recorder.logs.values())
-                        on_progress(t, deadline)
-                        if all(log.finished for log in recorder.logs.values()) and t >= end:
-                            stopped_by = "finished"
-                            break
-                        if t >= deadline:
-                            break
-                        if launch.failed():
-                            stopped_by = "a node exited"
-                            break
-                    if explain:
-                        explained = {name: _status(session, name) for name in names}
-                finally:
-                    subscriber.undeclare()
-            exits = launch.stop()
-    finally:
-        recorder.drain(0.0)
-        recorder.close()
-    return RunResult(
-        spec, plans, recorder.logs, time.monotonic() - started, exits, stopped_by, explained
-    )
+    with Launch(log_dir=spec.out / "logs") as launch:
+        with open_session(hub_options(listen=(launch.hub,))) as session:
+            progress = Progress(session, names)
+            try:
+                for index, robot in enumerate(spec.robots):
+                    args = _node_args(spec, robot, index, records[robot.name])
+                    for node, node_args in args.items():
+                        launch.start(f"{robot.name}-{node}", node_args)
+                while True:
+                    for name, event in progress.news(POLL):
+                        on_event(name, event)
+                    progress.ask()
+                    t = min(progress.t.values())
+                    on_progress(t, deadline)
+                    if progress.finished >= set(names) and t >= end:
+                        stopped_by = "finished"
+                        break
+                    if t >= deadline:
+                        break
+                    if launch.failed():
+                        stopped_by = "a node exited"
+                        break
+                if explain:
+                    explained = {name: _status(session, name) for name in names}
+            finally:
+                progress.close()
+        exits = launch.stop()
+    logs = {name: read_log(records[name]) for name in names}
+    _gather(list(records.values()), spec.out / "run.mcap")
+    return RunResult(spec, plans, logs, time.monotonic() - started, exits, stopped_by, explained)
+
+
+def _gather(records: list[Path], out: Path) -> None:
+    """The robots' recordings as one run.mcap."""
+    found = [path for path in records if path.exists()]
+    if len(found) == 1:
+        found[0].replace(out)
+    elif found:
+        merge_recordings(found, out)
+        for path in found:
+            path.unlink()

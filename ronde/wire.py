@@ -150,7 +150,8 @@ class Ack(Message, kw_only=True):
 
 
 class LockstepRequest(Message, kw_only=True):
-    """Join or leave the sim's lockstep: `op` is "join" or "leave". A member acknowledges
+    """Join or leave the sim's lockstep: `op` is "join" or "leave" ("status" asks the sim
+    for its tick and time, answered in a Reply, and changes nothing). A member acknowledges
     ticks with Ack messages, or (`via` "motors") with its wheel orders stamped with the
     tick's time, which it publishes every tick anyway; one that joins with `every` n acts on
     ticks n, 2n, ... only, and the sim waits for it on those ticks alone."""
@@ -188,6 +189,7 @@ class Reply(Message, kw_only=True, omit_defaults=True):
     speed: float | None = None
     accel: float | None = None
     tick: int | None = None
+    t: float | None = None
 
 
 class SupervisorEvent(Message, kw_only=True, omit_defaults=True):

@@ -14,10 +14,15 @@ ARENA = Path(__file__).parent / "data" / "robot" / "arena.yaml"
 
 
 @contextmanager
-def robot_processes(seed: int = 0, robot: str = "r1") -> Iterator[Launch]:
-    """`ronde sim` (in the arena, at its centre) and `ronde vehicle`, on a fresh port."""
+def robot_processes(
+    seed: int = 0, robot: str = "r1", record: Path | None = None
+) -> Iterator[Launch]:
+    """`ronde sim` (in the arena, at its centre) and `ronde vehicle`, on a fresh port; the
+    sim records the robot's traffic into `record` when given."""
     with Launch() as launch:
         sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", str(seed)]
+        if record is not None:
+            sim += ["--record", str(record)]
         launch.start("sim", [*sim, "--robot", robot], hub=True)
         launch.start("vehicle", ["vehicle", "--robot", robot])
         yield launch

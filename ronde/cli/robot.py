@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import json
 import math
@@ -81,6 +82,9 @@ def sim(
     world: Annotated[
         Path | None, typer.Option(help="World script: timed doors, boxes and intruders.")
     ] = None,
+    record: Annotated[
+        Path | None, typer.Option(help="Record the robot's bus traffic into this MCAP file.")
+    ] = None,
     robot: Robot = "r1",
     listen: Listen = None,
     connect: Connect = None,
@@ -88,6 +92,7 @@ def sim(
 ) -> None:
     """Run the simulated robot and its building (listens on the hub endpoint)."""
     from ronde.node import Node
+    from ronde.recording import Recording
     from ronde.robot import RobotConfig
     from ronde.sim.core import SimConfig, SimCore, start_pose
     from ronde.sim.node import SimNode
@@ -105,8 +110,17 @@ def sim(
     if world is not None:
         core.schedule(load_world(world, network))
     expected = {"vehicle"} if expect is None else {e for e in expect if e}
-    with Node("sim", robot, _options(True, listen, connect, zenoh_config)) as node:
-        SimNode(node, core, expected, realtime=realtime, duration=duration).run()
+    with contextlib.ExitStack() as stack:
+        recording = None
+        if record is not None:
+            try:
+                recording = stack.enter_context(Recording(record))
+            except OSError as exc:
+                raise CommandError(f"--record: cannot write {record}: {exc}") from None
+        node = stack.enter_context(
+            Node("sim", robot, _options(True, listen, connect, zenoh_config))
+        )
+        SimNode(node, core, expected, realtime, duration, recording=recording).run()
 
 
 @app.command()

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from ronde import wire
 from ronde.node import Node
+from ronde.recording import Recording
 from ronde.sim.core import SimCore, TickOutput
 
 
@@ -69,8 +70,10 @@ class SimNode:
         realtime: float | None = None,
         duration: float | None = None,
         lost_after: float = 5.0,
+        recording: Recording | None = None,
     ) -> None:
         self.node = node
+        self.recording = recording
         self.core = core
         self.lockstep = Lockstep(expect=set(expect))
         self.realtime = realtime
@@ -83,6 +86,12 @@ class SimNode:
         node.subscribe(keys.doors, {keys.doors: self._on_door})
         node.subscribe(keys.acks, {keys.acks: self._on_ack})
         node.queryable(keys.lockstep, self._on_lockstep)
+        if recording is not None:
+            node.tap(keys.all, self._on_heard)
+
+    def _on_heard(self, key: str, payload: bytes) -> None:
+        if self.recording is not None:
+            self.recording.add(key, payload, self.core.t)
 
     def _on_motors(self, payload: bytes) -> None:
         order = wire.decode(payload, wire.Motors)
@@ -106,8 +115,12 @@ class SimNode:
             request = wire.decode(payload, wire.LockstepRequest)
         except wire.WireError as exc:
             return wire.encode(wire.Reply(ok=False, error=str(exc)))
+        if request.op == "status":
+            return wire.encode(
+                wire.Reply(ok=True, command="status", tick=self.core.tick_count, t=self.core.t)
+            )
         if request.op not in ("join", "leave"):
-            error = f"LockstepRequest.op: {request.op!r}, expected 'join' or 'leave'"
+            error = f"LockstepRequest.op: {request.op!r}, expected 'join', 'leave' or 'status'"
             return wire.encode(wire.Reply(ok=False, error=error))
         if request.via not in ("ack", "motors"):
             error = f"LockstepRequest.via: {request.via!r}, expected 'ack' or 'motors'"
@@ -129,10 +142,17 @@ class SimNode:
             self.lockstep.leave(request.node)
             self.via_motors.discard(request.node)
 
+    def _put(self, key: str, message: wire.Message) -> None:
+        payload = self.node.put(key, message)
+        if self.recording is not None:
+            self.recording.add(key, payload, self.core.t)
+
     def _publish(self, out: TickOutput) -> None:
-        keys, put = self.node.keys, self.node.put
-        put(keys.truth, out.truth)
+        """The tick's messages, encoders first (the vehicle's cycle starts on them), the
+        clock last (a tick's batches and events come before its clock)."""
+        keys, put = self.node.keys, self._put
         put(keys.encoders, out.encoders)
+        put(keys.truth, out.truth)
         if out.sonar.ranges:
             put(keys.sonar, out.sonar)
         if out.beacons is not None:
@@ -149,7 +169,7 @@ class SimNode:
         for lost in self.lockstep.laggards(tick):
             self.lockstep.leave(lost)
             event = wire.SimEvent(t=self.core.t, kind="node-lost", detail={"node": lost})
-            self.node.put(self.node.keys.sim_events, event)
+            self._put(self.node.keys.sim_events, event)
 
     def _wait_for_acks(self) -> bool:
         """Wait (bounded) for the tick's acknowledgements; True when the world may advance."""

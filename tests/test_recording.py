@@ -1,0 +1,65 @@
+"""Recordings: what a sim hears and says, in MCAP, read back and merged in sim-time order."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from ronde import wire
+from ronde.bus import peer_options
+from ronde.node import Node
+from ronde.recording import Recording, merge_recordings, read_recording
+
+from robot_network import drive, robot_processes
+
+
+def test_a_recording_reads_back_key_payload_and_sim_time(tmp_path: Path) -> None:
+    path = tmp_path / "r1.mcap"
+    with Recording(path) as recording:
+        recording.add("ronde/r1/sim/clock", b'{"t": 0.08, "tick": 1}', 0.08)
+        recording.add("ronde/r1/vehicle/cmd-log", b"not json at all", 0.08)
+        recording.add("ronde/r1/sim/clock", b'{"t": 0.16, "tick": 2}', 0.16)
+    assert list(read_recording(path)) == [
+        ("ronde/r1/sim/clock", b'{"t": 0.08, "tick": 1}', 80_000_000),
+        ("ronde/r1/vehicle/cmd-log", b"not json at all", 80_000_000),
+        ("ronde/r1/sim/clock", b'{"t": 0.16, "tick": 2}', 160_000_000),
+    ]
+
+
+def test_merged_recordings_are_in_sim_time_order(tmp_path: Path) -> None:
+    for robot, times in (("r1", (0.0, 0.2, 0.4)), ("r2", (0.1, 0.3))):
+        with Recording(tmp_path / f"{robot}.mcap") as recording:
+            for t in times:
+                recording.add(f"ronde/{robot}/sim/clock", json.dumps({"t": t}).encode(), t)
+    merge_recordings([tmp_path / "r1.mcap", tmp_path / "r2.mcap"], tmp_path / "run.mcap")
+    merged = [(key.split("/")[1], stamp) for key, _, stamp in read_recording(tmp_path / "run.mcap")]
+    assert merged == [
+        ("r1", 0),
+        ("r2", 100_000_000),
+        ("r1", 200_000_000),
+        ("r2", 300_000_000),
+        ("r1", 400_000_000),
+    ]
+
+
+@pytest.mark.timeout(120)
+def test_the_sim_records_what_it_says_and_what_it_hears(tmp_path: Path) -> None:
+    path = tmp_path / "r1.mcap"
+    with robot_processes(seed=3, record=path) as launch:
+        run = drive(launch, "m 1, 0.4, 0.4")
+        with Node("asker", "r1", peer_options(connect=(launch.hub,))) as node:
+            request = wire.encode(wire.LockstepRequest(op="status", node="asker"))
+            status = wire.decode(node.get(node.keys.lockstep, request, 2.0)[0], wire.Reply)
+        assert launch.stop() == {"sim": 0, "vehicle": 0}
+    assert run.truth is not None and status.ok and status.t is not None
+    assert status.t >= run.truth.t > 2.0
+    messages = list(read_recording(path))
+    keys = {key for key, _, _ in messages}
+    for key in ("sim/clock", "sim/encoders", "sim/truth", "vehicle/pose", "vehicle/motors"):
+        assert f"ronde/r1/{key}" in keys, key
+    stamps = [stamp for _, _, stamp in messages]
+    assert stamps == sorted(stamps)
+    last_truth = [p for k, p, _ in messages if k == "ronde/r1/sim/truth"][-1]
+    assert wire.decode(last_truth, wire.Truth).t >= run.truth.t

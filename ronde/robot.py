@@ -76,6 +76,7 @@ class RobotConfig(msgspec.Struct, frozen=True, kw_only=True):
     beacon_max_range: float = 8.0
     beacon_sigma_range: float = 0.02
     beacon_sigma_bearing: float = math.radians(1.0)
+    report_every: int = 3  # vehicle cycles between two sonar and beacon reports (DESIGN §1)
 
     @property
     def metres_per_count(self) -> float:

@@ -79,7 +79,9 @@ def test_stop_halts_within_the_deceleration_distance(robot: Launch) -> None:
     assert stop.truth_at_send is not None
     at_stop = (stop.truth_at_send.x, stop.truth_at_send.y, stop.truth_at_send.theta)
     coasted, _ = _moved(at_stop, _truth(run))
-    assert 0.05 < coasted <= 0.5**2 / (2 * 0.5) + 0.05  # v^2 / 2a, a cycle of slack
+    # v^2 / 2a, and two 80 ms cycles at 0.5 m/s: the stop is read on the next cycle, and
+    # the wheels take the orders of a cycle on the one after it (the sim's actuation delay)
+    assert 0.05 < coasted <= 0.5**2 / (2 * 0.5) + 2 * 0.5 * 0.08
     assert all(p.move_state == "HOLD" for p in run.poses[-3:])
 
 

@@ -1,12 +1,13 @@
 """The `perception` node: the perception core on the bus, a lockstep member.
 
-One subscriber on the sim's keys keeps its order: a tick's beacon and sonar batches arrive
-before the sim's clock of that tick. On every third tick the node waits for
-the vehicle's pose of that tick, sends the tick's `CorrectPos` commands and takes the
-vehicle's answers (before acknowledging, so a correction applies to the estimate it was
-computed from, whatever the machine's speed), publishes the perception events, then
-acknowledges the tick; it corrects from the latest beacon sightings, and interprets every
-sonar batch since its last turn. Anything malformed on a key is dropped with a line on stderr.
+The sim reports its sonar ranges and beacon sightings every `report_every`-th tick (sim.node),
+and this node acts on those ticks: it waits for the tick's sonar and beacon reports and the
+vehicle's pose of that tick (they come on separate keys, in any order), sends the tick's
+`CorrectPos` commands and takes the vehicle's answers (before acknowledging, so a correction
+applies to the estimate it was computed from, whatever the machine's speed), publishes the
+perception events, then acknowledges the tick; it corrects from the latest beacon
+sightings, and interprets every sonar batch since its last turn. Anything malformed on a
+key is dropped with a line on stderr.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ from ronde.node import Node
 from ronde.perception.core import PerceptionCore
 
 COMMAND_TIMEOUT = 0.5  # s for the vehicle to answer a CorrectPos
-EVERY = 3  # ticks: perception runs every 240 ms (DESIGN §1: on each sonar batch, ~200 ms)
 TIME_SLACK = 1e-9  # s
 
 Batch = TypeVar("Batch", wire.BeaconBatch, wire.SonarBatch)
@@ -36,16 +36,12 @@ class PerceptionNode:
         self.clocks: deque[wire.Clock] = deque()
         self.beacons: list[wire.BeaconBatch] = []
         self.sonar: list[wire.SonarBatch] = []
-        self.pose_t = -math.inf
+        self.pose_t = self.sonar_t = self.beacons_t = -math.inf
+        self.every = core.robot.report_every
         keys = node.keys
-        node.subscribe(
-            keys.sim,
-            {
-                keys.beacons: self._on_beacons,
-                keys.sonar: self._on_sonar,
-                keys.clock: self._on_clock,
-            },
-        )
+        node.subscribe(keys.beacons, {keys.beacons: self._on_beacons})
+        node.subscribe(keys.sonar, {keys.sonar: self._on_sonar})
+        node.subscribe(keys.clock, {keys.clock: self._on_clock})
         node.subscribe(keys.pose, {keys.pose: self._on_pose})
 
     def _on_pose(self, payload: bytes) -> None:
@@ -57,11 +53,13 @@ class PerceptionNode:
         batch = wire.decode(payload, wire.BeaconBatch)
         self.core.check_beacons(batch)
         self.beacons.append(batch)
+        self.beacons_t = max(self.beacons_t, batch.t)
 
     def _on_sonar(self, payload: bytes) -> None:
         batch = wire.decode(payload, wire.SonarBatch)
         self.core.check_sonar(batch)
         self.sonar.append(batch)
+        self.sonar_t = max(self.sonar_t, batch.t)
 
     def _on_clock(self, payload: bytes) -> None:
         clock = wire.decode(payload, wire.Clock)
@@ -72,10 +70,18 @@ class PerceptionNode:
     def _warn(self, message: str) -> None:
         print(f"{self.node.name}: {message}", file=sys.stderr)
 
+    def _ready(self, clock: wire.Clock) -> bool:
+        """Whether all that the tick needs is in: the vehicle's pose of it and, on a report
+        tick, the sim's sonar and beacon reports of it."""
+        t = clock.t - TIME_SLACK
+        if clock.tick == 0 or clock.tick % self.every:
+            return True
+        return self.pose_t >= t and self.sonar_t >= t and self.beacons_t >= t
+
     def _next_tick(self) -> wire.Clock | None:
-        """The next clock tick once the vehicle's pose of that tick is in; None on a stop."""
+        """The next clock tick once all it needs is in; None on a stop."""
         while not self.node.stopping.is_set():
-            if self.clocks and self.pose_t >= self.clocks[0].t - TIME_SLACK:
+            if self.clocks and self._ready(self.clocks[0]):
                 return self.clocks.popleft()
             self.node.run_once(0.05)
         return None
@@ -112,11 +118,11 @@ class PerceptionNode:
 
     def run(self) -> None:
         """Join the lockstep and perceive every tick until SIGTERM or SIGINT."""
-        if not self.node.join_lockstep(every=EVERY):
+        if not self.node.join_lockstep(every=self.every):
             return
         try:
             while (clock := self._next_tick()) is not None:
-                if clock.tick % EVERY:
+                if clock.tick % self.every:
                     continue
                 if clock.tick > 0:  # tick 0: the sim gathering its members
                     self._process(clock)

@@ -7,6 +7,16 @@ expected node has joined and acknowledged it: an acknowledgement proves the memb
 subscriptions reach the sim, so no member misses tick 1. A member silent for `lost_after`
 wall seconds is dropped, so a crashed node cannot stall the world. With `realtime` set,
 ticks are paced on the wall clock at that factor instead.
+
+The sonar ring and the beacon sensor report every `report_every`-th tick (240 ms, the
+perception cycle): one SonarBatch with every range fired since the last report and the
+beacon sensor's latest BeaconBatch, both sent even when empty, so a listener knows that
+nothing more is coming for that tick.
+
+In lockstep the sim computes the next tick while the members work on the one it has just
+published, and publishes it once they have acknowledged: wheel orders given on tick k drive
+the wheels from tick k + 2 (an 80 ms actuation delay, as a motor bus has), and the world
+runs on two cores instead of waiting for each round trip.
 """
 
 from __future__ import annotations
@@ -80,6 +90,8 @@ class SimNode:
         self.duration = duration
         self.lost_after = lost_after
         self.started = False
+        self.shown = core.current().clock  # the last tick published: the one members are on
+        self.ranges: list[wire.SonarRange] = []  # fired since the last sonar report
         self.via_motors: set[str] = set()
         keys = node.keys
         node.subscribe(keys.motors, {keys.motors: self._on_motors})
@@ -91,16 +103,16 @@ class SimNode:
 
     def _on_heard(self, key: str, payload: bytes) -> None:
         if self.recording is not None:
-            self.recording.add(key, payload, self.core.t)
+            self.recording.add(key, payload, self.shown.t)
 
     def _on_motors(self, payload: bytes) -> None:
         order = wire.decode(payload, wire.Motors)
         if not (math.isfinite(order.left) and math.isfinite(order.right)):
             raise wire.WireError("Motors: left and right must be finite numbers")
         self.core.set_motors(order.left, order.right)
-        if order.t >= self.core.t - 1e-9:
+        if order.t >= self.shown.t - 1e-9:
             for member in self.via_motors:
-                self.lockstep.ack(member, self.core.tick_count)
+                self.lockstep.ack(member, self.shown.tick)
 
     def _on_door(self, payload: bytes) -> None:
         command = wire.decode(payload, wire.DoorCommand)
@@ -116,9 +128,8 @@ class SimNode:
         except wire.WireError as exc:
             return wire.encode(wire.Reply(ok=False, error=str(exc)))
         if request.op == "status":
-            return wire.encode(
-                wire.Reply(ok=True, command="status", tick=self.core.tick_count, t=self.core.t)
-            )
+            shown = self.shown
+            return wire.encode(wire.Reply(ok=True, command="status", tick=shown.tick, t=shown.t))
         if request.op not in ("join", "leave"):
             error = f"LockstepRequest.op: {request.op!r}, expected 'join', 'leave' or 'status'"
             return wire.encode(wire.Reply(ok=False, error=error))
@@ -129,12 +140,12 @@ class SimNode:
             error = f"LockstepRequest.every: {request.every}, expected 1 to 1000 ticks"
             return wire.encode(wire.Reply(ok=False, error=error))
         self.node.work.put((self.node.keys.lockstep, self._apply_lockstep, payload))
-        return wire.encode(wire.Reply(ok=True, command=request.op, tick=self.core.tick_count))
+        return wire.encode(wire.Reply(ok=True, command=request.op, tick=self.shown.tick))
 
     def _apply_lockstep(self, payload: bytes) -> None:
         request = wire.decode(payload, wire.LockstepRequest)
         if request.op == "join":
-            tick = self.core.tick_count if self.started else -1
+            tick = self.shown.tick if self.started else -1
             self.lockstep.join(request.node, tick, request.every)
             if request.via == "motors":
                 self.via_motors.add(request.node)
@@ -145,35 +156,38 @@ class SimNode:
     def _put(self, key: str, message: wire.Message) -> None:
         payload = self.node.put(key, message)
         if self.recording is not None:
-            self.recording.add(key, payload, self.core.t)
+            self.recording.add(key, payload, self.shown.t)
 
     def _publish(self, out: TickOutput) -> None:
         """The tick's messages, encoders first (the vehicle's cycle starts on them), the
         clock last (a tick's batches and events come before its clock)."""
+        self.shown = out.clock
         keys, put = self.node.keys, self._put
         put(keys.encoders, out.encoders)
         put(keys.truth, out.truth)
-        if out.sonar.ranges:
-            put(keys.sonar, out.sonar)
-        if out.beacons is not None:
-            put(keys.beacons, out.beacons)
+        self.ranges += out.sonar.ranges
+        if out.clock.tick > 0 and out.clock.tick % self.core.robot.report_every == 0:
+            put(keys.sonar, wire.SonarBatch(t=out.clock.t, ranges=self.ranges))
+            self.ranges = []
+            beacons = out.beacons or wire.BeaconBatch(t=out.clock.t, sightings=[])
+            put(keys.beacons, beacons)
         for event in out.events:
             put(keys.sim_events, event)
         put(keys.clock, out.clock)
 
     def _drop_lost(self) -> None:
-        tick = self.core.tick_count
         now = time.monotonic()
         if now - self.lockstep.waiting_since < self.lost_after:
             return
-        for lost in self.lockstep.laggards(tick):
+        for lost in self.lockstep.laggards(self.shown.tick):
             self.lockstep.leave(lost)
-            event = wire.SimEvent(t=self.core.t, kind="node-lost", detail={"node": lost})
+            event = wire.SimEvent(t=self.shown.t, kind="node-lost", detail={"node": lost})
             self._put(self.node.keys.sim_events, event)
 
     def _wait_for_acks(self) -> bool:
-        """Wait (bounded) for the tick's acknowledgements; True when the world may advance."""
-        tick = self.core.tick_count
+        """Wait (bounded) for the acknowledgements of the tick published; True when the
+        next may be."""
+        tick = self.shown.tick
         self.lockstep.waiting_since = time.monotonic()
         while not self.node.stopping.is_set():
             self.node.drain()
@@ -197,21 +211,30 @@ class SimNode:
             self.node.run_once(0.02)
         return False
 
+    def _done(self) -> bool:
+        stop = self.node.stopping.is_set()
+        return stop or (self.duration is not None and self.shown.t >= self.duration - 1e-9)
+
     def run(self) -> None:
         """Tick until stopped or `duration` sim seconds have passed."""
         if not self._wait_for_members():
             return
-        start_wall, start_t = time.monotonic(), self.core.t
-        while not self.node.stopping.is_set():
-            if self.duration is not None and self.core.t >= self.duration - 1e-9:
+        if self.realtime is not None:
+            self._run_paced(self.realtime)
+            return
+        while not self._done():
+            ahead = self.core.tick()  # while the members work on the tick shown
+            if not self._wait_for_acks():
                 break
-            if self.realtime is None:
-                if not self._wait_for_acks():
-                    break
-            else:
-                self.node.drain()
-                ahead = start_wall + (self.core.t - start_t) / self.realtime - time.monotonic()
-                if ahead > 0:
-                    self.node.stopping.wait(ahead)
-                    continue
+            self._publish(ahead)
+
+    def _run_paced(self, factor: float) -> None:
+        """Tick on the wall clock at `factor` times real time; orders act on arrival."""
+        start_wall, start_t = time.monotonic(), self.core.t
+        while not self._done():
+            self.node.drain()
+            ahead = start_wall + (self.core.t - start_t) / factor - time.monotonic()
+            if ahead > 0:
+                self.node.stopping.wait(ahead)
+                continue
             self._publish(self.core.tick())

@@ -1,4 +1,5 @@
-"""`ronde run` refuses what it cannot fly before it starts a single process."""
+"""`ronde run` refuses what it cannot fly before it starts a single process; `--explain`
+says why goals never ran."""
 
 from __future__ import annotations
 
@@ -36,3 +37,12 @@ def test_bad_places_start_and_world_exit_2(tmp_path: Path) -> None:
         done = run_ronde("run", str(mission), *args, "--out", str(tmp_path))
         assert done.returncode == 2, (args, done.stderr)
         assert "Traceback" not in done.stderr, args
+
+
+def test_explain_says_why_goals_were_never_dispatched(tmp_path: Path) -> None:
+    scenario = Path(__file__).parent / "scenarios" / "doors-locked.yaml"
+    done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), "--explain", timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    lines = " ".join(done.stdout.split())  # the table wraps long lines
+    for goal in ("g2", "g3"):
+        assert f"r1: {goal} (t1 be-at lab-vision): not dispatched: never reached" in lines

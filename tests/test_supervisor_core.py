@@ -246,6 +246,30 @@ def test_a_blocked_route_with_no_other_way_holds_the_goal_back_then_is_tried_aga
     assert core.finished
 
 
+def test_after_a_last_failed_attempt_the_goals_at_the_unreached_place_fail() -> None:
+    """And the next route starts from the last place the robot reached."""
+    fail = {"fail_at": 0.0, "leg": ("b", "c")}
+    core = supervisor(
+        TWO_VISITS,
+        network=LINE,
+        factory=scripted(g1={"fail_at": 20.0, "leg": ("b", "c")}, **{"g1-2": fail, "g1-3": fail}),
+    )
+    for _ in run(core, 400.0):
+        pass
+    assert core.finished
+    assert [goal(core, g).verdict for g in ("g1", "g1-2", "g1-3")] == ["failed"] * 3
+    for abandoned in ("g2", "g3"):  # the wait and the hold at c
+        view = goal(core, abandoned)
+        assert (view.verdict, view.reason) == ("failed", "never reached c: g1-3 failed")
+    back = goal(core, "g4")
+    assert (back.places, back.verdict) == (("b", "a"), "done")
+    assert [goal(core, g).verdict for g in ("g5", "g6")] == ["done", "done"]
+    assert core.explain()[:2] == [
+        "g2 (t1 be-at c): not dispatched: never reached c: g1-3 failed",
+        "g3 (t1 be-at c): not dispatched: never reached c: g1-3 failed",
+    ]
+
+
 def test_a_goal_that_ended_without_being_dispatched_is_explained() -> None:
     mission = parse_mission("be at c during 00:01:30-00:02:00\n")
     plan = plan_mission(mission, RING, build_graph(RING), "a")

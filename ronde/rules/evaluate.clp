@@ -35,10 +35,13 @@
 ;;; route-attempts times in all), replan.
 
 (deftemplate EVALUATE::replan
-   "The goals after `goal` follow its retry `again` (none after the last attempt), and
-   are expanded again."
+   "The goals after `goal` follow its retry `again` (none after the last attempt: `at` is
+   then the last place the robot reached, and `route` the route goal that failed), and are
+   expanded again."
    (slot goal (type SYMBOL))
-   (slot again (type SYMBOL)))
+   (slot again (type SYMBOL))
+   (slot at (type SYMBOL) (default nil))
+   (slot route (type SYMBOL) (default nil)))
 
 (defrule EVALUATE::route-blocked
    ?goal <- (goal (id ?id) (task ?task) (kind route) (status finished) (places $? ?to)
@@ -52,7 +55,7 @@
    (assert (blocked (from ?a) (to ?b) (t ?t) (until (+ ?t ?*block-retry*))))
    (assert (request (kind replan) (goal ?id) (args ?a ?b)))
    (if (>= ?attempt ?*route-attempts*)
-    then (assert (replan (goal ?id) (again none)))
+    then (assert (replan (goal ?id) (again none) (at ?a) (route ?id)))
     else (bind ?again (sym-cat ?origin "-" (+ ?attempt 1)))
          (assert (goal (id ?again) (task ?task) (kind route) (places ?a ?to)
                        (start ?t) (end (+ ?t (- ?end ?start))) (after ?id)
@@ -64,6 +67,27 @@
    ?next <- (goal (id ~?again) (after ?id))
    =>
    (modify ?next (after ?again)))
+
+(defrule EVALUATE::abandon-unreached
+   "Once the last attempt of a route has failed, the goals after it at its destination fail
+   too: the robot never got there."
+   (replan (goal ?id) (again none) (at ?at) (route ?route))
+   (goal (id ?id) (places $? ?to))
+   ?next <- (goal (id ?n) (kind ~route&~watch) (after ?id) (places ?to)
+                  (status formulated|selected|expanded|committed))
+   =>
+   (modify ?next (status evaluated) (verdict failed)
+                 (reason (str-cat "never reached " ?to ": " ?route " failed")))
+   (assert (replan (goal ?n) (again none) (at ?at) (route ?route))))
+
+(defrule EVALUATE::start-from-the-last-place-reached
+   "The route after an abandoned goal starts from the last place the robot reached."
+   (replan (goal ?id) (again none) (at ?at&~nil))
+   (goal (id ?id) (places $? ?to))
+   ?next <- (goal (kind route) (after ?id) (places ?to $?rest&:(> (length$ ?rest) 0))
+                  (status formulated|selected|expanded|committed))
+   =>
+   (modify ?next (places ?at (nth$ (length$ ?rest) ?rest))))
 
 (defrule EVALUATE::expand-again
    (replan)

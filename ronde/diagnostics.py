@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,3 +69,11 @@ def read_input(path: Path, max_bytes: int) -> str:
         column = len(before) - (before.rfind("\n") + 1) + 1
         message = f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}"
         raise InvalidInput.single(file, message, line, column) from None
+
+
+def did_you_mean(name: str, known: list[str]) -> str:
+    """A hint after an unknown name: the closest known one, else the known ones, else ''."""
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+    if close:
+        return f" (did you mean {close[0]!r}?)"
+    return f" (known: {', '.join(sorted(known))})" if known else ""

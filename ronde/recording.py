@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import BinaryIO
 
 import msgspec
-from mcap.reader import make_reader
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
 from ronde import wire
@@ -61,10 +62,15 @@ class Recording:
 
 
 def read_recording(path: Path) -> Iterator[tuple[str, bytes, int]]:
-    """(key, payload, log time in ns) of every message, in the order they were written."""
+    """(key, payload, log time in ns) of every message, in the order they were written;
+    read as a stream, one chunk at a time (the indexed reader holds much more)."""
+    topics: dict[int, str] = {}
     with path.open("rb") as stream:
-        for _, channel, message in make_reader(stream).iter_messages(log_time_order=False):
-            yield channel.topic, message.data, message.log_time
+        for record in StreamReader(stream).records:
+            if isinstance(record, Channel):
+                topics[record.id] = record.topic
+            elif isinstance(record, Message):
+                yield topics[record.channel_id], record.data, record.log_time
 
 
 def merge_recordings(paths: Iterable[Path], out: Path) -> None:

@@ -31,7 +31,7 @@ import msgspec
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 
-from ronde.diagnostics import Diagnostic, InvalidInput, read_input
+from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import (
     MAX_BYTES,
@@ -44,7 +44,6 @@ from ronde.places.load import (
 )
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data
-from ronde.sim.world import did_you_mean
 from ronde.supervisor.mission import Mission, check_against, parse_mission
 from ronde.wire import ROBOT_NAME
 

@@ -369,3 +369,44 @@ def test_a_robot_that_cannot_move_fails_its_route_on_the_first_leg() -> None:
     assert failed.verdict == "failed"
     assert failed.reason.endswith("on a→b")
     assert goal(core, "g1-2").places == ("a", "d", "c")
+
+
+def test_cancelling_a_task_ends_its_goals_and_stops_the_robot_the_others_go_on() -> None:
+    core = supervisor(TWO_VISITS)
+    for _ in run(core, 10.0):
+        pass
+    assert goal(core, "g1").status == "dispatched"  # on its way to c
+    with pytest.raises(ValueError, match="no task 't9' in the mission"):
+        core.cancel("t9")
+    assert core.cancel("t1") == ["t1"]
+    out = core.step(observe(10.5))
+    assert out.commands[0] == "stop"
+    for cancelled in ("g1", "g2", "g3"):
+        assert (goal(core, cancelled).verdict, goal(core, cancelled).reason) == (
+            "failed",
+            "cancelled",
+        )
+    for _ in run(core, 300.0, start=11.0):
+        pass
+    assert [goal(core, g).verdict for g in ("g4", "g5", "g6")] == ["done"] * 3
+    assert core.finished
+
+
+def test_cancelling_the_mission_ends_every_goal() -> None:
+    core = supervisor(TWO_VISITS)
+    core.step(observe(0.0))
+    assert core.cancel() == ["t1", "t2"]
+    core.step(observe(0.5))
+    assert core.finished
+    assert {view.reason for view in core.goals()} == {"cancelled"}
+
+
+def test_after_a_cancel_on_a_route_the_next_route_starts_from_the_last_place_reached() -> None:
+    core = supervisor(TWO_VISITS, factory=None)  # the real behaviours; the robot stays at a
+    for _ in run(core, 10.0):
+        pass
+    assert goal(core, "g1").status == "dispatched"  # a, b, c: on the leg a→b
+    core.cancel("t1")
+    for _ in run(core, 20.0, start=10.5):
+        pass
+    assert goal(core, "g4").places == ("a",)  # not c, b, a: it never got to c

@@ -39,6 +39,7 @@ Realtime = Annotated[
         help="Pace on the wall clock (default factor 1); lockstep otherwise.",
     ),
 ]
+Timeout = Annotated[float, typer.Option(help="Seconds to wait for the reply.")]
 Places = Annotated[
     Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
 ]
@@ -142,34 +143,41 @@ def vehicle(
 @app.command()
 def send(
     command: Annotated[str, typer.Argument(help='A vehicle command, e.g. "m 1.0, 0.3".')],
-    timeout: Annotated[float, typer.Option(help="Seconds to wait for the reply.")] = 2.0,
+    timeout: Timeout = 2.0,
     robot: Robot = "r1",
     listen: Listen = None,
     connect: Connect = None,
     zenoh_config: ZenohConfig = None,
 ) -> None:
     """Send one text command to the vehicle and print its JSON reply."""
+    from ronde.wire import Keys
+
+    options = _options(False, listen, connect, zenoh_config)
+    _ask(Keys(robot).cmd, command, timeout, options, "vehicle")
+
+
+def _ask(key: str, text: str, timeout: float, options: BusOptions, who: str) -> None:
+    """Query `key` with `text` until an answer comes or `timeout`; print the JSON reply on
+    one line (machine-readable: no console wrapping); exit 2 unless it is ok."""
     import time
 
     import zenoh
 
     from ronde.bus import open_session
-    from ronde.wire import Keys
 
-    key = Keys(robot).cmd
     deadline = time.monotonic() + timeout
     answers: list[zenoh.Sample] = []
-    with open_session(_options(False, listen, connect, zenoh_config)) as session:
+    with open_session(options) as session:
         while not answers and time.monotonic() < deadline:  # a new session finds routes late
             remaining = max(deadline - time.monotonic(), 0.01)
-            replies = session.get(key, payload=command.encode(), timeout=remaining)
+            replies = session.get(key, payload=text.encode(), timeout=remaining)
             answers = [r.ok for r in replies if r.ok is not None]
             if not answers:
                 time.sleep(0.05)
     if not answers:
-        raise CommandError(f"no vehicle answered on {key} within {timeout:g} s")
+        raise CommandError(f"no {who} answered on {key} within {timeout:g} s")
     reply = msgspec.json.decode(answers[0].payload.to_bytes())
-    print(json.dumps(reply))  # one line, machine-readable: no console wrapping
+    print(json.dumps(reply))
     if not reply.get("ok"):
         raise typer.Exit(2)
 

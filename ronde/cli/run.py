@@ -17,7 +17,9 @@ from ronde.cli.robot import (
     Places,
     Realtime,
     Robot,
+    Timeout,
     ZenohConfig,
+    _ask,
     _network,
     _options,
     _start_place,
@@ -71,6 +73,27 @@ def supervisor(
     pose = (place.x, place.y, math.radians(place.heading or 0.0))
     with Node("supervisor", robot, _options(False, listen, connect, zenoh_config)) as node:
         SupervisorNode(node, core, pose).run()
+
+
+@app.command()
+def mission(
+    request: Annotated[
+        list[str] | None,
+        typer.Argument(help="status (the default), cancel (the whole mission) or cancel TASK."),
+    ] = None,
+    timeout: Timeout = 2.0,
+    robot: Robot = "r1",
+    listen: Listen = None,
+    connect: Connect = None,
+    zenoh_config: ZenohConfig = None,
+) -> None:
+    """Ask a running supervisor for its mission's status, or cancel a task or the mission;
+    print its JSON reply."""
+    from ronde.wire import Keys
+
+    text = " ".join(request or ["status"])
+    options = _options(False, listen, connect, zenoh_config)
+    _ask(Keys(robot).mission, text, timeout, options, "supervisor")
 
 
 @app.command()

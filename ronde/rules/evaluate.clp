@@ -68,6 +68,12 @@
    =>
    (modify ?next (after ?again)))
 
+(deftemplate EVALUATE::resume
+   "The robot stopped short of where goal `after` was to leave it: the route after that
+   goal starts from `at`, the last place it reached."
+   (slot after (type SYMBOL))
+   (slot at (type SYMBOL)))
+
 (defrule EVALUATE::abandon-unreached
    "Once the last attempt of a route has failed, the goals after it at its destination fail
    too: the robot never got there."
@@ -80,14 +86,20 @@
                  (reason (str-cat "never reached " ?to ": " ?route " failed")))
    (assert (replan (goal ?n) (again none) (at ?at) (route ?route))))
 
-(defrule EVALUATE::start-from-the-last-place-reached
-   "The route after an abandoned goal starts from the last place the robot reached."
+(defrule EVALUATE::resume-after-the-last-attempt
    (replan (goal ?id) (again none) (at ?at&~nil))
-   (goal (id ?id) (places $? ?to))
-   ?next <- (goal (kind route) (after ?id) (places ?to $?rest&:(> (length$ ?rest) 0))
+   =>
+   (assert (resume (after ?id) (at ?at))))
+
+(defrule EVALUATE::start-from-the-last-place-reached
+   ?resume <- (resume (after ?id) (at ?at))
+   ?next <- (goal (kind route) (after ?id) (places $? ?to)
                   (status formulated|selected|expanded|committed))
    =>
-   (modify ?next (places ?at (nth$ (length$ ?rest) ?rest))))
+   (retract ?resume)
+   (if (eq ?at ?to)
+    then (modify ?next (places ?at))
+    else (modify ?next (places ?at ?to))))
 
 (defrule EVALUATE::expand-again
    (replan)
@@ -127,6 +139,23 @@
    =>
    (modify ?route (cost 1.0))
    (assert (request (kind restore-cost) (args ?a ?b))))
+
+;;; A user's cancel: the task's goals not yet dispatched end at once; Python ends the
+;;; behaviours of those already running with a "cancelled" outcome.
+
+(defrule EVALUATE::cancelled
+   (cancel (task ?cancelled))
+   ?goal <- (goal (task ?task&:(or (eq ?cancelled nil) (eq ?cancelled ?task)))
+                  (status formulated|selected|expanded|committed))
+   =>
+   (modify ?goal (status evaluated) (verdict failed) (reason "cancelled")))
+
+(defrule EVALUATE::resume-after-a-cancel
+   "A cancel that stopped the robot on a route: what comes after starts where it is."
+   (cancel (at ?at&~nil))
+   (goal (id ?id) (status evaluated) (reason "cancelled"))
+   =>
+   (assert (resume (after ?id) (at ?at))))
 
 ;;; Watch goals (§2.2: "signal the detection of event X within a region R during T").
 

@@ -110,6 +110,12 @@
 
 ;;; Between the rules and Python.
 
+(deftemplate MAIN::cancel
+   "Asserted by Python when a user cancels a task (`task` nil: the whole mission); `at`
+   is the last place the robot reached, when it was on a route."
+   (slot task (type SYMBOL) (default nil))
+   (slot at (type SYMBOL) (default nil)))
+
 (deftemplate MAIN::outcome
    "Asserted by Python when a dispatched goal's behaviour ends; `leg` is the route leg a
    failed route behaviour was on."

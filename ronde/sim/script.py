@@ -23,7 +23,7 @@ import msgspec
 from lark import Token
 from ruamel.yaml.comments import CommentedSeq
 
-from ronde.diagnostics import Diagnostic, InvalidInput, read_input
+from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.places.load import (
     MAX_BYTES,
     FieldPath,
@@ -34,7 +34,6 @@ from ronde.places.load import (
     yaml_document,
 )
 from ronde.places.model import PlaceNetwork, Point
-from ronde.sim.world import did_you_mean
 from ronde.supervisor.mission import _parser, _seconds
 
 

@@ -14,7 +14,6 @@ and boxes) is never driven into an obstacle. Lines of sight are pymunk segment q
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import math
 from collections.abc import Callable
@@ -22,6 +21,7 @@ from dataclasses import dataclass
 
 import pymunk
 
+from ronde.diagnostics import did_you_mean
 from ronde.places.model import PlaceNetwork, Point
 from ronde.robot import RobotConfig
 
@@ -82,14 +82,6 @@ class Pressure:
 def wrap(angle: float) -> float:
     """The angle wrapped to [-pi, pi)."""
     return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
-def did_you_mean(name: str, known: list[str]) -> str:
-    """A hint after an unknown name: the closest known one, else the known ones, else ''."""
-    close = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
-    if close:
-        return f" (did you mean {close[0]!r}?)"
-    return f" (known: {', '.join(sorted(known))})" if known else ""
 
 
 def robot_outline(robot: RobotConfig) -> list[Point]:

@@ -19,6 +19,7 @@ from pathlib import Path
 import networkx as nx
 
 from ronde import wire
+from ronde.diagnostics import did_you_mean
 from ronde.places.model import PlaceNetwork, Point, Surveillance
 from ronde.places.planner import Plan
 from ronde.places.regions import distance_to_segment
@@ -96,6 +97,10 @@ class RouteLegs:
             else:
                 break
         return commands
+
+    def current_leg(self, at: Point) -> tuple[str, str] | None:
+        """The leg of the stretch it is on nearest to `at`."""
+        return self._nearest_leg(self.stretches[self._next][0], at)
 
     def _nearest_leg(self, places: list[str], at: Point) -> tuple[str, str] | None:
         legs = list(pairwise(places))
@@ -175,7 +180,10 @@ class SupervisorCore:
         self._dispatched: set[str] = set()
         self._active: dict[str, Behaviour] = {}  # goal id -> its running behaviour
         self._moving: str | None = None  # the goal whose behaviour moves the robot
+        self._stop = False  # a moving behaviour was cancelled: stop the vehicle next step
+        self._tasks = [task.id for task in mission.tasks]
         self._t = 0.0
+        self._at = (start.x, start.y)  # where the robot was last seen
         self._pending = StepOutput()  # the goals formulated, told with the first step
         self._rules.settle()
         order = {goal: index for index, goal in enumerate(ids)}
@@ -185,7 +193,10 @@ class SupervisorCore:
     def step(self, obs: Observation) -> StepOutput:
         """One supervisor cycle at the vehicle's observation `obs`."""
         out, self._pending = self._pending, StepOutput()
-        self._t = obs.t
+        if self._stop:
+            out.commands.append("stop")
+            self._stop = False
+        self._t, self._at = obs.t, (obs.x, obs.y)
         self._rules.set_clock(obs.t)
         self._rules.set_robot(obs.x, obs.y, obs.theta)
         for goal in list(self._active):
@@ -203,6 +214,29 @@ class SupervisorCore:
     def percept(self, kind: str, x: float, y: float, t: float) -> None:
         """A perception event of `kind` at (x, y), time t; the rules see it next step."""
         self._rules.assert_percept(kind, x, y, t)
+
+    def cancel(self, task: str | None = None) -> list[str]:
+        """Cancel a task, or the whole mission when None: its goals end failed, "cancelled",
+        with the next step (the vehicle stops if one of them was moving it); the tasks
+        cancelled. A ValueError names a task the mission does not have."""
+        if task is not None and task not in self._tasks:
+            raise ValueError(f"no task {task!r} in the mission{did_you_mean(task, self._tasks)}")
+        at = None
+        moving = self._active.get(self._moving) if self._moving else None
+        if moving is not None and (task is None or self._goals[self._moving].task == task):
+            self._stop = True
+            leg = moving.current_leg(self._at) if isinstance(moving, RouteLegs) else None
+            at = leg[0] if leg else None
+        self._rules.assert_cancel(task, at)
+        for goal in list(self._active):
+            if task is None or self._goals[goal].task == task:
+                self._end(goal, "failed", "cancelled", None)
+        return self._tasks if task is None else [task]
+
+    @property
+    def tasks(self) -> list[str]:
+        """The mission's task ids, in order."""
+        return list(self._tasks)
 
     def goals(self) -> list[GoalView]:
         """Every goal as the rules last left it, in the order they were formulated."""

@@ -4,7 +4,8 @@ Each tick, once the vehicle's pose of that tick is in, the core steps; its vehic
 commands are sent (and answered) before the tick is acknowledged, so a run is
 reproducible. Perception events become percepts; goal changes go out on
 `supervisor/events`, alarms on `supervisor/alarms`. The `supervisor/mission` queryable
-answers `status` with every goal and, for those not dispatched, what held them back.
+answers `status` with every goal and, for those not dispatched, what held them back, and
+takes `cancel` (the whole mission) or `cancel TASK`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import math
 import msgspec
 
 from ronde import wire
-from ronde.diagnostics import InvalidInput
+from ronde.diagnostics import InvalidInput, did_you_mean
 from ronde.node import Node
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
@@ -53,11 +54,30 @@ class SupervisorNode:
         self.core.percept(event.kind, event.x, event.y, event.t)
 
     def _on_mission(self, payload: bytes) -> bytes:
-        if payload.strip() != b"status":
-            return msgspec.json.encode({"ok": False, "error": "expected 'status'"})
-        goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
-        status = {"finished": self.core.finished, "goals": goals, "explain": self.core.explain()}
-        return msgspec.json.encode({"ok": True, **status})
+        """`status`, or `cancel [TASK]` (carried out by the node's loop, before its next
+        step); answered from the zenoh thread."""
+        words = payload.decode("utf-8", "replace").split()
+        if words == ["status"]:
+            goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
+            explained = self.core.explain()
+            status = {"finished": self.core.finished, "goals": goals, "explain": explained}
+            return msgspec.json.encode({"ok": True, **status})
+        if words[:1] == ["cancel"] and len(words) <= 2:
+            task = words[1] if len(words) == 2 else None
+            tasks = self.core.tasks
+            if task is not None and task not in tasks:
+                error = f"cancel: no task {task!r} in the mission{did_you_mean(task, tasks)}"
+                return msgspec.json.encode({"ok": False, "error": error})
+            self.node.work.put((self.node.keys.mission, lambda _: self._cancel(task), b""))
+            cancelled = tasks if task is None else [task]
+            return msgspec.json.encode({"ok": True, "command": "cancel", "tasks": cancelled})
+        error = f"expected 'status', 'cancel' or 'cancel TASK', got {payload[:80]!r}"
+        return msgspec.json.encode({"ok": False, "error": error})
+
+    def _cancel(self, task: str | None) -> None:
+        t = self.pose.t if self.pose is not None else 0.0
+        for cancelled in self.core.cancel(task):
+            self._event(wire.SupervisorEvent(t=t, kind="cancelled", task=cancelled))
 
     def _send(self, command: str, t: float) -> None:
         replies = self.node.get(self.node.keys.cmd, command.encode(), timeout=2.0)

@@ -40,7 +40,7 @@ RULES_FILE = "<rules>"  # where a run-time error of the rules is reported
 CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's messages starts
 CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
 TEMPLATES = ("place", "route", "region", "task", "goal", "hold-back", "robot", "clock")
-TEMPLATES += ("percept", "alarm", "outcome", "request")
+TEMPLATES += ("percept", "alarm", "outcome", "request", "cancel")
 
 
 @dataclass(frozen=True)
@@ -198,6 +198,13 @@ class RuleBase:
             id=clips.Symbol(percept), kind=clips.Symbol(kind), x=float(x), y=float(y), t=float(t)
         )
         return percept
+
+    def assert_cancel(self, task: str | None, at: str | None) -> None:
+        """A user cancelled `task`, or the whole mission when None, with the robot last at
+        place `at` of a route it was on (None when on none)."""
+        self._templates["cancel"].assert_fact(
+            task=clips.Symbol(task or "nil"), at=clips.Symbol(at or "nil")
+        )
 
     def assert_outcome(self, goal: str, status: str, reason: str, leg: Sequence[str] = ()) -> None:
         """How a dispatched goal's behaviour ended: done or failed, why, on which leg."""

@@ -44,7 +44,7 @@ from ronde.places.load import (
 )
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data
-from ronde.supervisor.mission import Mission, check_against, parse_mission
+from ronde.supervisor.mission import Mission, parse_mission
 from ronde.wire import ROBOT_NAME
 
 DEMO = "demo"  # `places:` naming the bundled building
@@ -286,10 +286,9 @@ class _Reader:
         """Parse a mission and check it against the building; an inline one's diagnostics
         and task lines are moved to where its text is in the scenario file."""
         try:
-            mission = parse_mission(text, file)
+            mission = parse_mission(text, file, self.network)
             if self.network is None:
                 return None
-            check_against(mission, self.network)
         except InvalidInput as exc:
             found = exc.diagnostics
             if inline is not None:

@@ -9,6 +9,7 @@ import pytest
 from ronde.diagnostics import InvalidInput
 from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
+from ronde.places.model import Place, PlaceNetwork
 from ronde.supervisor.mission import (
     Mission,
     Task,
@@ -24,12 +25,19 @@ from conftest import DATA
 
 MISSIONS = DATA / "missions"
 LAB = load_network(DEMO_BUILDING)
+NIGHT = PlaceNetwork(
+    name="night",
+    places={"station": Place(x=0, y=0), "ward-a": Place(x=4, y=0), "ward-b": Place(x=4, y=3)},
+    regions={"east-wing": ["ward-a", "ward-b"]},
+)
+VERBS = "expected one of: 'be at', 'survey', 'signal', got"
 
 
-def errors(text: str) -> list[str]:
-    """The diagnostics of a task file that must not parse, as printed."""
+def errors(text: str, network: PlaceNetwork | None = None) -> list[str]:
+    """The diagnostics of a task file that must not parse (or not name what `network` has),
+    as printed."""
     with pytest.raises(InvalidInput) as caught:
-        parse_mission(text, "m")
+        parse_mission(text, "m", network)
     return [str(diagnostic) for diagnostic in caught.value.diagnostics]
 
 
@@ -131,6 +139,53 @@ def test_a_typo_in_the_verb_is_named_with_a_suggestion() -> None:
     assert errors("serve east-wing during 00:00:00-00:10:00") == [
         "m:1:1: expected one of: 'be at', 'survey', 'signal', got 'serve' (did you mean 'survey'?)"
     ]
+
+
+@pytest.mark.parametrize(
+    ("line", "error"),
+    [
+        ("bee at dock during +1m-+2m", f"m:1:1: {VERBS} 'bee' (did you mean 'be at'?)"),
+        ("BEE at dock during +1m-+2m", f"m:1:1: {VERBS} 'BEE' (did you mean 'be at'?)"),
+        ("beat dock during +1m-+2m", f"m:1:1: {VERBS} 'beat' (did you mean 'be at'?)"),
+        ("surveil wing during +1m-+2m", f"m:1:1: {VERBS} 'surveil' (did you mean 'survey'?)"),
+        ("surveyor wing during +1m-+2m", f"m:1:1: {VERBS} 'surveyor' (did you mean 'survey'?)"),
+        (
+            "signa intruder within wing during +1m-+2m",
+            f"m:1:1: {VERBS} 'signa' (did you mean 'signal'?)",
+        ),
+        (
+            "signalintruder within wing during +1m-+2m",
+            f"m:1:1: {VERBS} 'signalintruder' (did you mean 'signal'?)",
+        ),
+        ("patrol wing during +1m-+2m", f"m:1:1: {VERBS} 'patrol'"),
+    ],
+)
+def test_a_line_not_starting_with_a_verb_is_told_the_verbs_and_the_closest(
+    line: str, error: str
+) -> None:
+    assert errors(line) == [error]
+
+
+def test_a_verb_cut_short_is_told_the_word_it_lacks() -> None:
+    assert errors("be a dock during +1m-+2m") == [
+        "m:1:4: expected 'at', got 'a' (did you mean 'at'?)"
+    ]
+
+
+def test_a_keyword_run_into_the_next_word_is_not_that_keyword() -> None:
+    assert errors("be atdock during +1m-+2m") == ["m:1:4: expected 'at', got 'atdock'"]
+    assert errors("be at dock duringx +1m-+2m") == [
+        "m:1:12: expected 'during', got 'duringx' (did you mean 'during'?)"
+    ]
+    assert errors("signal intruder withinx wing during +1m-+2m") == [
+        "m:1:17: expected 'within', got 'withinx' (did you mean 'within'?)"
+    ]
+
+
+def test_names_that_begin_with_a_keyword() -> None:
+    assert only_task("be at beach during +1m-+2m").place == "beach"
+    assert only_task("survey signal-room during +1m-+2m").region == "signal-room"
+    assert only_task("signal during-x within at-1 during +1m-+2m").event == "during-x"
 
 
 def test_a_missing_event_name() -> None:
@@ -296,6 +351,55 @@ def test_an_unknown_name_with_nothing_close_lists_some_known_ones() -> None:
         "m:1:7: unknown place 'zzz'; known places: corridor-1, corridor-2, corridor-3,"
         " corridor-4, dock and 8 more"
     )
+
+
+def test_one_run_names_every_bad_line_and_the_unknown_names_of_the_others() -> None:
+    file = MISSIONS / "night-typos.mission"
+    with pytest.raises(InvalidInput) as caught:
+        load_mission(file, NIGHT)
+    assert [str(d) for d in caught.value.diagnostics] == [
+        f"{file}:2:1: {VERBS} 'bee' (did you mean 'be at'?)",
+        f"{file}:3:37: minutes must be 00 to 59 in 25:99:00, got 99",
+        f"{file}:4:30: the window ends at 00:02:00, not after its start 00:05:00",
+        f"{file}:5:7: unknown place 'statoin'; did you mean 'station'?",
+        f"{file}:6:24: unknown region 'east-wimg'; did you mean 'east-wing'?",
+    ]
+
+
+def test_a_line_with_a_wrong_window_still_has_its_name_checked() -> None:
+    text = (
+        "be at statoin during 00:02:00-00:01:00\n"
+        "survey east-wimg during 00:02:00-00:61:00\n"
+        "signal intruder within ward-a during +1m1m-+3m\n"
+    )
+    assert errors(text, NIGHT) == [
+        "m:1:7: unknown place 'statoin'; did you mean 'station'?",
+        "m:1:31: the window ends at 00:01:00, not after its start 00:02:00",
+        "m:2:8: unknown region 'east-wimg'; did you mean 'east-wing'?",
+        "m:2:37: minutes must be 00 to 59 in 00:61:00, got 61",
+        "m:3:24: unknown region 'ward-a': it is a place",
+        "m:3:38: offset +1m1m: give hours, minutes and seconds at most once each,"
+        " in that order (like +1h30m or +1m30s)",
+    ]
+
+
+def test_names_checked_while_parsing_are_those_check_against_refuses() -> None:
+    mission = load_mission(MISSIONS / "unknown.mission")
+    with pytest.raises(InvalidInput) as afterwards:
+        check_against(mission, LAB)
+    with pytest.raises(InvalidInput) as while_parsing:
+        load_mission(MISSIONS / "unknown.mission", LAB)
+    assert while_parsing.value.diagnostics == afterwards.value.diagnostics
+
+
+def test_names_are_checked_only_against_a_network_given() -> None:
+    text = (
+        "be at station during +1m-+2m\n"
+        "survey east-wing during +2m-+3m\n"
+        "signal intruder within east-wing during +1m-+3m\n"
+    )
+    assert parse_mission(text, "m", NIGHT) == parse_mission(text, "m")
+    assert only_task("be at nowhere during +1m-+2m").place == "nowhere"
 
 
 def test_known_names_pass() -> None:

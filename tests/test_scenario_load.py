@@ -109,7 +109,10 @@ def test_an_inline_mission_block_is_reported_line_for_line_in_the_scenario():
 
               survey east-wing durin 00:02:00-00:08:00
         """
-    ) == ["s.yaml:9:24: robots[0].mission: expected 'during', got 'durin' (did you mean 'during'?)"]
+    ) == [
+        "s.yaml:7:13: robots[0].mission: unknown place 'dok'; did you mean 'dock'?",
+        "s.yaml:9:24: robots[0].mission: expected 'during', got 'durin' (did you mean 'during'?)",
+    ]
     assert errors(
         """\
         name: typos

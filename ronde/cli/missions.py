@@ -37,11 +37,10 @@ def plan(
     from ronde.places.graph import build_graph
     from ronde.places.load import load_network
     from ronde.places.planner import Infeasible, plan_mission
-    from ronde.supervisor.mission import check_against, load_mission
+    from ronde.supervisor.mission import load_mission
 
     network = load_network(places or DEMO_BUILDING)
-    tasks = load_mission(mission)
-    check_against(tasks, network)
+    tasks = load_mission(mission, network)
     start = _start_place(network, start)
     try:
         result = plan_mission(tasks, network, build_graph(network), start)

@@ -56,13 +56,12 @@ def supervisor(
     from ronde.places.graph import build_graph
     from ronde.places.planner import Infeasible, plan_mission
     from ronde.supervisor.core import SupervisorCore
-    from ronde.supervisor.mission import check_against, load_mission
+    from ronde.supervisor.mission import load_mission
     from ronde.supervisor.node import SupervisorNode
 
     network = _network(places)
     start = _start_place(network, start)
-    tasks = load_mission(mission)
-    check_against(tasks, network)
+    tasks = load_mission(mission, network)
     graph = build_graph(network)
     try:
         plan = plan_mission(tasks, network, graph, start)
@@ -102,11 +101,14 @@ def run(
         Path | None, typer.Argument(help="Task file (default: the demo night round).")
     ] = None,
     places: Places = None,
-    start: Annotated[str | None, typer.Option(help="Start place (default: the dock).")] = None,
+    start: Annotated[
+        str | None,
+        typer.Option(help="Start place (default: the dock on the demo, else the first place)."),
+    ] = None,
     out_dir: Annotated[Path, typer.Option("--out", help="Where the run's files go.")] = Path(
         "out/run"
     ),
-    seed: Annotated[int, typer.Option(help="Seed of the simulated world.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated world.")] = 0,
     realtime: Realtime = None,
     world: Annotated[
         Path | None, typer.Option(help="World script: doors, boxes, intruders.")
@@ -133,7 +135,7 @@ def run(
     if demo and world is None:
         world = DEMO_WORLD
     start = _start_place(network, start)
-    tasks = load_mission(mission)
+    tasks = load_mission(mission, network)
     if world is not None:
         load_world(world, network)  # refused here, before a single process starts
     robots = (RobotRun(robot, start, tasks, mission.resolve()),)

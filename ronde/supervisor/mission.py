@@ -93,13 +93,19 @@ class Mission:
     tasks: tuple[Task, ...]
 
 
-def load_mission(path: Path) -> Mission:
-    """Read and parse the task file at `path`."""
-    return parse_mission(read_input(path, MAX_BYTES).removeprefix("\ufeff"), str(path))
+def load_mission(path: Path, network: PlaceNetwork | None = None) -> Mission:
+    """Read and parse the task file at `path`, its names checked against `network` if given
+    (see `parse_mission`)."""
+    text = read_input(path, MAX_BYTES).removeprefix("\ufeff")
+    return parse_mission(text, str(path), network)
 
 
-def parse_mission(text: str, file: str = "<mission>") -> Mission:
-    """Parse a task file, one task per line; every bad line is reported, not just the first."""
+def parse_mission(
+    text: str, file: str = "<mission>", network: PlaceNetwork | None = None
+) -> Mission:
+    """Parse a task file, one task per line; with a network, also refuse the places and regions
+    it does not have. Every bad line is reported, not just the first: the names of every line
+    that parses are checked even when other lines do not parse."""
     tasks: list[Task] = []
     diagnostics: list[Diagnostic] = []
     numbered = 0
@@ -108,12 +114,7 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         if not line.split("#", 1)[0].strip():
             continue
         numbered += 1
-        try:
-            tree = _parser().parse(line)
-        except UnexpectedInput as exc:
-            diagnostics.append(_syntax_error(exc, line, file, number))
-            continue
-        task = _task(tree, f"t{numbered}", line, number, file, diagnostics)
+        task = _line_task(line, f"t{numbered}", number, file, network, diagnostics)
         if task is not None:
             tasks.append(task)
     if not numbered:
@@ -136,14 +137,10 @@ def check_against(mission: Mission, network: PlaceNetwork) -> None:
     """Refuse tasks that name a place or region the network does not have."""
     diagnostics = []
     for task in mission.tasks:
-        if task.kind is TaskKind.be_at:
-            name, terminal = task.place, "PLACE"
-            message = _unknown_place(name, network)
-        else:
-            name, terminal = task.region, "REGION"
-            message = _unknown_region(name, network, task.kind)
+        name = task.place if task.kind is TaskKind.be_at else task.region
+        message = _unknown_name(task.kind, name, network)
         if message is not None:
-            line, column = _name_position(task, terminal)
+            line, column = _name_position(task)
             diagnostics.append(Diagnostic(mission.file, line, column, None, message))
     if diagnostics:
         raise InvalidInput(diagnostics)
@@ -164,6 +161,26 @@ def _parser() -> Lark:
     return Lark(grammar, start="task", parser="lalr")
 
 
+def _line_task(
+    line: str,
+    id_: str,
+    number: int,
+    file: str,
+    network: PlaceNetwork | None,
+    problems: list[Diagnostic],
+) -> Task | None:
+    """The task of one line; None (with diagnostics) if it is wrong. A line that parses has its
+    name checked against the network, if given, even when its window is wrong."""
+    try:
+        tree = _parser().parse(line)
+    except UnexpectedInput as exc:
+        problems.append(_syntax_error(exc, line, file, number))
+        return None
+    if network is not None:
+        _check_name(tree, network, file, number, problems)
+    return _task(tree, id_, line, number, file, problems)
+
+
 def _syntax_error(exc: UnexpectedInput, line: str, file: str, number: int) -> Diagnostic:
     """What the parser expected where it stopped, and what it found there instead."""
     expected: set[str] = set(
@@ -177,10 +194,11 @@ def _syntax_error(exc: UnexpectedInput, line: str, file: str, number: int) -> Di
     else:
         word = _word_at(line, column - 1, stop_at_dash=expected <= TIMES)
         got = _quote(word)
-        keywords = [KEYWORDS[name] for name in expected if name in KEYWORDS]
+        # a keyword is suggested as written in full: `bee` gets 'be at'
+        keywords = {KEYWORDS[name]: EXPECTED[name] for name in expected if name in KEYWORDS}
         close = difflib.get_close_matches(word.lower(), sorted(keywords), n=1)
         if close:
-            got += f" (did you mean '{close[0]}'?)"
+            got += f" (did you mean {keywords[close[0]]}?)"
     return Diagnostic(file, number, column, None, f"expected {_expected(expected)}, got {got}")
 
 
@@ -217,7 +235,7 @@ def _task(
     names = {"PLACE": "place", "REGION": "region", "EVENT": "event"}
     return Task(
         id=id_,
-        kind=TaskKind(tree.data.replace("_", "-")),
+        kind=_kind(tree),
         window=Window(start, end),
         line=number,
         text=line,
@@ -262,14 +280,44 @@ def _seconds(token: Token, number: int, file: str, problems: list[Diagnostic]) -
     return float(hours * 3600 + minutes * 60 + secs)
 
 
-def _name_position(task: Task, terminal: str) -> tuple[int | None, int | None]:
+def _kind(tree: Tree) -> TaskKind:
+    """The kind of task a parsed line is."""
+    return TaskKind(tree.data.replace("_", "-"))
+
+
+def _name_token(tree: Tree, kind: TaskKind) -> Token:
+    """The place (be-at) or region (survey, signal) a parsed line names."""
+    terminal = "PLACE" if kind is TaskKind.be_at else "REGION"
+    return next(t for t in tree.children if isinstance(t, Token) and t.type == terminal)
+
+
+def _check_name(
+    tree: Tree, network: PlaceNetwork, file: str, number: int, problems: list[Diagnostic]
+) -> None:
+    """Add a diagnostic, where it is written, if a parsed line names a place or region the
+    network does not have."""
+    kind = _kind(tree)
+    token = _name_token(tree, kind)
+    message = _unknown_name(kind, str(token), network)
+    if message is not None:
+        problems.append(Diagnostic(file, number, token.column, None, message))
+
+
+def _name_position(task: Task) -> tuple[int | None, int | None]:
     """The line and column of the task's place or region name, read again from its text."""
     try:
         tree = _parser().parse(task.text)
     except UnexpectedInput:
         return (task.line or None), None
-    token = next(t for t in tree.children if isinstance(t, Token) and t.type == terminal)
-    return (task.line or None), token.column
+    return (task.line or None), _name_token(tree, task.kind).column
+
+
+def _unknown_name(kind: TaskKind, name: str | None, network: PlaceNetwork) -> str | None:
+    """Why the place (be-at) or region (survey, signal) a task names is not in the network;
+    None when it is."""
+    if kind is TaskKind.be_at:
+        return _unknown_place(name, network)
+    return _unknown_region(name, network, kind)
 
 
 def _unknown_place(name: str | None, network: PlaceNetwork) -> str | None:

@@ -266,9 +266,9 @@ def test_a_box_is_an_obstacle_and_never_an_intruder() -> None:
     loop.do("m 2, 0.5, 0.5")
     assert loop.kinds() == {"obstacle"}
     assert loop.events[0].t < 5.0
-    for event in loop.events:  # on the west face, the one in view
-        assert event.x == pytest.approx(12.25, abs=0.1)
-        assert 9.9 < event.y < 10.5
+    for event in loop.events:  # on the west face (y 9.95 to 10.45), the one in view, or
+        assert event.x == pytest.approx(12.25, abs=0.1)  # up to 0.1 m beyond its ends:
+        assert 9.85 < event.y < 10.55  # a track confirmed from two echoes is placed that loosely
 
 
 @pytest.mark.parametrize("closed", [True, False])

@@ -114,19 +114,29 @@ def test_a_moving_point_is_followed() -> None:
     assert at == pytest.approx(where(heard[-1].t), abs=0.15)
 
 
-def test_a_track_is_confirmed_after_three_echoes_over_0_4_s() -> None:
+def test_a_track_is_confirmed_after_two_echoes_over_0_4_s() -> None:
+    """Two: one beam hears a thing once a ring turn (1.44 s), and an intruder is to be
+    signalled within 2 s of being heard."""
     tracker = Tracker(HALF)
     target = (3.0, 1.0)
     tracker.add(of_point(0.0, (0.0, 0.0), target))
-    tracker.add(of_point(0.1, (0.0, 0.0), target))
-    assert tracker.update(0.2) == []
+    assert tracker.update(0.1) == []
     tracker.add(of_point(0.3, (0.0, 0.0), target))
-    assert tracker.update(0.35) == []  # three echoes, but over 0.3 s only
+    assert tracker.update(0.35) == []  # two echoes, but over 0.3 s only
     tracker.add(of_point(0.45, (0.0, 0.0), target))
     (event,) = tracker.update(0.5)
     assert (event.t, event.kind) == (0.5, "obstacle")
     assert (event.x, event.y) == pytest.approx(target, abs=1e-6)
-    assert event.detail == {"track": 1, "since": 0.0, "seen": 0.45, "echoes": 4, "speed": 0.0}
+    assert event.detail == {"track": 1, "since": 0.0, "seen": 0.45, "echoes": 3, "speed": 0.0}
+
+
+def test_two_echoes_a_ring_turn_apart_show_a_walker_coming_closer() -> None:
+    tracker = Tracker(HALF)
+    tracker.add(echo(0.0, (0.0, 0.0), 0.0, 3.0))
+    tracker.add(echo(1.44, (0.0, 0.0), 0.0, 2.3))  # 0.7 m nearer along the same beam
+    (event,) = tracker.update(1.5)
+    assert event.kind == "intruder" and event.detail["echoes"] == 2
+    assert event.detail["speed"] == pytest.approx(0.7 / 1.44, abs=0.05)
 
 
 def test_a_confirmed_track_is_reported_every_second_until_it_dies() -> None:

@@ -33,7 +33,7 @@ from ronde.wire import PerceptionEvent
 
 GATE = 0.7  # m from a track's position to an echo's arc
 WALK = 1.0  # m/s: how fast a track's object may have gone since it was last seen
-CONFIRM_ECHOES = 3
+CONFIRM_ECHOES = 2  # one beam hears a thing once a ring turn (1.44 s): two fit in 2 s
 CONFIRM_SPAN = 0.4  # s from a track's first echo to its last
 LIFETIME = 2.0  # s unseen before a track dies
 MEMORY = 10.0  # s of echoes a track keeps

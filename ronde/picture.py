@@ -116,6 +116,7 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
             lines.append(f"{robot.name} {v.task} {mark}: {v.text.split('#')[0].strip()}")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="lower left", bbox_to_anchor=(1.01, 0.0), fontsize=7, frameon=False)
+    ax.set_title("")  # the map's centred title: the run's, on the left, names the building
     ax.set_title(
         f"{network.name}: run of seed {result.spec.seed}\n" + "\n".join(lines),
         fontsize=8,

@@ -108,7 +108,8 @@ def test_unknown_names_exit_2_with_a_suggestion() -> None:
 def test_an_unknown_start_place() -> None:
     done = ronde_plan(MISSIONS / "patrol.mission", "--start", "dok")
     assert done.returncode == 2
-    assert done.stderr == "error: --start: unknown place 'dok' in lifia-lab; did you mean 'dock'?\n"
+    expected = "error: --start: unknown place 'dok' in lifia-lab (did you mean 'dock'?)\n"
+    assert done.stderr == expected
 
 
 def test_a_mission_on_another_building(tmp_path: Path) -> None:

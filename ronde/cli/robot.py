@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import difflib
 import json
 import math
 from pathlib import Path
@@ -16,6 +15,7 @@ from rich.table import Table
 
 from ronde.bus import BusOptions, hub_options, peer_options
 from ronde.cli import CommandError, app
+from ronde.diagnostics import did_you_mean
 
 if TYPE_CHECKING:
     from ronde.places.model import PlaceNetwork
@@ -55,8 +55,7 @@ def _options(
 def _start_place(network: PlaceNetwork, start: str | None) -> str:
     start = start or next(iter(network.places))
     if start not in network.places:
-        close = difflib.get_close_matches(start, list(network.places), n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        hint = did_you_mean(start, list(network.places))
         raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
     return start
 
@@ -72,7 +71,7 @@ def _network(places: Path | None) -> PlaceNetwork:
 def sim(
     places: Places = None,
     start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
-    seed: Annotated[int, typer.Option(help="Seed of every random draw.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every random draw.")] = 0,
     realtime: Realtime = None,
     expect: Annotated[
         list[str] | None,
@@ -205,7 +204,7 @@ def drive(
     ] = "m 2; t 90; m 1",
     places: Places = None,
     start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
-    seed: Annotated[int, typer.Option(help="Seed of the simulated world.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated world.")] = 0,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the final truth and estimate as JSON.")
     ] = False,

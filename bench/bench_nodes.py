@@ -20,18 +20,26 @@ ARENA = HERE.parent / "tests" / "data" / "robot" / "arena.yaml"
 ROUNDS = 2000
 
 
-def _round_trips(node: Node, key: str, payload: bytes) -> list[float]:
-    for _ in range(200):
-        if node.get(key, payload, timeout=1.0):
-            break
-        time.sleep(0.05)
-    times = []
+def _round_trip(node: Node, key: str, payload: bytes) -> float:
+    start = time.perf_counter()
+    replies = node.get(key, payload, timeout=1.0)
+    assert replies, f"no reply on {key}"
+    return time.perf_counter() - start
+
+
+def _round_trips(node: Node, keys: tuple[str, str], payload: bytes) -> tuple[list, list]:
+    """Round trips to both keys, alternated, so that both see the same load on the machine
+    (the sim and the vehicle ticking in lockstep meanwhile)."""
+    for key in keys:
+        for _ in range(200):
+            if node.get(key, payload, timeout=1.0):
+                break
+            time.sleep(0.05)
+    first, second = [], []
     for _ in range(ROUNDS):
-        start = time.perf_counter()
-        replies = node.get(key, payload, timeout=1.0)
-        times.append(time.perf_counter() - start)
-        assert replies, f"no reply on {key}"
-    return times
+        first.append(_round_trip(node, keys[0], payload))
+        second.append(_round_trip(node, keys[1], payload))
+    return first, second
 
 
 def _peak_rss_mb(pid: int) -> float:
@@ -55,17 +63,19 @@ def main() -> None:
         )
         try:
             with Node("bench", "r1", peer_options(connect=(launch.hub,))) as node:
-                raw = _round_trips(node, "bench/trivial", b"GetEstSpeed")
-                vehicle = _round_trips(node, node.keys.cmd, b"GetEstSpeed")
-                raw_again = _round_trips(node, "bench/trivial", b"GetEstSpeed")
+                keys = ("bench/trivial", node.keys.cmd)
+                raw, vehicle = _round_trips(node, keys, b"GetEstSpeed")
             time.sleep(1.0)
             memory = {name: _peak_rss_mb(p.pid) for name, p in launch.processes.items()}
         finally:
             trivial.terminate()
             trivial.wait()
-    raw_median, raw_p99 = _summary(raw + raw_again)
+    raw_median, raw_p99 = _summary(raw)
     median, p99 = _summary(vehicle)
-    print(f"command round trip over zenoh, {ROUNDS} GetEstSpeed queries (sim running, lockstep)")
+    print(
+        f"command round trip over zenoh, {ROUNDS} GetEstSpeed queries each, alternated "
+        "(sim running, lockstep)"
+    )
     row = "  {:40s} median {:7.1f} us  p99 {:7.1f} us"
     print(row.format("raw zenoh get() on a trivial queryable:", raw_median, raw_p99))
     print(row.format("vehicle/cmd queryable:", median, p99))

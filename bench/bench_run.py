@@ -4,6 +4,8 @@ of every process of the run.
 Run: .venv/bin/python bench/bench_run.py
 The factor is simulated seconds over wall seconds from the command's start to its exit,
 process start-up included. Targets: >= 200x (below 100x is a defect); <= 150 MB a process.
+A one-second mission, timed the same way, gives the fixed cost of a run (starting the
+processes, their imports, reading the recording back, the picture); the rest is per tick.
 """
 
 from __future__ import annotations
@@ -17,7 +19,11 @@ from pathlib import Path
 
 from bench_sim import bench_core
 
+from ronde.places.bundled import DEMO_BUILDING
+from ronde.sim.core import DEFAULT_CONFIG
+
 MEMORY_TARGET_MB = 150.0
+TICK = DEFAULT_CONFIG.tick
 
 
 def _children(pid: int) -> list[int]:
@@ -49,9 +55,11 @@ def _sample(pid: int) -> tuple[str, float] | None:
     return f"{robot} {name}".strip(), peak
 
 
-def main() -> None:
+def _fly(*args: str) -> tuple[float, int, dict, dict[str, float]]:
+    """`ronde run ARGS`: wall seconds from start to exit, exit code, its report, and the
+    peak memory of every process."""
     with tempfile.TemporaryDirectory() as out:
-        command = [sys.executable, "-m", "ronde", "run", "--out", out]
+        command = [sys.executable, "-m", "ronde", "run", *args, "--out", out]
         start = time.monotonic()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         peaks = {"run": 0.0}
@@ -64,16 +72,31 @@ def main() -> None:
             time.sleep(0.2)
         wall = time.monotonic() - start
         report = json.loads((Path(out) / "report.json").read_text())
+    return wall, process.returncode, report, peaks
+
+
+def main() -> None:
+    wall, code, report, peaks = _fly()
+    with tempfile.TemporaryDirectory() as folder:
+        second = Path(folder) / "second.mission"
+        second.write_text("be at dock during 00:00:00-00:00:01\n")
+        fixed, _, _, _ = _fly(str(second), "--places", str(DEMO_BUILDING), "--start", "dock")
     sim_alone = bench_core(sonars=True)
     factor = report["sim_s"] / wall
     print(
         f"ronde run on the demo: {report['sim_s']:.0f} sim s in {wall:.1f} wall s, exit "
-        f"{process.returncode}, stopped by {report['stopped_by']}"
+        f"{code}, stopped by {report['stopped_by']}"
     )
     print(f"  real-time factor of the whole run: {factor:6.0f} x (target >= 200x, < 100x a defect)")
     print(
         f"  sim alone, same machine, same run: {sim_alone:6.0f} x "
         f"(the run reaches {factor / sim_alone:.2f} of it)"
+    )
+    ticks = report["sim_s"] / TICK
+    print(
+        f"  fixed cost (a 1 s mission, start to exit): {fixed:.1f} s, so at most "
+        f"{report['sim_s'] / fixed:.0f} x for the demo; the rest is "
+        f"{(wall - fixed) / ticks * 1e3:.2f} ms a tick over {ticks:.0f} ticks"
     )
     print(f"peak memory per process (VmHWM, target <= {MEMORY_TARGET_MB:g} MB)")
     for name, mb in sorted(peaks.items()):

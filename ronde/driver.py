@@ -43,6 +43,12 @@ class Drive:
     truth: wire.Truth | None = None
     poses: list[wire.Pose] = field(default_factory=list)
     truths: list[wire.Truth] = field(default_factory=list)
+    collisions: list[wire.SimEvent] = field(default_factory=list)
+
+    def on_sim_event(self, payload: bytes) -> None:
+        event = wire.decode(payload, wire.SimEvent)
+        if event.kind == "collision":
+            self.collisions.append(event)
 
 
 def _seconds(step: str) -> float:
@@ -86,6 +92,7 @@ class ScriptDriver:
                 {
                     keys.clock: lambda p: clocks.put(wire.decode(p, wire.Clock)),
                     keys.truth: lambda p: drive.truths.append(wire.decode(p, wire.Truth)),
+                    keys.sim_events: drive.on_sim_event,
                 },
             )
             node.subscribe(
@@ -150,8 +157,14 @@ class ScriptDriver:
                     current.done_at = clock.t
                     current = None
                 elif clock.t - current.sent_at > step_timeout:
+                    hit = [e for e in drive.collisions if e.t >= current.sent_at - 1e-9]
+                    why = ""
+                    if hit:
+                        where = hit[0].detail
+                        why = f": the robot hit {where.get('with')} at ({where.get('x'):.2f}, "
+                        why += f"{where.get('y'):.2f}) and stalled"
                     raise DriveError(
-                        f"{current.command!r} did not finish in {step_timeout:g} sim s"
+                        f"{current.command!r} did not finish in {step_timeout:g} sim s{why}"
                     )
             if current is None:
                 if not pending:

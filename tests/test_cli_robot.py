@@ -86,3 +86,12 @@ def test_bad_options_are_refused_without_a_traceback(hub: str) -> None:
         done = run_ronde(*args, timeout=30)
         assert done.returncode == 2, (args, done.stderr)
         assert "Traceback" not in done.stderr, args
+
+
+def test_drive_says_where_the_robot_hit_a_wall() -> None:
+    done = run_ronde(
+        "drive", "--places", str(ARENA), "--start", "centre", "--script", "m 12, 0.5", timeout=120
+    )
+    assert done.returncode == 2
+    assert "'m 12, 0.5' did not finish in 120 sim s: the robot hit wall at (19.9" in done.stderr
+    assert "Traceback" not in done.stderr

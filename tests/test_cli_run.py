@@ -27,12 +27,14 @@ def test_a_bad_task_file_exits_2_naming_the_lines(tmp_path: Path) -> None:
     assert "Traceback" not in done.stderr
 
 
-def test_bad_places_start_seed_and_world_exit_2(tmp_path: Path) -> None:
+def test_bad_places_start_seed_world_and_rules_exit_2(tmp_path: Path) -> None:
     mission = MISSIONS / "patrol.mission"
     for args in (
         ["--places", str(DATA / "places" / "many-errors.yaml")],
         ["--start", "nowhere"],
         ["--seed", "-1"],
+        ["--rules", str(DATA / "rules" / "broken")],
+        ["--rules", str(DATA / "rules" / "nowhere")],
         ["--world", str(DATA / "world" / "bad.yaml")],
     ):
         done = run_ronde("run", str(mission), *args, "--out", str(tmp_path))

@@ -103,12 +103,14 @@ def _garbage() -> dict[str, list[bytes]]:
             b'{"v": 1, "t": 1.0}',
             json.dumps({"v": 1, "t": 1.0, "sightings": [sighting]}).encode(),
             b'{"v": 1, "t": 1e999, "sightings": []}',
+            b'{"v": 1, "t": 1e6, "sightings": []}',  # far ahead of the sim's clock
             b"x" * 70_000,
         ],
         keys.sonar: [
             b"null",
             json.dumps({"v": 1, "t": 1.0, "ranges": [far]}).encode(),
             b'{"v": 1, "t": 1.0, "ranges": [{"t": 1.0, "sensor": 2, "range": -2.0}]}',
+            b'{"v": 1, "t": 1e6, "ranges": []}',
         ],
         keys.pose: [b"garbage", b'{"v": 1, "t": 0.0}', b'{"v": 9, "t": 0.0}'],
         keys.clock: [b"tick", b'{"v": 1, "t": "soon", "tick": 1, "dt": 0.08}'],
@@ -131,6 +133,7 @@ def test_garbage_on_its_keys_is_dropped_and_perception_goes_on(robot: Launch) ->
     log = _log(robot, "perception")
     for line in rejected:
         assert line in log, log
+    assert "is ahead of the sim's clock" in log  # it would stand for reports to come
     assert "Traceback" not in log
 
 

@@ -6,11 +6,12 @@ import json
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 
 from ronde import wire
 from ronde.bus import peer_options
 from ronde.node import Node
-from ronde.recording import Recording, merge_recordings, read_recording
+from ronde.recording import RAW, Recording, merge_recordings, read_recording
 
 from robot_network import drive, robot_processes
 
@@ -25,6 +26,30 @@ def test_a_recording_reads_back_key_payload_and_sim_time(tmp_path: Path) -> None
         ("ronde/r1/sim/clock", b'{"t": 0.08, "tick": 1}', 80_000_000),
         ("ronde/r1/vehicle/cmd-log", b"not json at all", 80_000_000),
         ("ronde/r1/sim/clock", b'{"t": 0.16, "tick": 2}', 160_000_000),
+    ]
+
+
+def test_what_is_no_message_goes_on_a_raw_channel_and_a_flood_is_not_recorded(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "r1.mcap"
+    clock = wire.encode(wire.Clock(t=0.08, tick=1, dt=0.08))
+    with Recording(path) as recording:
+        recording.add("ronde/r1/sim/clock", clock, 0.08)
+        recording.add("ronde/r1/sim/clock", b"\xff\xfe garbage", 0.08)
+        recording.add("ronde/r1/sim/clock", b'{"t": "soon"}', 0.08)
+        recording.add("ronde/r1/sim/clock", b"A" * (wire.MAX_PAYLOAD + 1), 0.08)
+        recording.add("ronde/r1/sim/clock", clock, 0.16, checked=True)
+    with path.open("rb") as stream:
+        found = [
+            (channel.message_encoding, message.data)
+            for _, channel, message in make_reader(stream).iter_messages()
+        ]
+    assert found == [
+        ("json", clock),
+        (RAW, b"\xff\xfe garbage"),
+        (RAW, b'{"t": "soon"}'),
+        ("json", clock),
     ]
 
 

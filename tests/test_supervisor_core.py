@@ -410,3 +410,17 @@ def test_after_a_cancel_on_a_route_the_next_route_starts_from_the_last_place_rea
     for _ in run(core, 20.0, start=10.5):
         pass
     assert goal(core, "g4").places == ("a",)  # not c, b, a: it never got to c
+
+
+def test_cancelling_a_signal_task_ends_its_watch_and_no_alarm_follows() -> None:
+    core = supervisor("signal intruder within east during 00:00:00-00:05:00\n")
+    core.step(observe(0.0))
+    (watch,) = core.goals()
+    assert (watch.kind, watch.status) == ("watch", "dispatched")
+    assert core.cancel("t1") == ["t1"]
+    core.step(observe(0.5))
+    assert (goal(core, watch.id).verdict, goal(core, watch.id).reason) == ("failed", "cancelled")
+    assert core.finished
+    core.percept("intruder", 10.0, 5.0, 1.0)  # inside east, inside the window
+    assert core.step(observe(1.0)).alarms == []
+    assert core.cancel("t1") == []  # over already: nothing more to cancel

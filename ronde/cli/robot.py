@@ -201,7 +201,7 @@ def drive(
         typer.Option(
             help="Steps separated by ';', each run to completion; '&' joins commands of a step."
         ),
-    ] = "m 2; t 90; m 1",
+    ] = "m 4; t 180; m 2",
     places: Places = None,
     start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated world.")] = 0,
@@ -217,7 +217,7 @@ def drive(
 
     steps = [s.strip() for s in script.split(";") if s.strip()]
     if not steps:
-        raise CommandError('--script: no commands; expected e.g. "m 2; t 90; m 1"')
+        raise CommandError('--script: no commands; expected e.g. "m 4; t 180; m 2"')
     network = _network(places)
     start = start or next(iter(network.places))
     try:

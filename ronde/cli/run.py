@@ -125,6 +125,7 @@ def run(
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
     from ronde.supervisor.mission import load_mission
+    from ronde.supervisor.rulebase import RuleBase
 
     demo = mission is None
     places = places or DEMO_BUILDING
@@ -138,6 +139,8 @@ def run(
     tasks = load_mission(mission, network)
     if world is not None:
         load_world(world, network)  # refused here, before a single process starts
+    if rules:
+        RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
     robots = (RobotRun(robot, start, tasks, mission.resolve()),)
     spec = RunSpec(
         places=places.resolve(),

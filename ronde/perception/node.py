@@ -23,6 +23,7 @@ from ronde.perception.core import PerceptionCore
 
 COMMAND_TIMEOUT = 0.5  # s for the vehicle to answer a CorrectPos
 TIME_SLACK = 1e-9  # s
+AHEAD = 1.0  # s: a report stamped further ahead of the sim's clock than this is refused
 
 Batch = TypeVar("Batch", wire.BeaconBatch, wire.SonarBatch)
 
@@ -36,7 +37,7 @@ class PerceptionNode:
         self.clocks: deque[wire.Clock] = deque()
         self.beacons: list[wire.BeaconBatch] = []
         self.sonar: list[wire.SonarBatch] = []
-        self.pose_t = self.sonar_t = self.beacons_t = -math.inf
+        self.pose_t = self.sonar_t = self.beacons_t = self.clock_t = -math.inf
         self.every = core.robot.report_every
         keys = node.keys
         node.subscribe(keys.beacons, {keys.beacons: self._on_beacons})
@@ -52,12 +53,14 @@ class PerceptionNode:
     def _on_beacons(self, payload: bytes) -> None:
         batch = wire.decode(payload, wire.BeaconBatch)
         self.core.check_beacons(batch)
+        self._check_time("BeaconBatch", batch.t)
         self.beacons.append(batch)
         self.beacons_t = max(self.beacons_t, batch.t)
 
     def _on_sonar(self, payload: bytes) -> None:
         batch = wire.decode(payload, wire.SonarBatch)
         self.core.check_sonar(batch)
+        self._check_time("SonarBatch", batch.t)
         self.sonar.append(batch)
         self.sonar_t = max(self.sonar_t, batch.t)
 
@@ -66,6 +69,13 @@ class PerceptionNode:
         if not math.isfinite(clock.t):
             raise wire.WireError("Clock.t: expected a finite number")
         self.clocks.append(clock)
+        self.clock_t = max(self.clock_t, clock.t)
+
+    def _check_time(self, what: str, t: float) -> None:
+        """WireError for a report stamped too far ahead of the sim's clock to be the sim's
+        (it would stand for reports still to come)."""
+        if t > self.clock_t + AHEAD:
+            raise wire.WireError(f"{what}.t: {t} is ahead of the sim's clock, at {self.clock_t}")
 
     def _warn(self, message: str) -> None:
         print(f"{self.node.name}: {message}", file=sys.stderr)
@@ -87,11 +97,10 @@ class PerceptionNode:
         return None
 
     def _due(self, batches: list[Batch], t: float) -> list[Batch]:
-        """Take the batches of instants up to t off `batches`; later ones are dropped."""
+        """Take the batches of instants up to t off `batches`; later ones (a sim paced on the
+        wall clock does not wait) stay for the next turn."""
         due = [b for b in batches if b.t <= t + TIME_SLACK]
-        if len(due) < len(batches):
-            self._warn(f"dropped {len(batches) - len(due)} batch(es) stamped after tick t={t}")
-        batches.clear()
+        batches[:] = [b for b in batches if b.t > t + TIME_SLACK]
         return due
 
     def _correct(self, text: str) -> None:

@@ -150,6 +150,15 @@
    =>
    (modify ?goal (status evaluated) (verdict failed) (reason "cancelled")))
 
+(defrule EVALUATE::cancel-a-watch
+   "A watch has no behaviour for Python to end: its cancel is its outcome."
+   (cancel (task ?cancelled))
+   (goal (id ?id) (kind watch) (status dispatched)
+         (task ?task&:(or (eq ?cancelled nil) (eq ?cancelled ?task))))
+   (not (outcome (goal ?id)))
+   =>
+   (assert (outcome (goal ?id) (status failed) (reason "cancelled"))))
+
 (defrule EVALUATE::resume-after-a-cancel
    "A cancel that stopped the robot on a route: what comes after starts where it is."
    (cancel (at ?at&~nil))

@@ -156,7 +156,7 @@ class SimNode:
     def _put(self, key: str, message: wire.Message) -> None:
         payload = self.node.put(key, message)
         if self.recording is not None:
-            self.recording.add(key, payload, self.shown.t)
+            self.recording.add(key, payload, self.shown.t, checked=True)
 
     def _publish(self, out: TickOutput) -> None:
         """The tick's messages, encoders first (the vehicle's cycle starts on them), the

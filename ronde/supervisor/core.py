@@ -218,9 +218,14 @@ class SupervisorCore:
     def cancel(self, task: str | None = None) -> list[str]:
         """Cancel a task, or the whole mission when None: its goals end failed, "cancelled",
         with the next step (the vehicle stops if one of them was moving it); the tasks
-        cancelled. A ValueError names a task the mission does not have."""
+        cancelled, those of them not over yet. A ValueError names a task the mission does
+        not have."""
         if task is not None and task not in self._tasks:
             raise ValueError(f"no task {task!r} in the mission{did_you_mean(task, self._tasks)}")
+        going = {goal.task for goal in self._goals.values() if goal.status != "evaluated"}
+        cancelled = [t for t in (self._tasks if task is None else [task]) if t in going]
+        if not cancelled:
+            return []
         at = None
         moving = self._active.get(self._moving) if self._moving else None
         if moving is not None and (task is None or self._goals[self._moving].task == task):
@@ -231,7 +236,7 @@ class SupervisorCore:
         for goal in list(self._active):
             if task is None or self._goals[goal].task == task:
                 self._end(goal, "failed", "cancelled", None)
-        return self._tasks if task is None else [task]
+        return cancelled
 
     @property
     def tasks(self) -> list[str]:

@@ -24,6 +24,7 @@ from ronde.supervisor.core import SupervisorCore
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
+SHOWN = 80  # characters of a bad request quoted back
 
 
 class SupervisorNode:
@@ -56,7 +57,8 @@ class SupervisorNode:
     def _on_mission(self, payload: bytes) -> bytes:
         """`status`, or `cancel [TASK]` (carried out by the node's loop, before its next
         step); answered from the zenoh thread."""
-        words = payload.decode("utf-8", "replace").split()
+        text = payload.decode("utf-8", "replace")
+        words = text.split()
         if words == ["status"]:
             goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
             explained = self.core.explain()
@@ -66,12 +68,13 @@ class SupervisorNode:
             task = words[1] if len(words) == 2 else None
             tasks = self.core.tasks
             if task is not None and task not in tasks:
-                error = f"cancel: no task {task!r} in the mission{did_you_mean(task, tasks)}"
+                hint = did_you_mean(task, tasks)
+                error = f"cancel: no task {task[:SHOWN]!r} in the mission{hint}"
                 return msgspec.json.encode({"ok": False, "error": error})
             self.node.work.put((self.node.keys.mission, lambda _: self._cancel(task), b""))
             cancelled = tasks if task is None else [task]
             return msgspec.json.encode({"ok": True, "command": "cancel", "tasks": cancelled})
-        error = f"expected 'status', 'cancel' or 'cancel TASK', got {payload[:80]!r}"
+        error = f"expected 'status', 'cancel' or 'cancel TASK', got {text[:SHOWN]!r}"
         return msgspec.json.encode({"ok": False, "error": error})
 
     def _cancel(self, task: str | None) -> None:

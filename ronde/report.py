@@ -44,16 +44,14 @@ def travelled(log: RobotLog) -> float:
 
 def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
     network = result.spec.network
-    return {
-        robot.name: judge(
-            network,
-            robot.mission,
-            result.logs[robot.name].truths,
-            result.logs[robot.name].sim_events,
-            result.logs[robot.name].alarms,
+    judged = {}
+    for robot in result.spec.robots:
+        log = result.logs[robot.name]
+        cancelled = {e.task: e.t for e in log.events if e.kind == "cancelled" and e.task}
+        judged[robot.name] = judge(
+            network, robot.mission, log.truths, log.sim_events, log.alarms, cancelled=cancelled
         )
-        for robot in result.spec.robots
-    }
+    return judged
 
 
 def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, Any]:

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import json
 import queue
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
 
 import msgspec
 import zenoh
@@ -240,36 +242,45 @@ def run(
     started = time.monotonic()
     stopped_by = "deadline"
     explained: dict[str, list[str]] = {}
-    with Launch(log_dir=spec.out / "logs") as launch:
-        with open_session(hub_options(listen=(launch.hub,))) as session:
-            progress = Progress(session, names)
-            try:
-                for index, robot in enumerate(spec.robots):
-                    args = _node_args(spec, robot, index, records[robot.name])
-                    for node, node_args in args.items():
-                        launch.start(f"{robot.name}-{node}", node_args)
-                while True:
-                    for name, event in progress.news(POLL):
-                        on_event(name, event)
-                    progress.ask()
-                    t = min(progress.t.values())
-                    on_progress(t, deadline)
-                    if progress.finished >= set(names) and t >= end:
-                        stopped_by = "finished"
-                        break
-                    if t >= deadline:
-                        break
-                    if launch.failed():
-                        stopped_by = "a node exited"
-                        break
-                if explain:
-                    explained = {name: _status(session, name) for name in names}
-            finally:
-                progress.close()
-        exits = launch.stop()
+    previous = signal.signal(signal.SIGTERM, _terminate)  # stop the nodes too, on a SIGTERM
+    try:
+        with Launch(log_dir=spec.out / "logs") as launch:
+            with open_session(hub_options(listen=(launch.hub,))) as session:
+                progress = Progress(session, names)
+                try:
+                    for index, robot in enumerate(spec.robots):
+                        args = _node_args(spec, robot, index, records[robot.name])
+                        for node, node_args in args.items():
+                            launch.start(f"{robot.name}-{node}", node_args)
+                    while True:
+                        for name, event in progress.news(POLL):
+                            on_event(name, event)
+                        progress.ask()
+                        t = min(progress.t.values())
+                        on_progress(t, deadline)
+                        if progress.finished >= set(names):  # every goal is over
+                            stopped_by = "finished"
+                            break
+                        if t >= deadline:
+                            break
+                        if launch.failed():
+                            stopped_by = "a node exited"
+                            break
+                    if explain:
+                        explained = {name: _status(session, name) for name in names}
+                finally:
+                    progress.close()
+            exits = launch.stop()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     logs = {name: read_log(records[name]) for name in names}
     _gather(list(records.values()), spec.out / "run.mcap")
     return RunResult(spec, plans, logs, time.monotonic() - started, exits, stopped_by, explained)
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    """A SIGTERM to the run: leave its `with` blocks, which stop every node process."""
+    raise SystemExit(128 + signum)
 
 
 def _gather(records: list[Path], out: Path) -> None:

@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from ronde.places.model import PlaceNetwork
@@ -138,11 +139,15 @@ def judge(
     events: list[SimEvent],
     alarms: list[Alarm],
     dt: float = 0.08,
+    cancelled: Mapping[str, float] | None = None,
 ) -> list[Verdict]:
-    """Every task's verdict, in mission order."""
+    """Every task's verdict, in mission order; a task a user cancelled (id: when) fails."""
     verdicts = []
     for task in mission.tasks:
-        if task.kind == TaskKind.be_at:
+        if cancelled and task.id in cancelled:
+            detail = f"cancelled at {format_time(cancelled[task.id])}"
+            verdicts.append(Verdict(task.id, task.kind, task.text, False, detail))
+        elif task.kind == TaskKind.be_at:
             verdicts.append(_be_at(network, truths, task, dt))
         elif task.kind == TaskKind.survey:
             verdicts.append(_survey(network, truths, task))

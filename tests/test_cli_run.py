@@ -3,9 +3,12 @@ says why goals never ran."""
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import time
 from pathlib import Path
 
-from conftest import DATA, run_ronde
+from conftest import DATA, RONDE, run_ronde
 
 MISSIONS = DATA / "missions"
 
@@ -49,3 +52,38 @@ def test_explain_says_why_goals_were_never_dispatched(tmp_path: Path) -> None:
     lines = " ".join(done.stdout.split())  # the table wraps long lines
     for goal in ("g2", "g3"):
         assert f"r1: {goal} (t1 be-at lab-vision): not dispatched: never reached" in lines
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> None:
+    run = subprocess.Popen(
+        [*RONDE, "run", "--realtime", "1", "--out", str(tmp_path)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    nodes: list[int] = []
+    for _ in range(200):  # until its four nodes have started
+        nodes = _children(run.pid)
+        if len(nodes) == 4:
+            break
+        time.sleep(0.05)
+    assert len(nodes) == 4
+    run.send_signal(signal.SIGTERM)
+    assert run.wait(timeout=10) == 128 + signal.SIGTERM
+    assert not [pid for pid in nodes if _alive(pid)]
+    assert "Traceback" not in run.stderr.read()

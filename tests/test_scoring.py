@@ -101,3 +101,13 @@ def test_the_delay_counts_from_the_first_echo_inside_the_region() -> None:
     alarm = Alarm(t=23.0, event="intruder", region="east", x=12.0, y=0.0)
     verdict = _one("signal intruder within east during 00:00:00-00:01:00", [], late_echo, [alarm])
     assert verdict.success and "1.00 s after first heard" in verdict.detail
+
+
+def test_a_cancelled_task_fails_whatever_the_truth_says() -> None:
+    mission = parse_mission(
+        "be at b during 00:00:10-00:00:20\nsignal intruder within east during 00:00:00-00:01:00\n"
+    )
+    inside = _truths([(t, 10.1, 0.0) for t in range(0, 61)])
+    kept, cancelled = judge(NETWORK, mission, inside, [], [], cancelled={"t2": 12.0})
+    assert kept.success
+    assert (cancelled.success, cancelled.detail) == (False, "cancelled at 00:00:12")

@@ -33,7 +33,7 @@ def test_status_then_cancel_a_task(tmp_path: Path) -> None:
         launch.start("vehicle", ["vehicle"])
         launch.start("supervisor", ["supervisor", *places, "--mission", str(mission)])
         code, status = _mission(launch)  # status, the default
-        assert code == 0 and status["ok"] and not status["finished"]
+        assert code == 0 and status["ok"] and not status["finished"] and status["t"] >= 0.0
         assert [g["task"] for g in status["goals"]] == ["t1"] * 3 + ["t2"] * 3
         code, refused = _mission(launch, "cancel", "t3")
         assert code == 2 and "no task 't3' in the mission" in refused["error"]

@@ -62,7 +62,9 @@ class SupervisorNode:
         if words == ["status"]:
             goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
             explained = self.core.explain()
-            status = {"finished": self.core.finished, "goals": goals, "explain": explained}
+            t = self.pose.t if self.pose is not None else 0.0
+            status = {"t": t, "finished": self.core.finished, "goals": goals}
+            status["explain"] = explained
             return msgspec.json.encode({"ok": True, **status})
         if words[:1] == ["cancel"] and len(words) <= 2:
             task = words[1] if len(words) == 2 else None

@@ -109,11 +109,16 @@ class ScriptDriver:
     def _next_tick(
         self, node: Node, clocks: queue.SimpleQueue[wire.Clock], drive: Drive, timeout: float
     ) -> wire.Clock:
-        """The next clock tick, once the vehicle's pose and the truth of that tick are in."""
+        """The newest clock tick, once the vehicle's pose and the truth of that tick are in.
+        Older ones queued are skipped: a sim that ran before the driver's join took effect
+        did not wait for it, and acting on its stale ticks would judge a step by poses from
+        before its command."""
         while True:
             node.drain()
             try:
                 clock = clocks.get_nowait()
+                while not clocks.empty():
+                    clock = clocks.get_nowait()
                 break
             except queue.Empty:
                 if not node.run_once(timeout):

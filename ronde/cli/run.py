@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -161,10 +163,14 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     """Run with a progress bar and the event stream, then write and print the report;
     every robot's verdicts."""
     from ronde.places.planner import Infeasible
-    from ronde.report import write_report
     from ronde.run import run as run_mission
     from ronde.supervisor.mission import format_time
     from ronde.wire import SupervisorEvent
+
+    # The report draws with matplotlib, whose import takes most of a second: done while
+    # the node processes start, not before.
+    warm = threading.Thread(target=importlib.import_module, args=("ronde.report",))
+    warm.start()
 
     with Progress(
         TextColumn("[bold]sim[/bold] {task.fields[t]}"),
@@ -190,6 +196,9 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
             for reason in exc.reasons:
                 errors.print(f"[red]infeasible[/red]: {escape(reason)}")
             raise typer.Exit(INFEASIBLE) from None
+    warm.join()
+    from ronde.report import write_report
+
     return write_report(result, out)
 
 

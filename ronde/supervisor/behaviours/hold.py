@@ -16,6 +16,7 @@ from ronde.supervisor.behaviours.commands import (
     check_rate,
 )
 from ronde.supervisor.behaviours.go_to import GoTo
+from ronde.supervisor.behaviours.wait import Wait
 
 RETURN_TOLERANCE = 0.15  # m, or half the radius when that is smaller
 
@@ -54,15 +55,14 @@ class Hold:
         }
         self.status = Status.running
         self.reason = f"holding {at(x, y)} until t = {until:g} s"
-        self._started = False
+        self._waiting = Wait(self.until)  # the stop at the start, and the end of the hold
         self._going: GoTo | None = None
 
     def step(self, obs: Observation) -> list[str]:
         if self.status is not Status.running:
             return []
-        commands = [] if self._started else [STOP]
-        self._started = True
-        if obs.t >= self.until:
+        commands = self._waiting.step(obs)
+        if self._waiting.status is Status.done:
             self.status = Status.done
             self.reason = f"held {at(self.x, self.y)} until t = {self.until:g} s"
             return commands if self._going is None else [STOP]

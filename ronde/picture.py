@@ -91,26 +91,12 @@ def draw_run(result: RunResult, judged: dict[str, list[Verdict]], out: Path) -> 
                 zorder=7,
                 label=f"intruder {name}",
             )
-        if log.percepts:
-            ax.plot(
-                [p.x for p in log.percepts],
-                [p.y for p in log.percepts],
-                "x",
-                color="#8c564b",
-                markersize=5,
-                zorder=9,
-                label="percepts",
-            )
-        if log.alarms:
-            ax.plot(
-                [a.x for a in log.alarms],
-                [a.y for a in log.alarms],
-                "*",
-                color="red",
-                markersize=12,
-                zorder=10,
-                label="alarms",
-            )
+        marks = ((log.percepts, "x", "#8c564b", 5, 9, "percepts"),)
+        marks += ((log.alarms, "*", "red", 12, 10, "alarms"),)
+        for points, marker, colour, size, zorder, label in marks:
+            if points:
+                xs, ys = [p.x for p in points], [p.y for p in points]
+                ax.plot(xs, ys, marker, color=colour, markersize=size, zorder=zorder, label=label)
         for v in judged[robot.name]:
             mark = "ok" if v.success else "FAILED"
             lines.append(f"{robot.name} {v.task} {mark}: {v.text.split('#')[0].strip()}")

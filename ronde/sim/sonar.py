@@ -41,7 +41,7 @@ def specular_echo(
     sx, sy, st = sensor
     ax, ay = math.cos(st), math.sin(st)
     min_cos = math.cos(half_angle)
-    echoes: list[tuple[float, Point]] = []
+    echoes: list[tuple[float, Point, str]] = []  # range, where it was returned, by what
     for seg in segments:
         (x0, y0), (x1, y1) = seg.a, seg.b
         length = math.hypot(x1 - x0, y1 - y0)

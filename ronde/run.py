@@ -13,11 +13,11 @@ from __future__ import annotations
 import json
 import queue
 import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 
 import msgspec
 import zenoh
@@ -240,9 +240,9 @@ def run(
     names = [robot.name for robot in spec.robots]
     records = {name: (spec.out / "logs" / f"{name}.mcap").resolve() for name in names}
     started = time.monotonic()
-    stopped_by = "deadline"
     explained: dict[str, list[str]] = {}
-    previous = signal.signal(signal.SIGTERM, _terminate)  # stop the nodes too, on a SIGTERM
+    terminated = threading.Event()  # a SIGTERM to the run: stop the nodes too, then exit
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: terminated.set())
     try:
         with Launch(log_dir=spec.out / "logs") as launch:
             with open_session(hub_options(listen=(launch.hub,))) as session:
@@ -252,35 +252,46 @@ def run(
                         args = _node_args(spec, robot, index, records[robot.name])
                         for node, node_args in args.items():
                             launch.start(f"{robot.name}-{node}", node_args)
-                    while True:
-                        for name, event in progress.news(POLL):
-                            on_event(name, event)
-                        progress.ask()
-                        t = min(progress.t.values())
-                        on_progress(t, deadline)
-                        if progress.finished >= set(names):  # every goal is over
-                            stopped_by = "finished"
-                            break
-                        if t >= deadline:
-                            break
-                        if launch.failed():
-                            stopped_by = "a node exited"
-                            break
-                    if explain:
+                    stopped_by = _follow(
+                        launch, progress, deadline, terminated, on_event, on_progress
+                    )
+                    if explain and not terminated.is_set():
                         explained = {name: _status(session, name) for name in names}
                 finally:
                     progress.close()
             exits = launch.stop()
     finally:
         signal.signal(signal.SIGTERM, previous)
+    if terminated.is_set():
+        raise SystemExit(128 + signal.SIGTERM)
     logs = {name: read_log(records[name]) for name in names}
     _gather(list(records.values()), spec.out / "run.mcap")
     return RunResult(spec, plans, logs, time.monotonic() - started, exits, stopped_by, explained)
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    """A SIGTERM to the run: leave its `with` blocks, which stop every node process."""
-    raise SystemExit(128 + signum)
+def _follow(
+    launch: Launch,
+    progress: Progress,
+    deadline: float,
+    terminated: threading.Event,
+    on_event: Callable[[str, wire.SupervisorEvent], None],
+    on_progress: Callable[[float, float], None],
+) -> str:
+    """Tell the events and the sim time as they come, until every mission has finished,
+    the time is up, a node exits or the run is terminated; which of those stopped it."""
+    while not terminated.is_set():
+        for name, event in progress.news(POLL):
+            on_event(name, event)
+        progress.ask()
+        t = min(progress.t.values())
+        on_progress(t, deadline)
+        if progress.finished >= set(progress.t):  # every goal is over
+            return "finished"
+        if t >= deadline:
+            return "deadline"
+        if launch.failed():
+            return "a node exited"
+    return "terminated"
 
 
 def _gather(records: list[Path], out: Path) -> None:

@@ -61,6 +61,13 @@ def _children(pid: int) -> list[int]:
         return []
 
 
+def _command_line(pid: int) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -77,8 +84,8 @@ def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> No
         text=True,
     )
     nodes: list[int] = []
-    for _ in range(200):  # until its four nodes have started
-        nodes = _children(run.pid)
+    for _ in range(200):  # until its four nodes run ronde (forked, and past their exec)
+        nodes = [pid for pid in _children(run.pid) if b"ronde" in _command_line(pid)]
         if len(nodes) == 4:
             break
         time.sleep(0.05)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import sys
+from collections.abc import Callable
 
 import typer
 from rich.console import Console
@@ -26,7 +28,31 @@ class CommandError(Exception):
 
 
 def main() -> None:
-    """Console entry point: user errors print as `file:line:col: field: message`, exit 2."""
+    """Console entry point: user errors print as `file:line:col: field: message`, exit 2.
+
+    The process leaves at once (os._exit) once its output is flushed: every command has
+    closed its sessions and files by then, and the interpreter's own teardown took a node
+    up to half a second of the one second it has to exit after a SIGTERM."""
+    code = _exit_code(_run)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def _exit_code(command: Callable[[], None]) -> int:
+    """What `command` exits with, as the interpreter would: a message given to sys.exit is
+    printed to stderr and exits 1."""
+    try:
+        command()
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            return exc.code or 0
+        print(exc.code, file=sys.stderr)
+        return 1
+    return 0
+
+
+def _run() -> None:
     from ronde.bus import BusError
     from ronde.cli import missions, perception, places, robot, run  # noqa: F401  (the commands)
     from ronde.wire import WireError

@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from ronde.angles import wrap
 from ronde.picture import draw_run
 from ronde.run import RobotLog, RunResult
 from ronde.scoring import Verdict, judge
@@ -25,7 +26,7 @@ def localization(log: RobotLog) -> dict[str, float]:
     if not pairs:
         return {"samples": 0}
     errors = [math.hypot(p.x - s.x, p.y - s.y) for p, s in pairs]
-    heading = [abs(math.degrees(math.remainder(p.theta - s.theta, math.tau))) for p, s in pairs]
+    heading = [abs(math.degrees(wrap(p.theta - s.theta))) for p, s in pairs]
     return {
         "samples": len(pairs),
         "mean_m": sum(errors) / len(errors),

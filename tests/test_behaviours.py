@@ -19,7 +19,6 @@ from ronde.supervisor.behaviours import (
     Survey,
     TurnTo,
     Wait,
-    angle_wrap,
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
 from ronde.supervisor.behaviours.commands import move, turn
@@ -62,21 +61,6 @@ def obs(
 
 
 # --- the pieces -------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    ("angle", "wrapped"),
-    [
-        (0.0, 0.0),
-        (math.pi / 2, math.pi / 2),
-        (3 * math.pi / 2, -math.pi / 2),
-        (math.pi, -math.pi),
-        (-7.0, -7.0 + 2 * math.pi),
-        (20.0, 20.0 - 6 * math.pi),
-    ],
-)
-def test_angle_wrap(angle: float, wrapped: float) -> None:
-    assert angle_wrap(angle) == pytest.approx(wrapped)
 
 
 def test_commands_stay_within_the_protocol_limits() -> None:

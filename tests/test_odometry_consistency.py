@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.places.model import PlaceNetwork
 from ronde.robot import OdometryNoise, RobotConfig
 from ronde.sim.core import SimConfig, SimCore
 from ronde.vehicle.core import VehicleCore
-from ronde.vehicle.odometry import wrap
 
 # ANEES at successive cycles is nearly one random variable (the same error random walks), so
 # "95 % of cycles in the band" passes or fails a whole batch of seeds at once. Over seeds

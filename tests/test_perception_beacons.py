@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
+from ronde.angles import wrap
 from ronde.perception import beacons
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
 from ronde.vehicle import protocol
 from ronde.vehicle.core import VehicleCore
-from ronde.vehicle.odometry import wrap
 from ronde.wire import BeaconSighting
 
 ROBOT = RobotConfig(beacon_sigma_range=0.02, beacon_sigma_bearing=0.01)

@@ -8,10 +8,10 @@ from collections.abc import Callable, Iterator
 import numpy as np
 import pytest
 
+from ronde.angles import wrap
 from ronde.perception import tracks
 from ronde.perception.echoes import Echo
 from ronde.perception.tracks import Arcs, Tracker, arc_distance, fit_line, fit_motion, fit_point
-from ronde.vehicle.odometry import wrap
 
 HALF = math.radians(12.5)
 Point = tuple[float, float]

@@ -4,7 +4,7 @@ import pytest
 
 from ronde.places.model import Door, PlaceNetwork
 from ronde.robot import RobotConfig
-from ronde.sim.world import Segment, World, robot_outline, wrap
+from ronde.sim.world import Segment, World, robot_outline
 
 
 def building() -> PlaceNetwork:
@@ -94,9 +94,3 @@ def test_the_robot_does_not_block_its_own_sight():
     world.add_robot(RobotConfig(), (2.0, 3.0, 0.0))
     assert world.clear((2.0, 3.0), (4.5, 3.0))
     assert world.clear((1.0, 3.0), (4.5, 3.0))  # through the robot's own body
-
-
-def test_wrap_is_half_open():
-    assert wrap(3.5) == pytest.approx(3.5 - 2 * 3.141592653589793)
-    assert wrap(-3.141592653589793) == pytest.approx(-3.141592653589793)
-    assert wrap(3.141592653589793) == pytest.approx(-3.141592653589793)

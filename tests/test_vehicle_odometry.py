@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from ronde.angles import wrap
 from ronde.robot import OdometryNoise
-from ronde.vehicle.odometry import Odometry, predict_covariance, wrap
+from ronde.vehicle.odometry import Odometry, predict_covariance
 
 NOISE = OdometryNoise(k_s=1e-3, k_drift=2e-3, k_rot=3e-3)
 
@@ -33,13 +34,6 @@ def moved(odometry: Odometry, steps: int = 5) -> Odometry:
     for _ in range(steps):
         odometry.predict(0.05, 0.02)
     return odometry
-
-
-def test_wrap_is_half_open() -> None:
-    assert wrap(math.pi) == -math.pi
-    assert wrap(-math.pi) == -math.pi
-    assert wrap(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
-    assert wrap(0.25) == 0.25
 
 
 def test_pose_integrates_at_the_mid_heading() -> None:

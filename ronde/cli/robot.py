@@ -13,6 +13,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from ronde.angles import wrap
 from ronde.bus import BusOptions, hub_options, peer_options
 from ronde.cli import CommandError, app
 from ronde.diagnostics import did_you_mean
@@ -189,7 +190,7 @@ def _report(t: Truth, p: Pose) -> Table:
     table.add_row("estimate", f"{p.x:.4f}", f"{p.y:.4f}", f"{math.degrees(p.theta):.3f}")
     sigma = [math.sqrt(max(p.cov[i][i], 0.0)) for i in range(3)]
     table.add_row("1 sigma", f"{sigma[0]:.4f}", f"{sigma[1]:.4f}", f"{math.degrees(sigma[2]):.3f}")
-    error = [t.x - p.x, t.y - p.y, math.remainder(t.theta - p.theta, math.tau)]
+    error = [t.x - p.x, t.y - p.y, wrap(t.theta - p.theta)]
     table.add_row("error", f"{error[0]:.4f}", f"{error[1]:.4f}", f"{math.degrees(error[2]):.3f}")
     return table
 

@@ -26,10 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
 from ronde.vehicle import protocol
-from ronde.vehicle.odometry import check_covariance, wrap
+from ronde.vehicle.odometry import check_covariance
 from ronde.wire import BeaconSighting
 
 GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (DESIGN §3)

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.perception.echoes import Echo
 from ronde.places.model import Point
-from ronde.vehicle.odometry import wrap
 from ronde.wire import PerceptionEvent
 
 GATE = 0.7  # m from a track's position to an echo's arc
@@ -60,7 +60,7 @@ class Arcs:
     def nearest(self, points: np.ndarray) -> np.ndarray:
         """For each arc, its point nearest to the matching row of `points` (n x 2)."""
         d = points - self.origins
-        off = (np.arctan2(d[:, 1], d[:, 0]) - self.axes + math.pi) % (2 * math.pi) - math.pi
+        off = wrap(np.arctan2(d[:, 1], d[:, 0]) - self.axes)
         direction = self.axes + np.clip(off, -self.half_angle, self.half_angle)
         return self.origins + self.ranges[:, None] * np.column_stack(
             (np.cos(direction), np.sin(direction))

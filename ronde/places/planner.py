@@ -23,6 +23,7 @@ from itertools import pairwise
 
 import networkx as nx
 
+from ronde.angles import wrap
 from ronde.places.model import PlaceNetwork, Surveillance
 from ronde.supervisor.mission import Mission, Task, TaskKind, Window, check_against, format_time
 
@@ -399,7 +400,7 @@ def _at_least(seconds: float) -> str:
 
 def _turn_angle(heading: float, direction: float) -> float:
     """The smallest turn from `heading` to `direction`, in [0, pi]."""
-    return abs((direction - heading + math.pi) % (2 * math.pi) - math.pi)
+    return abs(wrap(direction - heading))
 
 
 class _Planner:

@@ -9,9 +9,10 @@ import math
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
-from ronde.sim.world import LineOfSight, Pose, wrap
+from ronde.sim.world import LineOfSight, Pose
 from ronde.wire import BeaconBatch, BeaconSighting
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import msgspec
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.diagnostics import did_you_mean
 from ronde.places.model import PlaceNetwork
 from ronde.robot import OdometryNoise, RobotConfig
@@ -26,7 +27,7 @@ from ronde.sim.drive import EncoderCounter, WheelMotors, slip, wheel_motion
 from ronde.sim.intruders import Intruders, Walk
 from ronde.sim.script import BoxEvent, DoorEvent, IntruderEvent, WorldEvent, WorldScript
 from ronde.sim.sonar import SonarRing
-from ronde.sim.world import Contact, Pose, World, wrap
+from ronde.sim.world import Contact, Pose, World
 from ronde.wire import BeaconBatch, Clock, Encoders, SimEvent, SonarBatch, SonarRange, Truth
 
 STEP_SLACK = 1e-9  # s: how far a period may be from a whole number of physics steps

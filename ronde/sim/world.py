@@ -79,11 +79,6 @@ class Pressure:
     points: list[Point]
 
 
-def wrap(angle: float) -> float:
-    """The angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
-
-
 def robot_outline(robot: RobotConfig) -> list[Point]:
     """The body's rectangle in the vehicle frame: the wheel axis `rear_overhang` from the rear."""
     rear, front = -robot.rear_overhang, robot.length - robot.rear_overhang

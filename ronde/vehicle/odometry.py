@@ -14,16 +14,12 @@ from math import cos, sin
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.robot import OdometryNoise
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
 SYMMETRY_TOLERANCE = 1e-9  # relative to the largest entry
-
-
-def wrap(angle: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def predict_covariance(

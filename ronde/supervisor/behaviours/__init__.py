@@ -1,7 +1,7 @@
 """The behaviour level (§2.1): pure behaviours that speak to the vehicle through its text
 protocol. Each cycle a behaviour is given an Observation and returns commands to send."""
 
-from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, angle_wrap
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.follow_route import FollowRoute
 from ronde.supervisor.behaviours.go_to import GoTo
 from ronde.supervisor.behaviours.hold import Hold
@@ -19,5 +19,4 @@ __all__ = [
     "Survey",
     "TurnTo",
     "Wait",
-    "angle_wrap",
 ]

@@ -8,7 +8,6 @@ stream what it is doing, and why it failed.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol
@@ -58,11 +57,6 @@ class Behaviour(Protocol):
     def step(self, obs: Observation) -> list[str]:
         """The text commands to send this cycle, often none."""
         ...
-
-
-def angle_wrap(angle: float) -> float:
-    """The angle in [-pi, pi)."""
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def at(x: float, y: float) -> str:

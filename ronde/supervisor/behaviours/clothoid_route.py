@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from itertools import pairwise
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status, angle_wrap, at
+from ronde.angles import wrap
+from ronde.supervisor.behaviours.behaviour import Observation, Status, at
 from ronde.supervisor.behaviours.commands import STOP, move, turn
 from ronde.supervisor.behaviours.go_to import (
     ALIGN,
@@ -108,14 +109,14 @@ def plan_runs(
 def _deflection(a: Point, b: Point, c: Point) -> float:
     into = math.atan2(b[1] - a[1], b[0] - a[0])
     out = math.atan2(c[1] - b[1], c[0] - b[0])
-    return angle_wrap(out - into)
+    return wrap(out - into)
 
 
 def _run(points: list[Point], sharpness: float, max_curvature: float) -> Run:
     legs = tuple(Leg(a, b) for a, b in pairwise(points))
     turns = []
     for into, out in pairwise(legs):
-        corner = clothoid_turn(angle_wrap(out.direction - into.direction), sharpness, max_curvature)
+        corner = clothoid_turn(wrap(out.direction - into.direction), sharpness, max_curvature)
         room = min(into.length, out.length) / 2
         if corner.tangent_length > room:
             corner = corner.scaled(room / corner.tangent_length)
@@ -204,7 +205,7 @@ class ClothoidRoute:
     def _aim(self, obs: Observation, run: Run) -> list[str]:
         if self._turning is None:
             direction = run.legs[0].direction
-            if abs(angle_wrap(direction - obs.theta)) <= ALIGN:
+            if abs(wrap(direction - obs.theta)) <= ALIGN:
                 return self._enter_leg(obs, run, 0)
             self._turning = TurnTo(direction, self.turn_speed, self.turn_accel)
         commands = self._turning.step(obs)
@@ -241,7 +242,7 @@ class ClothoidRoute:
         leg = run.legs[self._leg]
         along, left = leg.along(obs.x, obs.y)
         commands = [move(run.remaining(self._leg, along), self.speed, self.accel)]
-        error = angle_wrap(leg.direction - math.atan2(left, LOOKAHEAD) - obs.theta)
+        error = wrap(leg.direction - math.atan2(left, LOOKAHEAD) - obs.theta)
         if abs(error) > HEADING_THRESHOLD:
             commands.append(
                 steer(error, obs.v_s, self.max_curvature, self.turn_speed, self.turn_accel)
@@ -252,7 +253,7 @@ class ClothoidRoute:
         """One turn through the corner: the clothoid pair at the current speed (§4.9)."""
         corner = run.turns[self._leg]
         speed = min(max(abs(obs.v_s), MIN_TURNING_SPEED), self.speed)
-        angle = angle_wrap(run.legs[self._leg + 1].direction - obs.theta)
+        angle = wrap(run.legs[self._leg + 1].direction - obs.theta)
         self._phase = Phase.corner
         self._since = obs.t
         self._watch = Watch("turn", obs.t)

@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 from enum import StrEnum
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status, angle_wrap, at
+from ronde.angles import wrap
+from ronde.supervisor.behaviours.behaviour import Observation, Status, at
 from ronde.supervisor.behaviours.commands import (
     MAX_ACCEL,
     MAX_SPEED,
@@ -135,7 +136,7 @@ class GoTo:
             self.reason = f"stopping at {at(self.x, self.y)}"
             return [STOP]
         bearing = math.atan2(self.y - obs.y, self.x - obs.x)
-        error = angle_wrap(bearing - obs.theta)
+        error = wrap(bearing - obs.theta)
         if abs(error) > REVERSE_ANGLE and distance <= REVERSE_RANGE:
             self._watch = Watch("move", obs.t)
             self.reason = f"backing up {distance:.2f} m to {at(self.x, self.y)}"
@@ -167,7 +168,7 @@ class GoTo:
         commands = []
         if ahead > 0:
             commands.append(move(ahead, self.speed, self.accel))
-        error = angle_wrap(math.atan2(dy, dx) - obs.theta)
+        error = wrap(math.atan2(dy, dx) - obs.theta)
         if distance > STEER_RANGE and abs(error) > HEADING_THRESHOLD:
             commands.append(
                 steer(error, obs.v_s, self.max_curvature, self.turn_speed, self.turn_accel)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status, angle_wrap
+from ronde.angles import wrap
+from ronde.supervisor.behaviours.behaviour import Observation, Status
 from ronde.supervisor.behaviours.commands import (
     MAX_TURN_ACCEL,
     MAX_TURN_SPEED,
@@ -35,7 +36,7 @@ class TurnTo:
         tolerance: float = TOLERANCE,
     ) -> None:
         """`turn_speed` in deg/s and `turn_accel` in deg/s^2, as the text protocol has them."""
-        self.heading = angle_wrap(check_finite("heading", heading))
+        self.heading = wrap(check_finite("heading", heading))
         self.turn_speed = check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s")
         self.turn_accel = check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2")
         self.tolerance = tolerance
@@ -50,7 +51,7 @@ class TurnTo:
             if not self._watch.over(obs):
                 return []
             self._watch = None
-        error = angle_wrap(self.heading - obs.theta)
+        error = wrap(self.heading - obs.theta)
         if abs(error) <= self.tolerance and stopped(obs):
             self.status = Status.done
             self.reason = f"facing {math.degrees(self.heading):.0f}°"

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from ronde.places.model import PlaceNetwork
 from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore
+from ronde.vehicle import protocol
 from ronde.vehicle.core import VehicleCore
 
 OPEN_FLOOR = PlaceNetwork(name="calibration floor", places={"start": {"x": 0.0, "y": 0.0}})
@@ -82,8 +83,11 @@ def _variance(samples: list[float], per: float) -> Estimate:
 
 def calibrate(robot: RobotConfig, sim: SimConfig, runs: int = 100) -> Calibration:
     """Run the straight metre and the full turn `runs` times each (seeds 0..runs-1)."""
-    metres = [_drive(robot, sim, seed, "m 1, 0.3, 0.3") for seed in range(runs)]
-    turns = [_drive(robot, sim, seed, "t 360, 45, 45") for seed in range(runs)]
+    move, turn = protocol.MOVE_DEFAULTS, protocol.TURN_DEFAULTS
+    metre = protocol.move(1.0, move.speed, move.accel)
+    full_turn = protocol.turn(360.0, turn.speed, turn.accel)
+    metres = [_drive(robot, sim, seed, metre) for seed in range(runs)]
+    turns = [_drive(robot, sim, seed, full_turn) for seed in range(runs)]
     K = _estimate([r.true_distance / ((r.left + r.right) / 2) for r in metres])  # §4.7
     wheel_base = _estimate([K.value * (r.right - r.left) / r.true_rotation for r in turns])
 

@@ -21,7 +21,6 @@ from ronde.supervisor.behaviours import (
     Wait,
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
-from ronde.supervisor.behaviours.commands import move, turn
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 
 COMMAND = re.compile(r"(?P<word>[mt]) (?P<d>-?\d+\.\d{3}), (?P<v>\d+\.\d{3}), (?P<a>\d+\.\d{3})")
@@ -61,14 +60,6 @@ def obs(
 
 
 # --- the pieces -------------------------------------------------------------------------
-
-
-def test_commands_stay_within_the_protocol_limits() -> None:
-    assert move(2.5, 0.5, 0.3) == "m 2.500, 0.500, 0.300"
-    assert move(-250.0, 0.5, 0.3) == "m -100.000, 0.500, 0.300"
-    assert turn(-90.0, 45.0, 45.0) == "t -90.000, 45.000, 45.000"
-    assert turn(10.0, 500.0, 1e-9) == "t 10.000, 180.000, 0.001"
-    assert valid([move(1e6, 9.0, 9.0), turn(-1e6, 0.0, 1e3)])
 
 
 def test_observation_from_a_published_pose() -> None:

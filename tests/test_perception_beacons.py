@@ -183,23 +183,15 @@ def test_unknown_and_too_near_beacons_are_ignored() -> None:
     assert beacons.correct(X, C, sightings, near, ROBOT).updates == []
 
 
-def test_the_command_carries_the_most_precision_that_fits() -> None:
-    u = beacons.update(
-        X, C, sighting_from(X, BEACONS["b"], "b", (0.05, -0.01)), BEACONS["b"], ROBOT
-    )
-    correction = beacons.pose_space(u)
-    text, read = beacons.command(correction)
+def test_the_command_carries_the_correction_exactly() -> None:
+    seen = sighting_from(X, BEACONS["b"], "b", (0.05, -0.01))
+    batch = beacons.correct(X, C, [seen], BEACONS, ROBOT)
+    correction = beacons.pose_space(batch.accepted[0])
+    (text,) = beacons.commands(batch)
     parsed = protocol.parse(text)
     assert isinstance(parsed, protocol.CorrectPos)
-    assert np.array_equal(np.array(parsed.gain), read.K)
-    assert np.array_equal(np.array(parsed.innovation), read.Y)
-    assert pytest.approx(correction.K, rel=1e-12, abs=1e-15) == read.K
-    assert pytest.approx(correction.Y, rel=1e-12, abs=1e-15) == read.Y
-    small = beacons.PoseCorrection(Y=np.array([0.5, 0.25, 0.0]), K=np.eye(3) / 2)
-    assert (
-        beacons.command(small)[0]
-        == "CorrectPos [0.5,0.25,0.0],[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]]"
-    )
+    assert np.array_equal(np.array(parsed.gain), correction.K)
+    assert np.array_equal(np.array(parsed.innovation), correction.Y)
 
 
 def _trial(rng: np.random.Generator, prior: np.ndarray) -> tuple[float, float | None]:

@@ -215,6 +215,7 @@ def drive(
     from ronde.driver import DriveError, ScriptDriver
     from ronde.launch import Launch
     from ronde.sim.core import start_pose
+    from ronde.vehicle.protocol import reset_pos
 
     steps = [s.strip() for s in script.split(";") if s.strip()]
     if not steps:
@@ -225,7 +226,7 @@ def drive(
         x, y, theta = start_pose(network, start)
     except ValueError as exc:
         raise CommandError(f"--start: {exc}") from None
-    steps.insert(0, f"ResetPos [{x!r}, {y!r}, {theta!r}]")
+    steps.insert(0, reset_pos((x, y, theta)))
     sim_args = ["sim", "--seed", str(seed), "--robot", robot]
     sim_args += ["--expect", "vehicle", "--expect", "driver"]
     if places is not None:

@@ -12,10 +12,9 @@ symmetrizes it and refuses it unless positive definite). One sighting becomes K3
 Y3 = pinv(H) nu (H has full row rank, so K3 Y3 = K nu and C - K3 C = (I - K H) C). The
 sightings of one batch are applied in turn to a copy of (X, C) and sent as one command with
 K3 = (C - C_new) C^-1 and Y3 = K3^-1 (X_new - X), or one command per sighting when that K3 is
-too ill-conditioned. A command carries its numbers at full precision (repr) when it fits the
-protocol's MAX_LENGTH, else at the most significant digits that fit; what the vehicle will
-read back is checked as the vehicle will check it (C - K C symmetric positive definite)
-before anything is sent.
+too ill-conditioned. The protocol's `correct_pos` writes each command with its numbers exact,
+and the corrections are checked as the vehicle will check them (C - K C symmetric positive
+definite) before anything is sent.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (DESIGN §3)
 MIN_VARIANCE = 1e-12  # below this smallest eigenvalue C is (near) zero: nothing to correct
 MAX_CONDITION = 1e6  # of a combined K3; beyond it, one command per sighting
 MIN_RANGE = 0.1  # m: nearer than this to a beacon, its bearing means nothing
-DIGITS = (None, 16, 15, 14, 13, 12, 11, 10, 9, 8)  # None: repr, the full precision
 
 
 @dataclass(frozen=True)
@@ -167,33 +165,6 @@ def combined(batch: BatchCorrection) -> PoseCorrection | None:
     return PoseCorrection(Y=Y3, K=K3) if reproduced else None
 
 
-def _number(value: float, digits: int | None) -> str:
-    """A float as a JSON number: repr (exact) or `digits` significant digits."""
-    text = repr(value) if digits is None else format(value, f".{digits}g")
-    mantissa, e, exponent = text.partition("e")
-    return f"{mantissa}e{int(exponent)}" if e else text
-
-
-def _text(Y: list[str], K: list[list[str]]) -> str:
-    rows = ",".join("[" + ",".join(row) + "]" for row in K)
-    return f"CorrectPos [{','.join(Y)}],[{rows}]"
-
-
-def command(correction: PoseCorrection) -> tuple[str, PoseCorrection]:
-    """The `CorrectPos` text at the most precision the protocol's length allows, and the
-    correction exactly as the vehicle will read it back."""
-    for digits in DIGITS:
-        Y = [_number(v, digits) for v in correction.Y.tolist()]
-        K = [[_number(v, digits) for v in row] for row in correction.K.tolist()]
-        text = _text(Y, K)
-        if len(text) <= protocol.MAX_LENGTH:
-            break
-    read = PoseCorrection(
-        Y=np.array([float(v) for v in Y]), K=np.array([[float(v) for v in row] for row in K])
-    )
-    return text, read
-
-
 def accepted_by_vehicle(C: np.ndarray, corrections: Sequence[PoseCorrection]) -> bool:
     """Whether the vehicle, holding covariance C, takes every correction in turn: its
     C - K C must stay symmetric positive definite (ronde.vehicle.odometry)."""
@@ -219,7 +190,6 @@ def commands(batch: BatchCorrection) -> list[str]:
         candidates.append([whole])
     candidates.append([pose_space(u) for u in accepted])
     for corrections in candidates:
-        sent = [command(c) for c in corrections]
-        if accepted_by_vehicle(batch.C, [c for _, c in sent]):
-            return [text for text, _ in sent]
+        if accepted_by_vehicle(batch.C, corrections):
+            return [protocol.correct_pos(c.Y.tolist(), c.K.tolist()) for c in corrections]
     return []

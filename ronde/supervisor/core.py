@@ -35,6 +35,7 @@ from ronde.supervisor.behaviours import (
 from ronde.supervisor.explain import GoalView, explain, task_label
 from ronde.supervisor.mission import Mission
 from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
+from ronde.vehicle import protocol
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
 SINGLE_PLACE_SPEED = 0.3  # m/s: a route goal of one place goes to it at this speed
@@ -194,7 +195,7 @@ class SupervisorCore:
         """One supervisor cycle at the vehicle's observation `obs`."""
         out, self._pending = self._pending, StepOutput()
         if self._stop:
-            out.commands.append("stop")
+            out.commands.append(protocol.stop())
             self._stop = False
         self._t, self._at = obs.t, (obs.x, obs.y)
         self._rules.set_clock(obs.t)

@@ -21,6 +21,7 @@ from ronde.diagnostics import InvalidInput, did_you_mean
 from ronde.node import Node
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
+from ronde.vehicle import protocol
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
@@ -127,7 +128,7 @@ class SupervisorNode:
         """Tell the vehicle where it was put: the start place, known to START_SIGMA."""
         x, y, theta = self.start
         cov = [[START_SIGMA[i] ** 2 if i == j else 0.0 for j in range(3)] for i in range(3)]
-        self._send(f"ResetPos [{x!r}, {y!r}, {theta!r}], {json.dumps(cov)}", t)
+        self._send(protocol.reset_pos((x, y, theta), cov), t)
         self.placed = True
 
     def run(self) -> None:

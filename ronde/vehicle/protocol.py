@@ -1,4 +1,5 @@
-"""The vehicle controller's text protocol (§4.2): command strings into typed commands.
+"""The vehicle controller's text protocol (§4.2): command strings into typed commands, and
+the writers of every command string ronde sends.
 
     m[ove] [d[, v[, a]]]     metres, m/s, m/s^2
     t[urn] [d[, v[, a]]]     degrees, deg/s, deg/s^2
@@ -11,6 +12,11 @@
 Command words are case-insensitive. Move and turn parameters are optional from the right;
 a missing one keeps its last value (`fill`). Anything malformed raises ProtocolError
 naming the parameter, the offending text and what was expected.
+
+The writers `move`, `turn`, `stop`, `reset_pos` and `correct_pos` write what `parse`
+reads back to the same values: a move or turn within MOVE_LIMITS or TURN_LIMITS (the
+parser's limits, clipped to them) at DECIMALS decimals; a pose, covariance or correction
+with every number exact (repr), which MAX_LENGTH leaves room for.
 """
 
 from __future__ import annotations
@@ -20,13 +26,14 @@ import json
 import math
 import re
 import unicodedata
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ronde.vehicle.odometry import Matrix3, check_covariance
 
-MAX_LENGTH = 512  # characters: a CorrectPos at full float precision fits
+MAX_LENGTH = 512  # characters: a CorrectPos of 12 floats of 24 characters (repr) takes 320
 
 NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 NON_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
@@ -101,15 +108,19 @@ TURN_DEFAULTS = Motion(d=90.0, speed=45.0, accel=45.0)
 
 
 @dataclass(frozen=True)
-class _Limits:
+class Limits:
+    """What a move or a turn may ask, in its unit: |d| <= d, 0 < v <= speed, 0 < a <= accel."""
+
     unit: str
-    d: float  # |d| <= d
-    speed: float  # 0 < v <= speed
-    accel: float  # 0 < a <= accel
+    d: float
+    speed: float
+    accel: float
 
 
-_MOVE_LIMITS = _Limits(unit="m", d=100.0, speed=1.5, accel=2.0)
-_TURN_LIMITS = _Limits(unit="deg", d=3600.0, speed=180.0, accel=360.0)
+MOVE_LIMITS = Limits(unit="m", d=100.0, speed=1.5, accel=2.0)
+TURN_LIMITS = Limits(unit="deg", d=3600.0, speed=180.0, accel=360.0)
+DECIMALS = 3  # a move or turn is written to the millimetre, the thousandth of a degree
+MIN_RATE = 10.0**-DECIMALS  # the smallest speed or acceleration a move or turn is written with
 
 NAMES = ("move", "turn", "stop", "GetEstPos", "GetEstSpeed", "CorrectPos", "ResetPos")
 _WORDS = {
@@ -186,7 +197,7 @@ def _unknown(word: str) -> str:
 
 
 def _motion(name: str, rest: str) -> Move | Turn:
-    limits = _MOVE_LIMITS if name == "move" else _TURN_LIMITS
+    limits = MOVE_LIMITS if name == "move" else TURN_LIMITS
     texts = [part.strip() for part in rest.split(",")] if rest else []
     if len(texts) > 3:
         raise ProtocolError(
@@ -281,3 +292,75 @@ def _matrix(name: str, param: str, value: object) -> Matrix3:
         )
     a, b, c = (_vector(name, param, row) for row in value)
     return a, b, c
+
+
+def move(d: float, speed: float, accel: float) -> str:
+    """`m d, v, a`: move at most d metres (negative backwards) at v m/s, ramping at a m/s^2.
+
+    Each value is clipped to MOVE_LIMITS (a distance beyond them is left for a later move,
+    a rate kept at MIN_RATE at least); ValueError for one that is not finite."""
+    return _write_motion("m", (d, speed, accel), MOVE_LIMITS)
+
+
+def turn(d: float, speed: float, accel: float) -> str:
+    """`t d, v, a`: turn at most d degrees (positive counter-clockwise) at v deg/s, ramping
+    at a deg/s^2; clipped to TURN_LIMITS as `move` is to its own."""
+    return _write_motion("t", (d, speed, accel), TURN_LIMITS)
+
+
+def stop() -> str:
+    """`stop`: stop both motions and hold position and heading."""
+    return "stop"
+
+
+def reset_pos(pose: Sequence[float], covariance: Sequence[Sequence[float]] | None = None) -> str:
+    """`ResetPos X[, C]` at full precision: the pose (x, y, theta in radians) and, when
+    given, its covariance; ValueError for a value the vehicle would refuse."""
+    X = _write_vector("ResetPos", "X", pose)
+    if covariance is None:
+        return f"ResetPos {X}"
+    C = _write_matrix("ResetPos", "C", covariance)
+    try:
+        check_covariance(np.array(covariance, dtype=float), "C")
+    except ValueError as exc:
+        raise ValueError(f"ResetPos: {exc}") from None
+    return f"ResetPos {X},{C}"
+
+
+def correct_pos(innovation: Sequence[float], gain: Sequence[Sequence[float]]) -> str:
+    """`CorrectPos Y, K` (X += K Y, C := C - K C) with every number exact, so the vehicle
+    applies the very correction computed; ValueError for a value that is not finite."""
+    Y = _write_vector("CorrectPos", "Y", innovation)
+    K = _write_matrix("CorrectPos", "K", gain)
+    return f"CorrectPos {Y},{K}"
+
+
+def _write_motion(word: str, values: tuple[float, float, float], limits: Limits) -> str:
+    for param, value in zip("dva", values, strict=True):
+        if not math.isfinite(value):
+            raise ValueError(f"{word}: parameter {param} = {value!r}: expected a finite number")
+    d, v, a = values
+    d = min(max(d, -limits.d), limits.d)
+    v = min(max(v, MIN_RATE), limits.speed)
+    a = min(max(a, MIN_RATE), limits.accel)
+    return f"{word} {d:.{DECIMALS}f}, {v:.{DECIMALS}f}, {a:.{DECIMALS}f}"
+
+
+def _write_number(name: str, param: str, value: float) -> str:
+    """A finite float as a JSON number that reads back to it exactly (repr)."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: parameter {param} holds {value!r}: expected finite numbers")
+    return repr(value)
+
+
+def _write_vector(name: str, param: str, values: Sequence[float]) -> str:
+    if len(values) != 3:
+        raise ValueError(f"{name}: parameter {param} has {len(values)} numbers: expected 3")
+    return "[" + ",".join(_write_number(name, param, v) for v in values) + "]"
+
+
+def _write_matrix(name: str, param: str, rows: Sequence[Sequence[float]]) -> str:
+    if len(rows) != 3:
+        raise ValueError(f"{name}: parameter {param} has {len(rows)} rows: expected 3x3")
+    return "[" + ",".join(_write_vector(name, param, row) for row in rows) + "]"

@@ -18,7 +18,6 @@ from itertools import pairwise
 
 from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
-from ronde.supervisor.behaviours.commands import STOP, move, turn
 from ronde.supervisor.behaviours.go_to import (
     ALIGN,
     HEADING_THRESHOLD,
@@ -30,6 +29,7 @@ from ronde.supervisor.behaviours.go_to import (
 from ronde.supervisor.behaviours.motion import Watch
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.supervisor.clothoid import ClothoidTurn, clothoid_turn, sharpness_for
+from ronde.vehicle import protocol
 
 Point = tuple[float, float]
 
@@ -184,7 +184,7 @@ class ClothoidRoute:
         if self._phase is not Phase.last and obs.t - self._since > self.timeout:
             self.status = Status.failed
             self.reason = f"no progress on leg {self._leg + 1} for {self.timeout:g} s"
-            return [STOP]
+            return [protocol.stop()]
         run = self._runs[self._run]
         if self._phase is Phase.aim:
             return self._aim(obs, run)
@@ -241,7 +241,7 @@ class ClothoidRoute:
         self._refreshed = obs.t
         leg = run.legs[self._leg]
         along, left = leg.along(obs.x, obs.y)
-        commands = [move(run.remaining(self._leg, along), self.speed, self.accel)]
+        commands = [protocol.move(run.remaining(self._leg, along), self.speed, self.accel)]
         error = wrap(leg.direction - math.atan2(left, LOOKAHEAD) - obs.theta)
         if abs(error) > HEADING_THRESHOLD:
             commands.append(
@@ -259,7 +259,7 @@ class ClothoidRoute:
         self._watch = Watch("turn", obs.t)
         self.reason = f"turning {math.degrees(angle):.0f}° through {at(*run.legs[self._leg].end)}"
         return [
-            turn(
+            protocol.turn(
                 math.degrees(angle),
                 math.degrees(corner.angular_speed(speed)),
                 math.degrees(corner.angular_accel(speed)),

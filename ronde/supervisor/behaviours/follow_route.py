@@ -7,8 +7,8 @@ moving through the corners, each turned on a clothoid pair (§4.9, see clothoid_
 from __future__ import annotations
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.clothoid_route import ClothoidRoute, Point
-from ronde.supervisor.behaviours.commands import check_finite
 from ronde.supervisor.behaviours.go_to import GoTo
 
 PROCEDURES = ("straight", "clothoid")

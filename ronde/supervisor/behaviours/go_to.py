@@ -14,20 +14,10 @@ from enum import StrEnum
 
 from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
-from ronde.supervisor.behaviours.commands import (
-    MAX_ACCEL,
-    MAX_SPEED,
-    MAX_TURN_ACCEL,
-    MAX_TURN_SPEED,
-    STOP,
-    check_finite,
-    check_positive,
-    check_rate,
-    move,
-    turn,
-)
+from ronde.supervisor.behaviours.checks import check_finite, check_positive, check_rate
 from ronde.supervisor.behaviours.motion import Watch, stopped
 from ronde.supervisor.behaviours.turn_to import TurnTo
+from ronde.vehicle import protocol
 
 ALIGN = math.radians(5.0)  # a larger heading error is turned away on the spot first
 HEADING_THRESHOLD = math.radians(2.0)  # a larger error gets a steering correction
@@ -46,7 +36,7 @@ def steer(
     maximum permissible curvature for the current speed, omega = c_max |v_s|, at most
     `turn_speed` (deg/s)."""
     omega = min(math.degrees(max_curvature * abs(v_s)), turn_speed)
-    return turn(math.degrees(error), max(omega, MIN_STEER_SPEED), turn_accel)
+    return protocol.turn(math.degrees(error), max(omega, MIN_STEER_SPEED), turn_accel)
 
 
 class Phase(StrEnum):
@@ -82,15 +72,17 @@ class GoTo:
     ) -> None:
         self.x = check_finite("x", x)
         self.y = check_finite("y", y)
-        self.speed = check_rate("speed", speed, MAX_SPEED, "m/s")
-        self.accel = check_rate("accel", accel, MAX_ACCEL, "m/s^2")
+        self.speed = check_rate("speed", speed, protocol.MOVE_LIMITS.speed, "m/s")
+        self.accel = check_rate("accel", accel, protocol.MOVE_LIMITS.accel, "m/s^2")
         self.tolerance = check_positive("tolerance", tolerance, "metres")
         self.heading = None if heading is None else check_finite("heading", heading)
         self.refresh = check_positive("refresh", refresh, "seconds")
         self.max_curvature = check_positive("max_curvature", max_curvature, "rad/m")
         self.timeout = check_positive("timeout", timeout, "seconds")
-        self.turn_speed = check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s")
-        self.turn_accel = check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2")
+        self.turn_speed = check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s")
+        self.turn_accel = check_rate(
+            "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
+        )
         self.status = Status.running
         self.reason = f"going to {at(x, y)}"
         self._phase = Phase.aim
@@ -134,13 +126,13 @@ class GoTo:
                 return self._arrive(obs)
             self._watch = Watch("move", obs.t)
             self.reason = f"stopping at {at(self.x, self.y)}"
-            return [STOP]
+            return [protocol.stop()]
         bearing = math.atan2(self.y - obs.y, self.x - obs.x)
         error = wrap(bearing - obs.theta)
         if abs(error) > REVERSE_ANGLE and distance <= REVERSE_RANGE:
             self._watch = Watch("move", obs.t)
             self.reason = f"backing up {distance:.2f} m to {at(self.x, self.y)}"
-            return [move(-distance * abs(math.cos(error)), self.speed, self.accel)]
+            return [protocol.move(-distance * abs(math.cos(error)), self.speed, self.accel)]
         if abs(error) > ALIGN:
             self._turning = TurnTo(bearing, self.turn_speed, self.turn_accel)
             self.reason = f"turning {math.degrees(error):.0f}° toward {at(self.x, self.y)}"
@@ -167,7 +159,7 @@ class GoTo:
         ahead = dx * math.cos(obs.theta) + dy * math.sin(obs.theta)
         commands = []
         if ahead > 0:
-            commands.append(move(ahead, self.speed, self.accel))
+            commands.append(protocol.move(ahead, self.speed, self.accel))
         error = wrap(math.atan2(dy, dx) - obs.theta)
         if distance > STEER_RANGE and abs(error) > HEADING_THRESHOLD:
             commands.append(
@@ -197,4 +189,4 @@ class GoTo:
     def _fail(self, reason: str) -> list[str]:
         self.status = Status.failed
         self.reason = reason
-        return [STOP]
+        return [protocol.stop()]

@@ -5,18 +5,10 @@ from __future__ import annotations
 import math
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
-from ronde.supervisor.behaviours.commands import (
-    MAX_ACCEL,
-    MAX_SPEED,
-    MAX_TURN_ACCEL,
-    MAX_TURN_SPEED,
-    STOP,
-    check_finite,
-    check_positive,
-    check_rate,
-)
+from ronde.supervisor.behaviours.checks import check_finite, check_positive, check_rate
 from ronde.supervisor.behaviours.go_to import GoTo
 from ronde.supervisor.behaviours.wait import Wait
+from ronde.vehicle import protocol
 
 RETURN_TOLERANCE = 0.15  # m, or half the radius when that is smaller
 
@@ -47,10 +39,12 @@ class Hold:
         self.radius = check_positive("radius", radius, "metres")
         self.until = check_finite("until", until)
         self._return = {
-            "speed": check_rate("speed", speed, MAX_SPEED, "m/s"),
-            "accel": check_rate("accel", accel, MAX_ACCEL, "m/s^2"),
-            "turn_speed": check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s"),
-            "turn_accel": check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2"),
+            "speed": check_rate("speed", speed, protocol.MOVE_LIMITS.speed, "m/s"),
+            "accel": check_rate("accel", accel, protocol.MOVE_LIMITS.accel, "m/s^2"),
+            "turn_speed": check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s"),
+            "turn_accel": check_rate(
+                "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
+            ),
             "tolerance": min(RETURN_TOLERANCE, radius / 2),
         }
         self.status = Status.running
@@ -65,7 +59,7 @@ class Hold:
         if self._waiting.status is Status.done:
             self.status = Status.done
             self.reason = f"held {at(self.x, self.y)} until t = {self.until:g} s"
-            return commands if self._going is None else [STOP]
+            return commands if self._going is None else [protocol.stop()]
         if self._going is None and math.hypot(self.x - obs.x, self.y - obs.y) > self.radius:
             self._going = GoTo(self.x, self.y, **self._return)
         if self._going is not None:

@@ -3,13 +3,9 @@
 from __future__ import annotations
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status
-from ronde.supervisor.behaviours.commands import (
-    MAX_TURN_ACCEL,
-    MAX_TURN_SPEED,
-    check_rate,
-    turn,
-)
+from ronde.supervisor.behaviours.checks import check_rate
 from ronde.supervisor.behaviours.motion import Watch
+from ronde.vehicle import protocol
 
 
 class Survey:
@@ -19,8 +15,8 @@ class Survey:
     name = "survey"
 
     def __init__(self, turn: bool = True, speed: float = 45.0, accel: float = 45.0) -> None:
-        self.speed = check_rate("speed", speed, MAX_TURN_SPEED, "deg/s")
-        self.accel = check_rate("accel", accel, MAX_TURN_ACCEL, "deg/s^2")
+        self.speed = check_rate("speed", speed, protocol.TURN_LIMITS.speed, "deg/s")
+        self.accel = check_rate("accel", accel, protocol.TURN_LIMITS.accel, "deg/s^2")
         self.status = Status.running if turn else Status.done
         self.reason = "surveying: one full turn" if turn else "no turn to survey"
         self._watch: Watch | None = None
@@ -30,7 +26,7 @@ class Survey:
             return []
         if self._watch is None:
             self._watch = Watch("turn", obs.t)
-            return [turn(360.0, self.speed, self.accel)]
+            return [protocol.turn(360.0, self.speed, self.accel)]
         if self._watch.over(obs):
             self.status = Status.done
             self.reason = "surveyed: one full turn"

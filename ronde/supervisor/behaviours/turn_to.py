@@ -6,15 +6,9 @@ import math
 
 from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status
-from ronde.supervisor.behaviours.commands import (
-    MAX_TURN_ACCEL,
-    MAX_TURN_SPEED,
-    STOP,
-    check_finite,
-    check_rate,
-    turn,
-)
+from ronde.supervisor.behaviours.checks import check_finite, check_rate
 from ronde.supervisor.behaviours.motion import Watch, moving, stopped
+from ronde.vehicle import protocol
 
 TOLERANCE = math.radians(2.0)
 
@@ -37,8 +31,10 @@ class TurnTo:
     ) -> None:
         """`turn_speed` in deg/s and `turn_accel` in deg/s^2, as the text protocol has them."""
         self.heading = wrap(check_finite("heading", heading))
-        self.turn_speed = check_rate("turn_speed", turn_speed, MAX_TURN_SPEED, "deg/s")
-        self.turn_accel = check_rate("turn_accel", turn_accel, MAX_TURN_ACCEL, "deg/s^2")
+        self.turn_speed = check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s")
+        self.turn_accel = check_rate(
+            "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
+        )
         self.tolerance = tolerance
         self.status = Status.running
         self.reason = f"turning to {math.degrees(self.heading):.0f}°"
@@ -59,7 +55,7 @@ class TurnTo:
         if moving(obs):
             self._watch = Watch("move", obs.t)
             self.reason = "stopping before turning on the spot"
-            return [STOP]
+            return [protocol.stop()]
         self._watch = Watch("turn", obs.t)
         self.reason = f"turning {math.degrees(error):.0f}° to {math.degrees(self.heading):.0f}°"
-        return [turn(math.degrees(error), self.turn_speed, self.turn_accel)]
+        return [protocol.turn(math.degrees(error), self.turn_speed, self.turn_accel)]

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status
-from ronde.supervisor.behaviours.commands import STOP, check_finite
+from ronde.supervisor.behaviours.checks import check_finite
+from ronde.vehicle import protocol
 
 
 class Wait:
@@ -20,7 +21,7 @@ class Wait:
     def step(self, obs: Observation) -> list[str]:
         if self.status is not Status.running:
             return []
-        commands = [] if self._started else [STOP]
+        commands = [] if self._started else [protocol.stop()]
         self._started = True
         if obs.t >= self.until:
             self.status = Status.done

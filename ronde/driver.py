@@ -18,6 +18,7 @@ import msgspec
 from ronde import wire
 from ronde.bus import BusOptions
 from ronde.node import Node
+from ronde.vehicle.client import VehicleClient
 
 
 class DriveError(Exception):
@@ -130,11 +131,6 @@ class ScriptDriver:
         drive.truth = drive.truths[-1] if drive.truths else None
         return clock
 
-    def _send(self, node: Node, command: str, timeout: float = 2.0) -> dict[str, Any]:
-        for payload in node.get(node.keys.cmd, command.encode(), timeout=timeout):
-            return msgspec.json.decode(payload)
-        raise DriveError(f"no vehicle answered {command!r} on {node.keys.cmd}")
-
     def _drive(
         self,
         node: Node,
@@ -144,6 +140,7 @@ class ScriptDriver:
         step_timeout: float,
         wall_timeout: float,
     ) -> None:
+        vehicle = VehicleClient(node)
         pending = list(script)
         current: StepResult | None = None
         settle = 0
@@ -176,10 +173,11 @@ class ScriptDriver:
                     node.ack(clock.tick)
                     return
                 command = pending.pop(0)
-                replies = [self._send(node, part.strip()) for part in command.split("&")]
-                for reply in replies:
-                    if not reply.get("ok"):
-                        raise DriveError(f"{command!r}: {reply.get('error')}")
+                answers = [vehicle.send(part.strip()) for part in command.split("&")]
+                for answer in answers:
+                    if not answer.ok:
+                        raise DriveError(f"{command!r}: {answer.error}")
+                replies = [msgspec.to_builtins(answer) for answer in answers]
                 current = StepResult(command, replies, clock.t, drive.truth)
                 if pending and pending[0].startswith("after "):
                     current.deadline = clock.t + _seconds(pending.pop(0))

@@ -149,11 +149,18 @@ def send(
     connect: Connect = None,
     zenoh_config: ZenohConfig = None,
 ) -> None:
-    """Send one text command to the vehicle and print its JSON reply."""
-    from ronde.wire import Keys
+    """Send one text command to the vehicle and print its JSON reply on one line; exit 2
+    when it is refused or none comes."""
+    from ronde.node import Node
+    from ronde.vehicle.client import NoAnswer, VehicleClient
 
-    options = _options(False, listen, connect, zenoh_config)
-    _ask(Keys(robot).cmd, command, timeout, options, "vehicle")
+    with Node("send", robot, _options(False, listen, connect, zenoh_config)) as node:
+        answer = VehicleClient(node, timeout).send(command)
+    if isinstance(answer, NoAnswer):
+        raise CommandError(answer.error)
+    print(json.dumps(msgspec.to_builtins(answer)))
+    if not answer.ok:
+        raise typer.Exit(2)
 
 
 def _ask(key: str, text: str, timeout: float, options: BusOptions, who: str) -> None:

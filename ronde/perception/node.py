@@ -20,6 +20,7 @@ from typing import TypeVar
 from ronde import wire
 from ronde.node import Node
 from ronde.perception.core import PerceptionCore
+from ronde.vehicle.client import NoAnswer, VehicleClient
 
 COMMAND_TIMEOUT = 0.5  # s for the vehicle to answer a CorrectPos
 TIME_SLACK = 1e-9  # s
@@ -39,6 +40,7 @@ class PerceptionNode:
         self.sonar: list[wire.SonarBatch] = []
         self.pose_t = self.sonar_t = self.beacons_t = self.clock_t = -math.inf
         self.every = core.robot.report_every
+        self.vehicle = VehicleClient(node, timeout=COMMAND_TIMEOUT)
         keys = node.keys
         node.subscribe(keys.beacons, {keys.beacons: self._on_beacons})
         node.subscribe(keys.sonar, {keys.sonar: self._on_sonar})
@@ -105,15 +107,14 @@ class PerceptionNode:
 
     def _correct(self, text: str) -> None:
         """Send one CorrectPos and give the vehicle's answer to the core."""
-        replies = self.node.get(self.node.keys.cmd, text.encode(), timeout=COMMAND_TIMEOUT)
-        if not replies:
-            self._warn(f"no vehicle answered {text!r}")
+        answer = self.vehicle.send(text)
+        if isinstance(answer, NoAnswer):
+            self._warn(f"{answer.error}: correction not applied")
             return
+        if not answer.ok:
+            self._warn(f"the vehicle refused a correction: {answer.error}")
         try:
-            reply = wire.decode(replies[0], wire.Reply)
-            if not reply.ok:
-                self._warn(f"the vehicle refused a correction: {reply.error}")
-            self.core.on_correction(reply)
+            self.core.on_correction(answer)
         except ValueError as exc:
             self._warn(f"bad answer to a correction: {exc}")
 

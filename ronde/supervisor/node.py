@@ -2,7 +2,8 @@
 
 Each tick, once the vehicle's pose of that tick is in, the core steps; its vehicle
 commands are sent (and answered) before the tick is acknowledged, so a run is
-reproducible. Perception events become percepts; goal changes go out on
+reproducible; one the vehicle refuses, or does not answer, is told as a `command-refused`
+event. Perception events become percepts; goal changes go out on
 `supervisor/events`, alarms on `supervisor/alarms`. The `supervisor/mission` queryable
 answers `status` with every goal and, for those not dispatched, what held them back, and
 takes `cancel` (the whole mission) or `cancel TASK`.
@@ -11,7 +12,6 @@ takes `cancel` (the whole mission) or `cancel TASK`.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 
 import msgspec
@@ -22,6 +22,7 @@ from ronde.node import Node
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
 from ronde.vehicle import protocol
+from ronde.vehicle.client import VehicleClient
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
@@ -39,6 +40,7 @@ class SupervisorNode:
         self.clocks: list[wire.Clock] = []
         self.finished_told = False
         self.placed = False
+        self.vehicle = VehicleClient(node)
         keys = node.keys
         node.subscribe(keys.clock, {keys.clock: self._on_clock})
         node.subscribe(keys.pose, {keys.pose: self._on_pose})
@@ -86,10 +88,9 @@ class SupervisorNode:
             self._event(wire.SupervisorEvent(t=t, kind="cancelled", task=cancelled))
 
     def _send(self, command: str, t: float) -> None:
-        replies = self.node.get(self.node.keys.cmd, command.encode(), timeout=2.0)
-        reply = json.loads(replies[0]) if replies else {"ok": False, "error": "no reply"}
-        if not reply.get("ok"):
-            detail = {"command": command, "error": reply.get("error")}
+        answer = self.vehicle.send(command)
+        if not answer.ok:
+            detail = {"command": command, "error": answer.error}
             self._event(wire.SupervisorEvent(t=t, kind="command-refused", detail=detail))
 
     def _event(self, event: wire.SupervisorEvent) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from typing import Any
+from dataclasses import replace
 
 import pytest
 
@@ -21,10 +21,13 @@ from ronde.supervisor.behaviours import (
     Wait,
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
+from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
+from ronde.vehicle.protocol import MOVE_DEFAULTS, MOVE_LIMITS, TURN_DEFAULTS, TURN_LIMITS
 
 COMMAND = re.compile(r"(?P<word>[mt]) (?P<d>-?\d+\.\d{3}), (?P<v>\d+\.\d{3}), (?P<a>\d+\.\d{3})")
 LIMITS = {"m": (100.0, 1.5, 2.0), "t": (3600.0, 180.0, 360.0)}
+HALF = MotionOptions(speed=0.5)
 
 
 def valid(commands: list[str]) -> list[str]:
@@ -81,14 +84,14 @@ def test_observation_from_a_published_pose() -> None:
 
 
 def test_go_to_turns_toward_the_target_first() -> None:
-    go = GoTo(0.0, 2.0, speed=0.5)
+    go = GoTo(0.0, 2.0, MotionOptions(speed=0.5))
     assert valid(go.step(obs())) == ["t 90.000, 45.000, 45.000"]
     assert go.status is Status.running
     assert "turning 90°" in go.reason
 
 
 def test_go_to_waits_for_the_turn_to_end_before_moving() -> None:
-    go = GoTo(0.0, 2.0, speed=0.5, accel=0.4)
+    go = GoTo(0.0, 2.0, MotionOptions(speed=0.5, accel=0.4))
     go.step(obs())
     assert go.step(obs(t=0.08)) == []  # the turn does not show yet
     assert go.step(obs(t=0.16, theta=0.01, v_theta=0.03, turn_state="ACCEL")) == []
@@ -99,12 +102,12 @@ def test_go_to_waits_for_the_turn_to_end_before_moving() -> None:
 
 
 def test_go_to_moves_at_once_when_already_facing_the_target() -> None:
-    go = GoTo(3.0, 0.1, speed=0.5)
+    go = GoTo(3.0, 0.1, MotionOptions(speed=0.5))
     assert valid(go.step(obs())) == ["m 3.000, 0.500, 0.300"]
 
 
 def test_go_to_refreshes_the_move_every_period() -> None:
-    go = GoTo(10.0, 0.0, speed=0.5, refresh=0.5)
+    go = GoTo(10.0, 0.0, MotionOptions(speed=0.5, refresh=0.5))
     go.step(obs())
     cycles = [obs(t=0.08 * i, x=0.04 * i, v_s=0.5, move_state="MOVE") for i in range(1, 15)]
     sent = {round(o.t, 2): go.step(o) for o in cycles}
@@ -114,7 +117,7 @@ def test_go_to_refreshes_the_move_every_period() -> None:
 
 
 def test_go_to_corrects_its_heading_at_the_permissible_curvature() -> None:
-    go = GoTo(10.0, 0.0, speed=0.5, max_curvature=0.5)
+    go = GoTo(10.0, 0.0, MotionOptions(speed=0.5, max_curvature=0.5))
     go.step(obs())
     drifting = obs(t=1.04, x=0.5, y=0.0, theta=math.radians(10.0), v_s=0.5, move_state="MOVE")
     commands = valid(go.step(drifting))
@@ -126,14 +129,14 @@ def test_go_to_corrects_its_heading_at_the_permissible_curvature() -> None:
 
 
 def test_go_to_heading_corrections_are_bounded_by_the_turn_speed() -> None:
-    go = GoTo(10.0, 0.0, speed=1.5, turn_speed=30.0, max_curvature=2.0)
+    go = GoTo(10.0, 0.0, MotionOptions(speed=1.5, turn_speed=30.0, max_curvature=2.0))
     go.step(obs())
     commands = go.step(obs(t=1.04, x=1.0, theta=-0.2, v_s=1.5, move_state="MOVE"))
     assert parts(commands[1])[2] == 30.0
 
 
 def test_go_to_does_not_steer_for_small_errors_or_close_to_the_target() -> None:
-    go = GoTo(10.0, 0.0, speed=0.5)
+    go = GoTo(10.0, 0.0, MotionOptions(speed=0.5))
     go.step(obs())
     assert go.step(obs(t=1.04, x=0.5, theta=math.radians(1.0), v_s=0.5, move_state="MOVE")) == [
         "m 9.499, 0.500, 0.300"
@@ -143,7 +146,7 @@ def test_go_to_does_not_steer_for_small_errors_or_close_to_the_target() -> None:
 
 
 def test_go_to_is_done_only_when_stopped_within_tolerance() -> None:
-    go = GoTo(2.0, 0.0, speed=0.5)
+    go = GoTo(2.0, 0.0, MotionOptions(speed=0.5))
     go.step(obs())
     assert go.step(obs(t=0.5, x=1.9, v_s=0.1, move_state="DECCEL")) == []
     assert go.status is Status.running
@@ -154,7 +157,7 @@ def test_go_to_is_done_only_when_stopped_within_tolerance() -> None:
 
 
 def test_go_to_aims_again_when_the_move_ends_beside_the_target() -> None:
-    go = GoTo(2.0, 0.0, speed=0.5)
+    go = GoTo(2.0, 0.0, MotionOptions(speed=0.5))
     go.step(obs())
     go.step(obs(t=1.0, x=0.5, y=0.0, theta=0.2, v_s=0.5, move_state="MOVE"))
     commands = valid(go.step(obs(t=5.0, x=2.0, y=0.4, theta=0.2)))
@@ -163,14 +166,14 @@ def test_go_to_aims_again_when_the_move_ends_beside_the_target() -> None:
 
 
 def test_go_to_stops_before_turning_when_moving() -> None:
-    go = GoTo(-3.0, 0.0, speed=0.5)
+    go = GoTo(-3.0, 0.0, MotionOptions(speed=0.5))
     assert go.step(obs(v_s=0.4, move_state="MOVE")) == ["stop"]
     assert go.step(obs(t=0.5, x=0.2, v_s=0.1, move_state="DECCEL")) == []
     assert valid(go.step(obs(t=1.0, x=0.3))) == ["t -180.000, 45.000, 45.000"]
 
 
 def test_go_to_then_faces_the_heading() -> None:
-    go = GoTo(1.0, 0.0, speed=0.5, heading=math.radians(-45.0))
+    go = GoTo(1.0, 0.0, MotionOptions(speed=0.5), heading=math.radians(-45.0))
     go.step(obs())
     assert valid(go.step(obs(t=4.0, x=1.0))) == ["t -45.000, 45.000, 45.000"]
     assert go.status is Status.running
@@ -181,7 +184,7 @@ def test_go_to_then_faces_the_heading() -> None:
 
 
 def test_go_to_fails_without_progress() -> None:
-    go = GoTo(5.0, 0.0, speed=0.5)
+    go = GoTo(5.0, 0.0, MotionOptions(speed=0.5))
     go.step(obs())
     for i in range(1, 30):
         go.step(obs(t=float(i), x=0.5, v_s=0.0, move_state="MOVE"))  # blocked, pushing
@@ -201,12 +204,48 @@ def test_go_to_fails_without_progress() -> None:
         ({"speed": 0.5, "turn_speed": 200.0}, "turn_speed"),
         ({"speed": 0.5, "tolerance": 0.0}, "tolerance"),
         ({"speed": 0.5, "refresh": math.inf}, "refresh"),
-        ({"speed": 0.5, "heading": math.nan}, "heading = nan: expected a finite number"),
     ],
 )
 def test_go_to_refuses_bad_parameters(kwargs: dict[str, float], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        GoTo(1.0, 1.0, **kwargs)
+        GoTo(1.0, 1.0, MotionOptions(**kwargs))
+
+
+def test_go_to_refuses_a_heading_that_is_not_finite() -> None:
+    with pytest.raises(ValueError, match="heading = nan: expected a finite number"):
+        GoTo(1.0, 1.0, MotionOptions(speed=0.5), heading=math.nan)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("speed", 1.6, "speed = 1.6: expected 0 < speed <= 1.5 m/s"),
+        ("speed", -0.1, "speed = -0.1: expected 0 < speed <= 1.5 m/s"),
+        ("accel", 2.5, "accel = 2.5: expected 0 < accel <= 2 m/s^2"),
+        ("accel", 0.0, "accel = 0.0: expected 0 < accel <= 2 m/s^2"),
+        ("turn_speed", 181.0, "turn_speed = 181.0: expected 0 < turn_speed <= 180 deg/s"),
+        ("turn_accel", math.nan, "turn_accel = nan: expected 0 < turn_accel <= 360 deg/s^2"),
+        ("tolerance", -0.1, "tolerance = -0.1: expected a positive number of metres"),
+        ("refresh", 0.0, "refresh = 0.0: expected a positive number of seconds"),
+        ("max_curvature", math.inf, "max_curvature = inf: expected a positive number of rad/m"),
+        ("timeout", -5.0, "timeout = -5.0: expected a positive number of seconds"),
+    ],
+)
+def test_motion_options_name_a_bad_field_and_its_range(
+    field: str, value: float, message: str
+) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        MotionOptions(**{field: value})
+    with pytest.raises(ValueError, match=re.escape(message)):
+        replace(MotionOptions(), **{field: value})
+
+
+def test_motion_options_move_as_the_vehicle_does_unless_told() -> None:
+    motion = MotionOptions()
+    assert (motion.speed, motion.accel) == (MOVE_DEFAULTS.speed, MOVE_DEFAULTS.accel)
+    assert (motion.turn_speed, motion.turn_accel) == (TURN_DEFAULTS.speed, TURN_DEFAULTS.accel)
+    limits = MotionOptions(speed=1.5, accel=2.0, turn_speed=180.0, turn_accel=360.0)
+    assert limits.speed == MOVE_LIMITS.speed and limits.turn_accel == TURN_LIMITS.accel
 
 
 def test_turn_to_turns_by_the_wrapped_error() -> None:
@@ -221,7 +260,7 @@ def test_turn_to_turns_by_the_wrapped_error() -> None:
 
 
 def test_straight_route_goes_to_each_point_in_turn() -> None:
-    route = FollowRoute([(2.0, 0.0), (2.0, 2.0)], speed=0.5)
+    route = FollowRoute([(2.0, 0.0), (2.0, 2.0)], MotionOptions(speed=0.5))
     assert route.step(obs()) == ["m 2.000, 0.500, 0.300"]
     assert "point 1 of 2" in route.reason
     # At the first point and stopped: the second GoTo starts in the same cycle.
@@ -234,7 +273,7 @@ def test_straight_route_goes_to_each_point_in_turn() -> None:
 
 def test_clothoid_route_moves_the_whole_run_and_turns_where_the_clothoid_begins() -> None:
     speed = 0.5
-    route = FollowRoute([(4.0, 0.0), (4.0, 3.0)], speed=speed, procedure="clothoid")
+    route = FollowRoute([(4.0, 0.0), (4.0, 3.0)], MotionOptions(speed=speed), procedure="clothoid")
     corner = clothoid_turn(math.pi / 2, sharpness_for(math.radians(45.0), speed), 1.0)
     run_length = 4.0 + 3.0 - 2 * corner.tangent_length + corner.length
     word, d, _, _ = parts(route.step(obs())[0])
@@ -252,7 +291,7 @@ def test_clothoid_route_moves_the_whole_run_and_turns_where_the_clothoid_begins(
 
 
 def test_clothoid_route_aims_on_the_spot_before_its_run() -> None:
-    route = FollowRoute([(0.0, 4.0), (3.0, 4.0)], speed=0.5, procedure="clothoid")
+    route = FollowRoute([(0.0, 4.0), (3.0, 4.0)], MotionOptions(speed=0.5), procedure="clothoid")
     assert route.step(obs()) == ["t 90.000, 45.000, 45.000"]
     assert route.step(obs(t=1.0, theta=0.8, v_theta=0.7, turn_state="MOVE")) == []
     assert route.step(obs(t=2.5, theta=math.pi / 2))[0].startswith("m ")
@@ -277,19 +316,17 @@ def test_clothoid_turns_shrink_to_fit_short_legs() -> None:
 
 
 @pytest.mark.parametrize(
-    ("points", "kwargs", "message"),
+    ("make", "message"),
     [
-        ([], {}, "at least one point"),
-        ([(1.0, 0.0)], {"procedure": "follow-wall"}, "procedure 'follow-wall'"),
-        ([(1.0, 0.0)], {"procedure": "clothoid", "accel": 3.0}, "accel"),
-        ([(1.0, 0.0), (2.0, math.inf)], {"procedure": "clothoid"}, "point 2 y = inf"),
+        (lambda: FollowRoute([], HALF), "at least one point"),
+        (lambda: FollowRoute([(1.0, 0.0)], HALF, "follow-wall"), "procedure 'follow-wall'"),
+        (lambda: FollowRoute([(1.0, 0.0)], replace(HALF, accel=3.0), "clothoid"), "accel"),
+        (lambda: FollowRoute([(1.0, 0.0), (2.0, math.inf)], HALF, "clothoid"), "point 2 y = inf"),
     ],
 )
-def test_follow_route_refuses_bad_input(
-    points: list[tuple[float, float]], kwargs: dict[str, Any], message: str
-) -> None:
+def test_follow_route_refuses_bad_input(make: Callable[[], object], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        FollowRoute(points, 0.5, **kwargs)
+        make()
 
 
 # --- Hold, Survey, Wait -------------------------------------------------------------------
@@ -300,10 +337,10 @@ def test_follow_route_refuses_bad_input(
     [
         (lambda: Hold(1.0, 1.0, radius=0.0, until=5.0), "radius = 0.0"),
         (lambda: Hold(1.0, math.nan, radius=0.3, until=5.0), "y = nan"),
-        (lambda: Hold(1.0, 1.0, radius=0.3, until=5.0, speed=3.0), "speed = 3.0"),
-        (lambda: Survey(speed=0.0), "speed = 0.0"),
+        (lambda: Hold(1.0, 1.0, 0.3, 5.0, MotionOptions(speed=3.0)), "speed = 3.0"),
+        (lambda: Survey(motion=MotionOptions(turn_speed=0.0)), "speed = 0.0"),
         (lambda: Wait(until=math.nan), "until = nan"),
-        (lambda: TurnTo(0.0, turn_accel=400.0), "turn_accel = 400.0"),
+        (lambda: TurnTo(0.0, MotionOptions(turn_accel=400.0)), "turn_accel = 400.0"),
     ],
 )
 def test_bad_parameters_are_refused_naming_them(make: Callable[[], object], message: str) -> None:
@@ -330,7 +367,7 @@ def test_hold_goes_back_when_pushed_out_and_is_done_at_its_time() -> None:
 
 
 def test_survey_turns_once_around() -> None:
-    survey = Survey(speed=30.0)
+    survey = Survey(motion=MotionOptions(turn_speed=30.0))
     assert survey.step(obs()) == ["t 360.000, 30.000, 45.000"]
     assert survey.step(obs(t=0.08)) == []
     assert survey.step(obs(t=5.0, theta=2.0, v_theta=0.5, turn_state="MOVE")) == []

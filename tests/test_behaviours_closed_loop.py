@@ -10,6 +10,7 @@ import pytest
 
 from ronde.supervisor.behaviours import FollowRoute, GoTo, Hold, Observation, Status
 from ronde.supervisor.behaviours.behaviour import Behaviour
+from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 
 CYCLE = 0.08  # s, the vehicle controller's cycle (§2.1)
@@ -103,27 +104,27 @@ def distance_to_segment(p: np.ndarray, a: tuple[float, float], b: tuple[float, f
 )
 def test_go_to_reaches_targets_all_around(target: tuple[float, float]) -> None:
     robot = Unicycle()
-    go = GoTo(*target, speed=0.5)
+    go = GoTo(*target, MotionOptions(speed=0.5))
     seen = run(go, robot, until=120.0)
     assert go.status is Status.done, go.reason
-    assert math.hypot(robot.x - target[0], robot.y - target[1]) <= go.tolerance
+    assert math.hypot(robot.x - target[0], robot.y - target[1]) <= go.motion.tolerance
     assert abs(seen[-1].v_s) < 0.02
     assert robot.t < 2 * math.hypot(*target) / 0.5 + 15.0  # no dawdling or oscillating
 
 
 def test_go_to_ends_facing_the_heading() -> None:
     robot = Unicycle(1.0, 1.0, 2.0)
-    go = GoTo(4.0, -1.0, speed=0.6, heading=math.radians(-120.0))
+    go = GoTo(4.0, -1.0, MotionOptions(speed=0.6), heading=math.radians(-120.0))
     run(go, robot, until=120.0)
     assert go.status is Status.done, go.reason
-    assert math.hypot(robot.x - 4.0, robot.y + 1.0) <= go.tolerance
+    assert math.hypot(robot.x - 4.0, robot.y + 1.0) <= go.motion.tolerance
     assert abs(math.remainder(robot.theta - math.radians(-120.0), 2 * math.pi)) < math.radians(2)
 
 
 def test_straight_route_passes_each_corner() -> None:
     points = [(4.0, 0.0), (4.0, 3.0), (1.0, 3.0)]
     robot = Unicycle()
-    route = FollowRoute(points, speed=0.5)
+    route = FollowRoute(points, MotionOptions(speed=0.5))
     seen = run(route, robot, until=200.0)
     assert route.status is Status.done, route.reason
     path = np.array([(o.x, o.y) for o in seen])
@@ -144,7 +145,7 @@ def test_clothoid_route_turns_while_moving_close_to_the_polyline() -> None:
     points = [(5.0, 0.0), (5.0, 4.0), (0.0, 4.0)]
     polyline = [(0.0, 0.0), *points]
     robot = Unicycle()
-    route = FollowRoute(points, speed=0.5, procedure="clothoid")
+    route = FollowRoute(points, MotionOptions(speed=0.5), procedure="clothoid")
     seen = run(route, robot, until=200.0)
     assert route.status is Status.done, route.reason
     assert math.hypot(robot.x - 0.0, robot.y - 4.0) <= 0.15
@@ -179,11 +180,11 @@ def test_hold_returns_after_a_push() -> None:
 @pytest.mark.parametrize("lag", [1, 2])
 def test_behaviours_cope_with_a_late_pose(lag: int) -> None:
     robot = Unicycle()
-    go = GoTo(-2.0, 3.0, speed=0.5, heading=0.0)
+    go = GoTo(-2.0, 3.0, MotionOptions(speed=0.5), heading=0.0)
     run(go, robot, until=120.0, lag=lag)
     assert go.status is Status.done, go.reason
-    assert math.hypot(robot.x + 2.0, robot.y - 3.0) <= go.tolerance + 0.02
-    route = FollowRoute([(-2.0, 6.0), (2.0, 6.0)], speed=0.5, procedure="clothoid")
+    assert math.hypot(robot.x + 2.0, robot.y - 3.0) <= go.motion.tolerance + 0.02
+    route = FollowRoute([(-2.0, 6.0), (2.0, 6.0)], MotionOptions(speed=0.5), procedure="clothoid")
     run(route, robot, until=240.0, lag=lag)
     assert route.status is Status.done, route.reason
     assert math.hypot(robot.x - 2.0, robot.y - 6.0) <= 0.2
@@ -192,7 +193,7 @@ def test_behaviours_cope_with_a_late_pose(lag: int) -> None:
 def test_clothoid_route_through_a_hairpin_and_short_legs() -> None:
     points = [(3.0, 0.0), (3.0, 0.6), (4.0, 0.6), (0.5, 1.0)]  # 90°, -90° on 0.6 m, then 174°
     robot = Unicycle()
-    route = FollowRoute(points, speed=0.4, procedure="clothoid")
+    route = FollowRoute(points, MotionOptions(speed=0.4), procedure="clothoid")
     seen = run(route, robot, until=200.0)
     assert route.status is Status.done, route.reason
     assert math.hypot(robot.x - 0.5, robot.y - 1.0) <= 0.15

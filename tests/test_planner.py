@@ -20,7 +20,6 @@ from ronde.places.model import Place, PlaceNetwork, Route, Surveillance
 from ronde.places.planner import (
     EXACT_VISITS,
     Infeasible,
-    MotionLimits,
     Plan,
     Subgoal,
     SubgoalKind,
@@ -29,6 +28,7 @@ from ronde.places.planner import (
     route_between,
     survey_tour,
 )
+from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.mission import load_mission, parse_mission
 
 from conftest import DATA
@@ -42,7 +42,7 @@ ROUTE, WAIT, HOLD, VISIT, WATCH = (
 )
 # Round numbers for hand computation: at 0.5 m/s a move adds v/a = 2 s to d/v; a turn on
 # the spot at pi/4 rad/s adds 1 s to angle / (pi/4): a quarter turn takes 3 s, a full one 9 s.
-LIMITS = MotionLimits(accel=0.25, turn_speed=math.pi / 4, turn_accel=math.pi / 4)
+MOTION = MotionOptions(accel=0.25, turn_speed=45.0, turn_accel=45.0)  # pi/4 rad/s, rad/s^2
 TURN = [Surveillance.turn]
 
 
@@ -56,7 +56,7 @@ def plan(
     text: str, places: PlaceNetwork, start: str, costs: dict | None = None, t0: float = 0.0
 ) -> Plan:
     return plan_mission(
-        parse_mission(text), places, build_graph(places), start, LIMITS, t0=t0, costs=costs
+        parse_mission(text), places, build_graph(places), start, MOTION, t0=t0, costs=costs
     )
 
 

@@ -10,6 +10,7 @@ each route is a move from rest to rest with the trapezoidal profile, each place 
 the spot from the heading of one route to the next; a route's time is multiplied by its
 factor in `costs`, what the supervisor has learnt about it (a blocked route: a large one).
 Routes themselves are the quickest by the graph's `time` (length / speed) times that factor.
+Moves accelerate and turns turn as the behaviours will drive them: by their MotionOptions.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import networkx as nx
 
 from ronde.angles import wrap
 from ronde.places.model import PlaceNetwork, Surveillance
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.mission import Mission, Task, TaskKind, Window, check_against, format_time
 
 EPS = 1e-6  # s: two times this close are the same time
@@ -76,15 +78,6 @@ class Infeasible(Exception):
         super().__init__("\n".join(reasons))
 
 
-@dataclass(frozen=True)
-class MotionLimits:
-    """The accelerations and turn speed the vehicle controller is commanded with (§4.2)."""
-
-    accel: float = 0.3  # m/s^2
-    turn_speed: float = math.radians(45)  # rad/s
-    turn_accel: float = math.radians(45)  # rad/s^2
-
-
 def profile_time(distance: float, speed: float, accel: float) -> float:
     """Time to go `distance` from rest to rest at cruise `speed`, accelerating and braking at
     `accel` (§4.3): d/v + v/a, or 2 sqrt(d/a) when too short to reach the speed."""
@@ -122,18 +115,19 @@ def plan_mission(
     network: PlaceNetwork,
     graph: nx.DiGraph,
     start: str,
-    limits: MotionLimits = MotionLimits(),
+    motion: MotionOptions = DEFAULT_MOTION,
     t0: float = 0.0,
     costs: Costs | None = None,
 ) -> Plan:
-    """Decompose every task into subgoals (§2.2) for a robot at `start` at time t0.
+    """Decompose every task into subgoals (§2.2) for a robot at `start` at time t0, timed
+    for behaviours that move as `motion` says.
 
     Raises InvalidInput for a task naming an unknown place or region, and Infeasible with
     every reason when the mission cannot be done on time."""
     check_against(mission, network)
     if start not in graph:
         raise Infeasible([f"start place {start} is not in {network.name}"])
-    planner = _Planner(network, graph, _Router(graph, costs), limits, start, t0)
+    planner = _Planner(network, graph, _Router(graph, costs), motion, start, t0)
     positional = [task for task in mission.tasks if task.kind is not TaskKind.signal]
     reasons = _overlaps(positional, network)
     for task in sorted(positional, key=lambda task: task.window.start):
@@ -411,14 +405,16 @@ class _Planner:
         network: PlaceNetwork,
         graph: nx.DiGraph,
         router: _Router,
-        limits: MotionLimits,
+        motion: MotionOptions,
         start: str,
         t0: float,
     ) -> None:
         self.network = network
         self.graph = graph
         self.router = router
-        self.limits = limits
+        self.accel = motion.accel  # m/s^2
+        self.turn_speed = math.radians(motion.turn_speed)  # rad/s
+        self.turn_accel = math.radians(motion.turn_accel)  # rad/s^2
         self.place = start
         self.now = t0
         self.since = t0  # when the robot came to the place it is at
@@ -489,14 +485,14 @@ class _Planner:
     def _route_time(self, places: list[str], heading: float | None) -> float:
         """Moves along the routes and turns on the spot between them (§4.3), updating the
         heading the robot ends with."""
-        limits, position = self.limits, self.router.position
+        position = self.router.position
         total = 0.0
         for a, b in pairwise(places):
             (xa, ya), (xb, yb) = position[a], position[b]
             if (xa, ya) != (xb, yb):
                 total += self._turn_to(math.atan2(yb - ya, xb - xa))
             data = self.graph[a][b]
-            move = profile_time(data["length"], data["speed"], limits.accel)
+            move = profile_time(data["length"], data["speed"], self.accel)
             total += move * self.router.factor(a, b)
         if heading is not None:
             total += self._turn_to(heading)
@@ -508,12 +504,12 @@ class _Planner:
         if heading is None:
             return 0.0
         angle = _turn_angle(heading, direction)
-        return profile_time(angle, self.limits.turn_speed, self.limits.turn_accel)
+        return profile_time(angle, self.turn_speed, self.turn_accel)
 
     def _visit_time(self, place: str) -> float:
         """A full turn on the spot where the place is surveyed by turning, else nothing."""
         if Surveillance.turn in self.graph.nodes[place]["surveillance"]:
-            return profile_time(SURVEY_TURN, self.limits.turn_speed, self.limits.turn_accel)
+            return profile_time(SURVEY_TURN, self.turn_speed, self.turn_accel)
         return 0.0
 
     def _place_heading(self, place: str) -> float | None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from itertools import pairwise
 from pathlib import Path
 
@@ -32,13 +32,13 @@ from ronde.supervisor.behaviours import (
     Survey,
     Wait,
 )
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.explain import GoalView, explain, task_label
 from ronde.supervisor.mission import Mission
 from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
 from ronde.vehicle import protocol
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
-SINGLE_PLACE_SPEED = 0.3  # m/s: a route goal of one place goes to it at this speed
 
 
 @dataclass(frozen=True)
@@ -114,11 +114,16 @@ class RouteLegs:
 class Behaviours:
     """The default behaviour factory: route -> FollowRoute over the places by each route's
     procedure and speed; wait -> Wait; hold -> Hold; visit -> Survey, turning where the
-    place is surveyed by turning; watch -> no motion (the rules watch)."""
+    place is surveyed by turning; watch -> no motion (the rules watch). Each moves as
+    `motion` says, at its route's speed on a route (at the motion's own from a place to
+    itself)."""
 
-    def __init__(self, network: PlaceNetwork, graph: nx.DiGraph) -> None:
+    def __init__(
+        self, network: PlaceNetwork, graph: nx.DiGraph, motion: MotionOptions = DEFAULT_MOTION
+    ) -> None:
         self.network = network
         self.graph = graph
+        self.motion = motion
         self.positions = {name: (p.x, p.y) for name, p in network.places.items()}
 
     def __call__(self, request: DispatchRequest) -> Behaviour | None:
@@ -129,9 +134,10 @@ class Behaviours:
             return Wait(until=request.end)
         if request.kind == "hold":
             place = self.network.places[places[0]]
-            return Hold(place.x, place.y, place.radius, until=request.end)
+            return Hold(place.x, place.y, place.radius, request.end, self.motion)
         if request.kind == "visit":
-            return Survey(turn=Surveillance.turn in self.network.places[places[0]].surveillance)
+            surveyed = Surveillance.turn in self.network.places[places[0]].surveillance
+            return Survey(surveyed, self.motion)
         return None
 
     def _route(self, places: list[str]) -> RouteLegs:
@@ -146,13 +152,14 @@ class Behaviours:
             else:
                 stretches.append(([a, b], procedure, speed))
         if not stretches:
-            stretches.append((places, "straight", SINGLE_PLACE_SPEED))
+            stretches.append((places, "straight", self.motion.speed))
         behaviours = []
         for index, (names, procedure, speed) in enumerate(stretches):
             ahead = names if index == 0 else names[1:]  # the first goes to where it starts
             end = heading if index == len(stretches) - 1 else None
             points = [self.positions[name] for name in ahead]
-            behaviours.append((names, FollowRoute(points, speed, procedure, heading=end)))
+            motion = replace(self.motion, speed=speed)
+            behaviours.append((names, FollowRoute(points, motion, procedure, end)))
         return RouteLegs(behaviours, self.positions)
 
 

@@ -5,6 +5,7 @@ from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.follow_route import FollowRoute
 from ronde.supervisor.behaviours.go_to import GoTo
 from ronde.supervisor.behaviours.hold import Hold
+from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.behaviours.survey import Survey
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.supervisor.behaviours.wait import Wait
@@ -14,6 +15,7 @@ __all__ = [
     "FollowRoute",
     "GoTo",
     "Hold",
+    "MotionOptions",
     "Observation",
     "Status",
     "Survey",

@@ -20,13 +20,13 @@ from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
 from ronde.supervisor.behaviours.go_to import (
     ALIGN,
-    HEADING_THRESHOLD,
     PROGRESS,
-    TIMING_SLACK,
+    Beat,
     GoTo,
-    steer,
+    translate_and_steer,
 )
 from ronde.supervisor.behaviours.motion import Watch
+from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.supervisor.clothoid import ClothoidTurn, clothoid_turn, sharpness_for
 from ronde.vehicle import protocol
@@ -139,22 +139,12 @@ class ClothoidRoute:
     def __init__(
         self,
         points: list[Point],
-        speed: float,
+        motion: MotionOptions,
         heading: float | None,
-        *,
-        accel: float,
-        turn_speed: float,
-        tolerance: float,
-        refresh: float,
-        turn_accel: float,
-        max_curvature: float,
-        timeout: float,
     ) -> None:
         self.points = points
-        self.speed, self.accel, self.tolerance = speed, accel, tolerance
-        self.turn_speed, self.turn_accel = turn_speed, turn_accel
-        self.refresh, self.max_curvature, self.timeout = refresh, max_curvature, timeout
-        self._last_leg = self._go_to(points[-1], heading)  # checks every parameter
+        self.motion = motion
+        self._last_leg = GoTo(*points[-1], motion, heading)
         self.status = Status.running
         self.reason = f"following a route of {len(points)} points"
         self._runs: list[Run] | None = None
@@ -164,7 +154,7 @@ class ClothoidRoute:
         self._turning: TurnTo | None = None
         self._going: GoTo | None = None
         self._watch: Watch | None = None
-        self._refreshed = -math.inf
+        self._beat = Beat(motion.refresh)
         self._since = 0.0  # when it last made progress
         self._best = math.inf  # the least path length still ahead in the current leg
         self._last_t: float | None = None
@@ -176,14 +166,18 @@ class ClothoidRoute:
         self._last_t = obs.t
         if self._runs is None:
             self._runs = plan_runs(
-                (obs.x, obs.y), self.points, self._sharpness(), self._curvature(), self.tolerance
+                (obs.x, obs.y),
+                self.points,
+                self._sharpness(),
+                self._curvature(),
+                self.motion.tolerance,
             )
             self._since = obs.t
             if not self._runs:
                 return self._finish(obs)
-        if self._phase is not Phase.last and obs.t - self._since > self.timeout:
+        if self._phase is not Phase.last and obs.t - self._since > self.motion.timeout:
             self.status = Status.failed
-            self.reason = f"no progress on leg {self._leg + 1} for {self.timeout:g} s"
+            self.reason = f"no progress on leg {self._leg + 1} for {self.motion.timeout:g} s"
             return [protocol.stop()]
         run = self._runs[self._run]
         if self._phase is Phase.aim:
@@ -196,18 +190,20 @@ class ClothoidRoute:
 
     def _sharpness(self) -> float:
         """The sharpness the turn acceleration draws at the route's speed (§4.9)."""
-        return sharpness_for(math.radians(self.turn_accel), self.speed)
+        return sharpness_for(math.radians(self.motion.turn_accel), self.motion.speed)
 
     def _curvature(self) -> float:
         """The curvature cap: `max_curvature`, and no faster a turn than `turn_speed`."""
-        return min(self.max_curvature, math.radians(self.turn_speed) / self.speed)
+        return min(
+            self.motion.max_curvature, math.radians(self.motion.turn_speed) / self.motion.speed
+        )
 
     def _aim(self, obs: Observation, run: Run) -> list[str]:
         if self._turning is None:
             direction = run.legs[0].direction
             if abs(wrap(direction - obs.theta)) <= ALIGN:
                 return self._enter_leg(obs, run, 0)
-            self._turning = TurnTo(direction, self.turn_speed, self.turn_accel)
+            self._turning = TurnTo(direction, self.motion)
         commands = self._turning.step(obs)
         self.reason = self._turning.reason
         if self._turning.status is not Status.done:
@@ -232,27 +228,20 @@ class ClothoidRoute:
             self._best, self._since = remaining, obs.t
         if along + abs(obs.v_s) * dt >= run.straight_end(self._leg):  # one cycle's lead
             return self._enter_corner(obs, run)
-        if obs.t - self._refreshed >= self.refresh - TIMING_SLACK:
-            return self._refresh(obs, run)
-        return []
+        return self._refresh(obs, run) if self._beat.due(obs.t) else []
 
     def _refresh(self, obs: Observation, run: Run) -> list[str]:
         """Translation and steering (§4.2): the run's length ahead, the leg's line."""
-        self._refreshed = obs.t
+        self._beat.last = obs.t
         leg = run.legs[self._leg]
         along, left = leg.along(obs.x, obs.y)
-        commands = [protocol.move(run.remaining(self._leg, along), self.speed, self.accel)]
         error = wrap(leg.direction - math.atan2(left, LOOKAHEAD) - obs.theta)
-        if abs(error) > HEADING_THRESHOLD:
-            commands.append(
-                steer(error, obs.v_s, self.max_curvature, self.turn_speed, self.turn_accel)
-            )
-        return commands
+        return translate_and_steer(run.remaining(self._leg, along), error, obs.v_s, self.motion)
 
     def _enter_corner(self, obs: Observation, run: Run) -> list[str]:
         """One turn through the corner: the clothoid pair at the current speed (§4.9)."""
         corner = run.turns[self._leg]
-        speed = min(max(abs(obs.v_s), MIN_TURNING_SPEED), self.speed)
+        speed = min(max(abs(obs.v_s), MIN_TURNING_SPEED), self.motion.speed)
         angle = wrap(run.legs[self._leg + 1].direction - obs.theta)
         self._phase = Phase.corner
         self._since = obs.t
@@ -276,23 +265,8 @@ class ClothoidRoute:
     def _enter_last(self, obs: Observation, run: Run) -> list[str]:
         self._phase = Phase.last
         final = self._run == len(self._runs or []) - 1
-        self._going = self._last_leg if final else self._go_to(run.legs[-1].end, None)
+        self._going = self._last_leg if final else GoTo(*run.legs[-1].end, self.motion)
         return self._finish(obs)
-
-    def _go_to(self, point: Point, heading: float | None) -> GoTo:
-        return GoTo(
-            point[0],
-            point[1],
-            self.speed,
-            accel=self.accel,
-            turn_speed=self.turn_speed,
-            tolerance=self.tolerance,
-            heading=heading,
-            refresh=self.refresh,
-            turn_accel=self.turn_accel,
-            max_curvature=self.max_curvature,
-            timeout=self.timeout,
-        )
 
     def _finish(self, obs: Observation) -> list[str]:
         """Step the GoTo of the run's last leg (or, with no run at all, of the route's end)."""

@@ -10,6 +10,7 @@ from ronde.supervisor.behaviours.behaviour import Observation, Status, at
 from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.clothoid_route import ClothoidRoute, Point
 from ronde.supervisor.behaviours.go_to import GoTo
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 
 PROCEDURES = ("straight", "clothoid")
 
@@ -44,53 +45,37 @@ class StraightRoute:
 
 
 class FollowRoute:
-    """Drive through `points` in order by `procedure`, ending stopped at the last one
-    (facing `heading`, radians, if given). The other parameters are GoTo's; a clothoid's
-    sharpness comes from `turn_accel` at `speed` (§4.9: k = a / v_s^2) and its curvature
-    is capped by `max_curvature` and by `turn_speed` at `speed`. A turn drawn smaller to
-    fit a short leg is sharper and faster than that, up to the protocol's limits."""
+    """Drive through `points` in order by `procedure` as `motion` says, ending stopped at
+    the last one (facing `heading`, radians, if given). A clothoid's sharpness comes from
+    the motion's `turn_accel` at its `speed` (§4.9: k = a / v_s^2) and its curvature is
+    capped by `max_curvature` and by `turn_speed` at `speed`. A turn drawn smaller to fit a
+    short leg is sharper and faster than that, up to the protocol's limits."""
 
     name = "follow-route"
 
     def __init__(
         self,
         points: list[Point],
-        speed: float,
+        motion: MotionOptions = DEFAULT_MOTION,
         procedure: str = "straight",
-        accel: float = 0.3,
-        turn_speed: float = 45.0,
-        tolerance: float = 0.15,
         heading: float | None = None,
-        refresh: float = 1.0,
-        turn_accel: float = 45.0,
-        max_curvature: float = 1.0,
-        timeout: float = 30.0,
     ) -> None:
         if not points:
             raise ValueError("a route needs at least one point")
         for i, (x, y) in enumerate(points, 1):
             check_finite(f"point {i} x", x)
             check_finite(f"point {i} y", y)
-        options = {
-            "accel": accel,
-            "turn_speed": turn_speed,
-            "tolerance": tolerance,
-            "refresh": refresh,
-            "turn_accel": turn_accel,
-            "max_curvature": max_curvature,
-            "timeout": timeout,
-        }
         self._driver: StraightRoute | ClothoidRoute
         if procedure == "straight":
             last = len(points) - 1
             self._driver = StraightRoute(
                 [
-                    GoTo(x, y, speed, heading=heading if i == last else None, **options)
+                    GoTo(x, y, motion, heading if i == last else None)
                     for i, (x, y) in enumerate(points)
                 ]
             )
         elif procedure == "clothoid":
-            self._driver = ClothoidRoute(list(points), speed, heading, **options)
+            self._driver = ClothoidRoute(list(points), motion, heading)
         else:
             raise ValueError(f"procedure {procedure!r}: expected one of {', '.join(PROCEDURES)}")
         self.status = self._driver.status

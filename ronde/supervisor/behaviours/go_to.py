@@ -14,8 +14,9 @@ from enum import StrEnum
 
 from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
-from ronde.supervisor.behaviours.checks import check_finite, check_positive, check_rate
+from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, stopped
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.vehicle import protocol
 
@@ -29,14 +30,32 @@ REVERSE_ANGLE = math.radians(150.0)  # a target this far behind and close is bac
 REVERSE_RANGE = 1.5  # m: no room to turn in front of an obstacle; a short way back is
 
 
-def steer(
-    error: float, v_s: float, max_curvature: float, turn_speed: float, turn_accel: float
-) -> str:
-    """The steering process (§4.2): turn by the heading error at the angular speed of the
-    maximum permissible curvature for the current speed, omega = c_max |v_s|, at most
-    `turn_speed` (deg/s)."""
-    omega = min(math.degrees(max_curvature * abs(v_s)), turn_speed)
-    return protocol.turn(math.degrees(error), max(omega, MIN_STEER_SPEED), turn_accel)
+def translate_and_steer(
+    ahead: float, error: float | None, v_s: float, motion: MotionOptions
+) -> list[str]:
+    """The translation and steering processes of §4.2 on one beat: `m` by the distance
+    `ahead` when there is some, and, when the heading error (None: not steering) exceeds
+    HEADING_THRESHOLD, `t` by it at the angular speed of the maximum permissible curvature
+    for the current speed, omega = c_max |v_s|, at most `turn_speed`."""
+    commands = []
+    if ahead > 0:
+        commands.append(protocol.move(ahead, motion.speed, motion.accel))
+    if error is not None and abs(error) > HEADING_THRESHOLD:
+        omega = min(math.degrees(motion.max_curvature * abs(v_s)), motion.turn_speed)
+        speed = max(omega, MIN_STEER_SPEED)
+        commands.append(protocol.turn(math.degrees(error), speed, motion.turn_accel))
+    return commands
+
+
+class Beat:
+    """The periodic "m" of §4.2: a refresh is due `period` seconds after the last one."""
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self.last = -math.inf
+
+    def due(self, t: float) -> bool:
+        return t - self.last >= self.period - TIMING_SLACK
 
 
 class Phase(StrEnum):
@@ -46,11 +65,10 @@ class Phase(StrEnum):
 
 
 class GoTo:
-    """Go to (x, y) and stop within `tolerance` of it, then face `heading` if given.
+    """Go to (x, y) and stop within the motion's `tolerance` of it, then face `heading`
+    (radians) if given, moving and turning as `motion` says.
 
-    `speed` m/s and `accel` m/s^2 for the move, `turn_speed` deg/s and `turn_accel` deg/s^2
-    for turns, `heading` in radians, `max_curvature` in rad/m bounds steering corrections.
-    Fails when it has not come PROGRESS closer for `timeout` seconds, or when the final
+    Fails when it has not come PROGRESS closer for the motion's `timeout`, or when the final
     turn takes longer than that.
     """
 
@@ -60,35 +78,19 @@ class GoTo:
         self,
         x: float,
         y: float,
-        speed: float,
-        accel: float = 0.3,
-        turn_speed: float = 45.0,
-        tolerance: float = 0.15,
+        motion: MotionOptions = DEFAULT_MOTION,
         heading: float | None = None,
-        refresh: float = 1.0,
-        turn_accel: float = 45.0,
-        max_curvature: float = 1.0,
-        timeout: float = 30.0,
     ) -> None:
         self.x = check_finite("x", x)
         self.y = check_finite("y", y)
-        self.speed = check_rate("speed", speed, protocol.MOVE_LIMITS.speed, "m/s")
-        self.accel = check_rate("accel", accel, protocol.MOVE_LIMITS.accel, "m/s^2")
-        self.tolerance = check_positive("tolerance", tolerance, "metres")
+        self.motion = motion
         self.heading = None if heading is None else check_finite("heading", heading)
-        self.refresh = check_positive("refresh", refresh, "seconds")
-        self.max_curvature = check_positive("max_curvature", max_curvature, "rad/m")
-        self.timeout = check_positive("timeout", timeout, "seconds")
-        self.turn_speed = check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s")
-        self.turn_accel = check_rate(
-            "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
-        )
         self.status = Status.running
         self.reason = f"going to {at(x, y)}"
         self._phase = Phase.aim
         self._turning: TurnTo | None = None
         self._watch: Watch | None = None  # the stop while aiming, the move while driving
-        self._refreshed = -math.inf
+        self._beat = Beat(motion.refresh)
         self._best = math.inf  # the closest it came, at time _since
         self._since = 0.0
 
@@ -98,11 +100,11 @@ class GoTo:
         distance = math.hypot(self.x - obs.x, self.y - obs.y)
         if self._phase is not Phase.face and distance < self._best - PROGRESS:
             self._best, self._since = distance, obs.t
-        if obs.t - self._since > self.timeout:
+        if obs.t - self._since > self.motion.timeout:
             if self._phase is Phase.face:
-                return self._fail(f"final turn not over after {self.timeout:g} s")
+                return self._fail(f"final turn not over after {self.motion.timeout:g} s")
             return self._fail(
-                f"no progress toward {at(self.x, self.y)} for {self.timeout:g} s: "
+                f"no progress toward {at(self.x, self.y)} for {self.motion.timeout:g} s: "
                 f"still {distance:.2f} m away"
             )
         if self._phase is Phase.aim:
@@ -121,7 +123,7 @@ class GoTo:
             if not self._watch.over(obs):
                 return []
             self._watch = None
-        if distance <= self.tolerance:
+        if distance <= self.motion.tolerance:
             if stopped(obs):
                 return self._arrive(obs)
             self._watch = Watch("move", obs.t)
@@ -132,9 +134,13 @@ class GoTo:
         if abs(error) > REVERSE_ANGLE and distance <= REVERSE_RANGE:
             self._watch = Watch("move", obs.t)
             self.reason = f"backing up {distance:.2f} m to {at(self.x, self.y)}"
-            return [protocol.move(-distance * abs(math.cos(error)), self.speed, self.accel)]
+            return [
+                protocol.move(
+                    -distance * abs(math.cos(error)), self.motion.speed, self.motion.accel
+                )
+            ]
         if abs(error) > ALIGN:
-            self._turning = TurnTo(bearing, self.turn_speed, self.turn_accel)
+            self._turning = TurnTo(bearing, self.motion)
             self.reason = f"turning {math.degrees(error):.0f}° toward {at(self.x, self.y)}"
             return self._turning.step(obs)
         self._phase = Phase.drive
@@ -148,24 +154,15 @@ class GoTo:
             self._phase = Phase.aim
             self._watch = None
             return self._aim(obs, distance)
-        if obs.t - self._refreshed >= self.refresh - TIMING_SLACK:
-            return self._refresh(obs, distance)
-        return []
+        return self._refresh(obs, distance) if self._beat.due(obs.t) else []
 
     def _refresh(self, obs: Observation, distance: float) -> list[str]:
         """The translation and steering processes of §4.2, every `refresh` seconds."""
-        self._refreshed = obs.t
+        self._beat.last = obs.t
         dx, dy = self.x - obs.x, self.y - obs.y
         ahead = dx * math.cos(obs.theta) + dy * math.sin(obs.theta)
-        commands = []
-        if ahead > 0:
-            commands.append(protocol.move(ahead, self.speed, self.accel))
-        error = wrap(math.atan2(dy, dx) - obs.theta)
-        if distance > STEER_RANGE and abs(error) > HEADING_THRESHOLD:
-            commands.append(
-                steer(error, obs.v_s, self.max_curvature, self.turn_speed, self.turn_accel)
-            )
-        return commands
+        error = wrap(math.atan2(dy, dx) - obs.theta) if distance > STEER_RANGE else None
+        return translate_and_steer(ahead, error, obs.v_s, self.motion)
 
     def _arrive(self, obs: Observation) -> list[str]:
         if self.heading is None:
@@ -174,7 +171,7 @@ class GoTo:
             return []
         self._phase = Phase.face
         self._since = obs.t
-        self._turning = TurnTo(self.heading, self.turn_speed, self.turn_accel)
+        self._turning = TurnTo(self.heading, self.motion)
         return self._face(obs)
 
     def _face(self, obs: Observation) -> list[str]:

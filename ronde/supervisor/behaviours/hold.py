@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status, at
-from ronde.supervisor.behaviours.checks import check_finite, check_positive, check_rate
+from ronde.supervisor.behaviours.checks import check_finite, check_positive
 from ronde.supervisor.behaviours.go_to import GoTo
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.wait import Wait
 from ronde.vehicle import protocol
 
@@ -17,8 +19,8 @@ class Hold:
     """Stay within `radius` of (x, y) until sim time `until`; done then.
 
     Sends `stop` once at the start; when the estimated pose drifts outside the radius a
-    GoTo (at `speed`, `accel` and the turn rates, in the text protocol's units) brings the
-    robot back. Fails when that GoTo fails.
+    GoTo driven by `motion` (to within RETURN_TOLERANCE, or half the radius when that is
+    smaller) brings the robot back. Fails when that GoTo fails.
     """
 
     name = "hold"
@@ -29,24 +31,13 @@ class Hold:
         y: float,
         radius: float,
         until: float,
-        speed: float = 0.3,
-        accel: float = 0.3,
-        turn_speed: float = 45.0,
-        turn_accel: float = 45.0,
+        motion: MotionOptions = DEFAULT_MOTION,
     ) -> None:
         self.x = check_finite("x", x)
         self.y = check_finite("y", y)
         self.radius = check_positive("radius", radius, "metres")
         self.until = check_finite("until", until)
-        self._return = {
-            "speed": check_rate("speed", speed, protocol.MOVE_LIMITS.speed, "m/s"),
-            "accel": check_rate("accel", accel, protocol.MOVE_LIMITS.accel, "m/s^2"),
-            "turn_speed": check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s"),
-            "turn_accel": check_rate(
-                "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
-            ),
-            "tolerance": min(RETURN_TOLERANCE, radius / 2),
-        }
+        self._return = replace(motion, tolerance=min(RETURN_TOLERANCE, radius / 2))
         self.status = Status.running
         self.reason = f"holding {at(x, y)} until t = {until:g} s"
         self._waiting = Wait(self.until)  # the stop at the start, and the end of the hold
@@ -61,7 +52,7 @@ class Hold:
             self.reason = f"held {at(self.x, self.y)} until t = {self.until:g} s"
             return commands if self._going is None else [protocol.stop()]
         if self._going is None and math.hypot(self.x - obs.x, self.y - obs.y) > self.radius:
-            self._going = GoTo(self.x, self.y, **self._return)
+            self._going = GoTo(self.x, self.y, self._return)
         if self._going is not None:
             commands += self._going.step(obs)
             self.reason = f"returning to {at(self.x, self.y)}: {self._going.reason}"

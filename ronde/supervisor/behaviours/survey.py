@@ -3,20 +3,19 @@
 from __future__ import annotations
 
 from ronde.supervisor.behaviours.behaviour import Observation, Status
-from ronde.supervisor.behaviours.checks import check_rate
 from ronde.supervisor.behaviours.motion import Watch
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.vehicle import protocol
 
 
 class Survey:
-    """`t 360` at `speed` deg/s and `accel` deg/s^2, done when the turn is over; with
+    """`t 360` at the motion's turn speed and acceleration, done when the turn is over; with
     `turn` False there is nothing to do and it is done from the start."""
 
     name = "survey"
 
-    def __init__(self, turn: bool = True, speed: float = 45.0, accel: float = 45.0) -> None:
-        self.speed = check_rate("speed", speed, protocol.TURN_LIMITS.speed, "deg/s")
-        self.accel = check_rate("accel", accel, protocol.TURN_LIMITS.accel, "deg/s^2")
+    def __init__(self, turn: bool = True, motion: MotionOptions = DEFAULT_MOTION) -> None:
+        self.motion = motion
         self.status = Status.running if turn else Status.done
         self.reason = "surveying: one full turn" if turn else "no turn to survey"
         self._watch: Watch | None = None
@@ -26,7 +25,7 @@ class Survey:
             return []
         if self._watch is None:
             self._watch = Watch("turn", obs.t)
-            return [protocol.turn(360.0, self.speed, self.accel)]
+            return [protocol.turn(360.0, self.motion.turn_speed, self.motion.turn_accel)]
         if self._watch.over(obs):
             self.status = Status.done
             self.reason = "surveyed: one full turn"

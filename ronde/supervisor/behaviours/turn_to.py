@@ -6,15 +6,17 @@ import math
 
 from ronde.angles import wrap
 from ronde.supervisor.behaviours.behaviour import Observation, Status
-from ronde.supervisor.behaviours.checks import check_finite, check_rate
+from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, moving, stopped
+from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.vehicle import protocol
 
 TOLERANCE = math.radians(2.0)
 
 
 class TurnTo:
-    """Face `heading` (radians): done when within `tolerance` of it and still.
+    """Face `heading` (radians) turning at the motion's turn speed and acceleration: done
+    when within TOLERANCE of it and still.
 
     A turn that ends short is followed by another, so this ends only when the vehicle's
     estimate says the heading is reached; the caller bounds how long it may take.
@@ -25,17 +27,10 @@ class TurnTo:
     def __init__(
         self,
         heading: float,
-        turn_speed: float = 45.0,
-        turn_accel: float = 45.0,
-        tolerance: float = TOLERANCE,
+        motion: MotionOptions = DEFAULT_MOTION,
     ) -> None:
-        """`turn_speed` in deg/s and `turn_accel` in deg/s^2, as the text protocol has them."""
         self.heading = wrap(check_finite("heading", heading))
-        self.turn_speed = check_rate("turn_speed", turn_speed, protocol.TURN_LIMITS.speed, "deg/s")
-        self.turn_accel = check_rate(
-            "turn_accel", turn_accel, protocol.TURN_LIMITS.accel, "deg/s^2"
-        )
-        self.tolerance = tolerance
+        self.motion = motion
         self.status = Status.running
         self.reason = f"turning to {math.degrees(self.heading):.0f}°"
         self._watch: Watch | None = None
@@ -48,7 +43,7 @@ class TurnTo:
                 return []
             self._watch = None
         error = wrap(self.heading - obs.theta)
-        if abs(error) <= self.tolerance and stopped(obs):
+        if abs(error) <= TOLERANCE and stopped(obs):
             self.status = Status.done
             self.reason = f"facing {math.degrees(self.heading):.0f}°"
             return []
@@ -58,4 +53,4 @@ class TurnTo:
             return [protocol.stop()]
         self._watch = Watch("turn", obs.t)
         self.reason = f"turning {math.degrees(error):.0f}° to {math.degrees(self.heading):.0f}°"
-        return [protocol.turn(math.degrees(error), self.turn_speed, self.turn_accel)]
+        return [protocol.turn(math.degrees(error), self.motion.turn_speed, self.motion.turn_accel)]

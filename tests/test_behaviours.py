@@ -11,6 +11,7 @@ import pytest
 
 from ronde import wire
 from ronde.supervisor.behaviours import (
+    Behaviour,
     FollowRoute,
     GoTo,
     Hold,
@@ -22,6 +23,7 @@ from ronde.supervisor.behaviours import (
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
 from ronde.supervisor.behaviours.options import MotionOptions
+from ronde.supervisor.behaviours.sequence import Sequence
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 from ronde.vehicle.protocol import MOVE_DEFAULTS, MOVE_LIMITS, TURN_DEFAULTS, TURN_LIMITS
 
@@ -389,3 +391,97 @@ def test_wait_stops_once_until_its_time() -> None:
     assert wait.status is Status.running
     assert wait.step(obs(t=3.0)) == []
     assert wait.status is Status.done
+
+
+# --- the lifecycle and the sequence -------------------------------------------------------
+
+
+class Counted(Behaviour):
+    """A behaviour that counts its lifecycle calls and is done on its `cycles`-th update."""
+
+    name = "counted"
+
+    def __init__(self, cycles: int) -> None:
+        super().__init__("counting")
+        self.cycles = cycles
+        self.starts = self.updates = 0
+
+    def start(self, obs: Observation) -> list[str]:
+        self.starts += 1
+        return ["begin"]
+
+    def update(self, obs: Observation) -> list[str]:
+        self.updates += 1
+        if self.updates == self.cycles:
+            self.status = Status.done
+        return [f"cycle {self.updates}"]
+
+
+def test_a_behaviour_starts_on_its_first_step_and_does_nothing_once_over() -> None:
+    counted = Counted(cycles=2)
+    assert counted.step(obs()) == ["begin", "cycle 1"]
+    assert counted.step(obs(t=1.0)) == ["cycle 2"]
+    assert counted.status is Status.done
+    assert counted.step(obs(t=2.0)) == []
+    assert (counted.starts, counted.updates) == (1, 2)
+
+
+def test_stopping_a_behaviour_fails_it_and_stops_the_vehicle() -> None:
+    go = GoTo(5.0, 0.0, HALF)
+    go.step(obs())
+    assert go.stop("cancelled") == ["stop"]
+    assert (go.status, go.reason) == (Status.failed, "cancelled")
+    assert go.step(obs(t=1.0)) == []
+
+
+def test_a_sequence_steps_the_next_child_in_the_cycle_the_last_ends() -> None:
+    first, second, third = Wait(until=1.0), TurnTo(math.pi / 2), Wait(until=5.0)
+    sequence = Sequence([first, second, third])
+    assert sequence.step(obs()) == ["stop"]
+    assert sequence.reason == "waiting until t = 1 s"
+    assert sequence.step(obs(t=1.0)) == ["t 90.000, 45.000, 45.000"]
+    assert (first.status, sequence.current) == (Status.done, 1)
+    assert sequence.reason == "turning 90° to 90°"
+    assert sequence.step(obs(t=3.0, theta=math.pi / 2)) == ["stop"]  # the last Wait begins
+    assert sequence.current == 2 and sequence.status is Status.running
+    assert sequence.step(obs(t=5.0, theta=math.pi / 2)) == []
+    assert sequence.status is Status.done
+    assert sequence.reason == "waited until t = 5 s"
+
+
+def test_a_sequence_fails_with_its_childs_reason_and_goes_no_further() -> None:
+    blocked, after = GoTo(5.0, 0.0, MotionOptions(timeout=2.0)), Wait(until=100.0)
+    sequence = Sequence([blocked, after])
+    sequence.step(obs())
+    sequence.step(obs(t=1.0, move_state="MOVE"))
+    assert sequence.step(obs(t=2.5, move_state="MOVE")) == ["stop"]
+    assert sequence.status is Status.failed
+    assert sequence.reason == "no progress toward (5.00, 0.00) for 2 s: still 5.00 m away"
+    assert sequence.current == 0 and not after.started
+    assert sequence.step(obs(t=3.0)) == []
+
+
+def test_stopping_a_sequence_stops_its_current_child() -> None:
+    first, second = Wait(until=10.0), Wait(until=20.0)
+    sequence = Sequence([first, second])
+    sequence.step(obs())
+    assert sequence.stop("cancelled") == ["stop"]
+    assert (sequence.status, sequence.reason) == (Status.failed, "cancelled")
+    assert (first.status, first.reason) == (Status.failed, "cancelled")
+    assert not second.started
+    assert sequence.step(obs(t=11.0)) == []
+
+
+def test_an_empty_sequence_is_refused() -> None:
+    with pytest.raises(ValueError, match="a sequence needs at least one behaviour"):
+        Sequence([])
+
+
+def test_a_clothoid_route_to_where_it_stands_still_faces_its_heading() -> None:
+    """Every point within tolerance of the start leaves no run to drive: the route is the
+    GoTo to its end, turning to the heading over as many cycles as that takes."""
+    route = FollowRoute([(0.05, 0.0)], HALF, "clothoid", heading=math.pi / 2)
+    assert route.step(obs()) == ["t 90.000, 45.000, 45.000"]
+    assert route.step(obs(t=1.0, theta=0.8, v_theta=0.7, turn_state="MOVE")) == []
+    assert route.step(obs(t=3.0, theta=math.pi / 2)) == []
+    assert route.status is Status.done

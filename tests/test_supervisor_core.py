@@ -11,16 +11,18 @@ from ronde.diagnostics import InvalidInput
 from ronde.places.graph import build_graph
 from ronde.places.model import Place, PlaceNetwork, Route
 from ronde.places.planner import plan_mission
-from ronde.supervisor.behaviours import FollowRoute, Hold, Observation, Status, Survey, Wait
-from ronde.supervisor.core import (
-    BehaviourFactory,
-    Behaviours,
-    DispatchRequest,
-    GoalView,
-    RouteLegs,
-    StepOutput,
-    SupervisorCore,
+from ronde.supervisor.behaviours import (
+    Behaviour,
+    FollowRoute,
+    Hold,
+    Observation,
+    Status,
+    Survey,
+    Wait,
 )
+from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
+from ronde.supervisor.behaviours.route_legs import RouteLegs
+from ronde.supervisor.core import GoalView, StepOutput, SupervisorCore
 from ronde.supervisor.mission import parse_mission
 from ronde.wire import SupervisorEvent
 
@@ -66,7 +68,7 @@ be at a during 00:04:00-00:04:30
 """
 
 
-class Scripted:
+class Scripted(Behaviour):
     """A stand-in behaviour: done at its goal's planned end plus `late` seconds, or failed
     on `leg` at time `fail_at`."""
 
@@ -79,15 +81,14 @@ class Scripted:
         fail_at: float | None = None,
         leg: tuple[str, str] | None = None,
     ) -> None:
+        super().__init__("running")
         self.request = request
         self.late = late
         self.fail_at = fail_at
-        self.status = Status.running
-        self.reason = "running"
         self.leg: tuple[str, str] | None = None
         self._leg = leg
 
-    def step(self, obs: Observation) -> list[str]:
+    def update(self, obs: Observation) -> list[str]:
         if self.fail_at is not None and obs.t >= self.fail_at:
             self.status, self.reason, self.leg = Status.failed, "no progress", self._leg
         elif obs.t >= self.request.end + self.late:

@@ -11,46 +11,24 @@ nothing itself. Pure and deterministic: no clock, no I/O.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
-from itertools import pairwise
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import networkx as nx
 
 from ronde import wire
 from ronde.diagnostics import did_you_mean
-from ronde.places.model import PlaceNetwork, Point, Surveillance
+from ronde.places.model import PlaceNetwork
 from ronde.places.planner import Plan
-from ronde.places.regions import distance_to_segment
-from ronde.supervisor.behaviours import (
-    Behaviour,
-    FollowRoute,
-    Hold,
-    Observation,
-    Status,
-    Survey,
-    Wait,
-)
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
+from ronde.supervisor.behaviours import Behaviour, Observation, Status
+from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
+from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.explain import GoalView, explain, task_label
 from ronde.supervisor.mission import Mission
 from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
-from ronde.vehicle import protocol
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
-
-
-@dataclass(frozen=True)
-class DispatchRequest:
-    """A goal the rules dispatched, for a behaviour factory."""
-
-    goal: str
-    task: str
-    kind: str  # route, wait, hold, visit, watch, or a kind of a user's rules
-    places: tuple[str, ...]
-    start: float
-    end: float
 
 
 @dataclass
@@ -60,107 +38,6 @@ class StepOutput:
     commands: list[str] = field(default_factory=list)
     events: list[wire.SupervisorEvent] = field(default_factory=list)
     alarms: list[wire.Alarm] = field(default_factory=list)
-
-
-BehaviourFactory = Callable[[DispatchRequest], Behaviour | None]
-
-
-class RouteLegs:
-    """A route goal's behaviour: FollowRoute over each stretch of legs travelled alike
-    (a straight leg alone, consecutive clothoid legs at one speed together), knowing the
-    leg it is on, so that a failure names the route that was blocked."""
-
-    name = "follow-route"
-
-    def __init__(
-        self, stretches: list[tuple[list[str], FollowRoute]], positions: dict[str, Point]
-    ) -> None:
-        self.status = Status.running
-        self.reason = stretches[0][1].reason
-        self.leg: tuple[str, str] | None = None  # the leg it failed on
-        self.stretches = stretches
-        self._positions = positions
-        self._next = 0
-
-    def step(self, obs: Observation) -> list[str]:
-        commands: list[str] = []
-        while self.status is Status.running:
-            places, behaviour = self.stretches[self._next]
-            commands += behaviour.step(obs)
-            self.reason = behaviour.reason
-            if behaviour.status is Status.failed:
-                self.status = Status.failed
-                self.leg = self._nearest_leg(places, (obs.x, obs.y))
-            elif behaviour.status is Status.done:
-                self._next += 1
-                if self._next == len(self.stretches):
-                    self.status = Status.done
-            else:
-                break
-        return commands
-
-    def current_leg(self, at: Point) -> tuple[str, str] | None:
-        """The leg of the stretch it is on nearest to `at`."""
-        return self._nearest_leg(self.stretches[self._next][0], at)
-
-    def _nearest_leg(self, places: list[str], at: Point) -> tuple[str, str] | None:
-        legs = list(pairwise(places))
-        if not legs:
-            return None
-        where = self._positions
-        return min(legs, key=lambda leg: distance_to_segment(at, where[leg[0]], where[leg[1]]))
-
-
-class Behaviours:
-    """The default behaviour factory: route -> FollowRoute over the places by each route's
-    procedure and speed; wait -> Wait; hold -> Hold; visit -> Survey, turning where the
-    place is surveyed by turning; watch -> no motion (the rules watch). Each moves as
-    `motion` says, at its route's speed on a route (at the motion's own from a place to
-    itself)."""
-
-    def __init__(
-        self, network: PlaceNetwork, graph: nx.DiGraph, motion: MotionOptions = DEFAULT_MOTION
-    ) -> None:
-        self.network = network
-        self.graph = graph
-        self.motion = motion
-        self.positions = {name: (p.x, p.y) for name, p in network.places.items()}
-
-    def __call__(self, request: DispatchRequest) -> Behaviour | None:
-        places = request.places
-        if request.kind == "route":
-            return self._route(list(places))
-        if request.kind == "wait":
-            return Wait(until=request.end)
-        if request.kind == "hold":
-            place = self.network.places[places[0]]
-            return Hold(place.x, place.y, place.radius, request.end, self.motion)
-        if request.kind == "visit":
-            surveyed = Surveillance.turn in self.network.places[places[0]].surveillance
-            return Survey(surveyed, self.motion)
-        return None
-
-    def _route(self, places: list[str]) -> RouteLegs:
-        last = self.network.places[places[-1]]
-        heading = None if last.heading is None else math.radians(last.heading)
-        stretches: list[tuple[list[str], str, float]] = []  # places, procedure, speed
-        for a, b in pairwise(places):
-            edge = self.graph[a][b]
-            procedure, speed = str(edge["procedure"]), float(edge["speed"])
-            if stretches and procedure != "straight" and stretches[-1][1:] == (procedure, speed):
-                stretches[-1][0].append(b)
-            else:
-                stretches.append(([a, b], procedure, speed))
-        if not stretches:
-            stretches.append((places, "straight", self.motion.speed))
-        behaviours = []
-        for index, (names, procedure, speed) in enumerate(stretches):
-            ahead = names if index == 0 else names[1:]  # the first goes to where it starts
-            end = heading if index == len(stretches) - 1 else None
-            points = [self.positions[name] for name in ahead]
-            motion = replace(self.motion, speed=speed)
-            behaviours.append((names, FollowRoute(points, motion, procedure, end)))
-        return RouteLegs(behaviours, self.positions)
 
 
 class SupervisorCore:
@@ -188,7 +65,6 @@ class SupervisorCore:
         self._dispatched: set[str] = set()
         self._active: dict[str, Behaviour] = {}  # goal id -> its running behaviour
         self._moving: str | None = None  # the goal whose behaviour moves the robot
-        self._stop = False  # a moving behaviour was cancelled: stop the vehicle next step
         self._tasks = [task.id for task in mission.tasks]
         self._t = 0.0
         self._at = (start.x, start.y)  # where the robot was last seen
@@ -201,9 +77,6 @@ class SupervisorCore:
     def step(self, obs: Observation) -> StepOutput:
         """One supervisor cycle at the vehicle's observation `obs`."""
         out, self._pending = self._pending, StepOutput()
-        if self._stop:
-            out.commands.append(protocol.stop())
-            self._stop = False
         self._t, self._at = obs.t, (obs.x, obs.y)
         self._rules.set_clock(obs.t)
         self._rules.set_robot(obs.x, obs.y, obs.theta)
@@ -237,9 +110,9 @@ class SupervisorCore:
         at = None
         moving = self._active.get(self._moving) if self._moving else None
         if moving is not None and (task is None or self._goals[self._moving].task == task):
-            self._stop = True
             leg = moving.current_leg(self._at) if isinstance(moving, RouteLegs) else None
             at = leg[0] if leg else None
+            self._pending.commands += moving.stop("cancelled")  # sent with the next step
         self._rules.assert_cancel(task, at)
         for goal in list(self._active):
             if task is None or self._goals[goal].task == task:

@@ -4,15 +4,22 @@ A behaviour is a small object with no I/O and no clock of its own. Each cycle th
 supervisor hands it an Observation, the vehicle controller's *estimated* pose and motion
 state, and sends on the text commands it returns; `status` and `reason` tell the event
 stream what it is doing, and why it failed.
+
+Every behaviour has the one lifecycle py_trees gives its behaviours: `step` each cycle,
+which on the first cycle `start`s it (py_trees' initialise) and then, while it runs,
+`update`s it; once it is done or failed a step does nothing. `stop` ends it early, failed,
+and gives the commands that leave the vehicle still.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import ClassVar
 
 from ronde import wire
+from ronde.vehicle import protocol
 
 
 class Status(StrEnum):
@@ -49,14 +56,42 @@ class Observation:
         )
 
 
-class Behaviour(Protocol):
-    name: str
-    status: Status
-    reason: str  # why it failed, or what it is doing
+class Behaviour(ABC):
+    """A behaviour's lifecycle; see the module docstring. `reason` says what it is doing,
+    or why it failed."""
+
+    name: ClassVar[str]
+
+    def __init__(self, reason: str) -> None:
+        self.status = Status.running
+        self.reason = reason
+        self.started = False
 
     def step(self, obs: Observation) -> list[str]:
-        """The text commands to send this cycle, often none."""
-        ...
+        """The text commands to send this cycle, often none; none once it is over."""
+        if self.status is not Status.running:
+            return []
+        commands = []
+        if not self.started:
+            self.started = True
+            commands += self.start(obs)
+        if self.status is Status.running:
+            commands += self.update(obs)
+        return commands
+
+    def start(self, obs: Observation) -> list[str]:
+        """What it does on its first cycle, before its first update: nothing by default."""
+        return []
+
+    @abstractmethod
+    def update(self, obs: Observation) -> list[str]:
+        """One cycle while it runs: the commands to send; sets `status` and `reason`."""
+
+    def stop(self, reason: str) -> list[str]:
+        """End it now, failed for `reason`: the commands that leave the vehicle still."""
+        self.status = Status.failed
+        self.reason = reason
+        return [protocol.stop()]
 
 
 def at(x: float, y: float) -> str:

@@ -17,7 +17,7 @@ from enum import StrEnum
 from itertools import pairwise
 
 from ronde.angles import wrap
-from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
 from ronde.supervisor.behaviours.go_to import (
     ALIGN,
     PROGRESS,
@@ -131,7 +131,7 @@ class Phase(StrEnum):
     last = "last"  # the GoTo along the run's last leg
 
 
-class ClothoidRoute:
+class ClothoidRoute(Behaviour):
     """The clothoid procedure of FollowRoute; see the module docstring."""
 
     name = "follow-route"
@@ -145,9 +145,8 @@ class ClothoidRoute:
         self.points = points
         self.motion = motion
         self._last_leg = GoTo(*points[-1], motion, heading)
-        self.status = Status.running
-        self.reason = f"following a route of {len(points)} points"
-        self._runs: list[Run] | None = None
+        super().__init__(f"following a route of {len(points)} points")
+        self._runs: list[Run] = []
         self._run = 0
         self._leg = 0
         self._phase = Phase.aim
@@ -159,34 +158,29 @@ class ClothoidRoute:
         self._best = math.inf  # the least path length still ahead in the current leg
         self._last_t: float | None = None
 
-    def step(self, obs: Observation) -> list[str]:
-        if self.status is not Status.running:
-            return []
+    def start(self, obs: Observation) -> list[str]:
+        """The runs from where the robot starts; with none (every point within tolerance of
+        it), only the GoTo to the route's end is left."""
+        start, tolerance = (obs.x, obs.y), self.motion.tolerance
+        self._runs = plan_runs(start, self.points, self._sharpness(), self._curvature(), tolerance)
+        self._since = obs.t
+        if not self._runs:
+            self._phase = Phase.last
+        return []
+
+    def update(self, obs: Observation) -> list[str]:
         dt = 0.0 if self._last_t is None else min(obs.t - self._last_t, MAX_LEAD)
         self._last_t = obs.t
-        if self._runs is None:
-            self._runs = plan_runs(
-                (obs.x, obs.y),
-                self.points,
-                self._sharpness(),
-                self._curvature(),
-                self.motion.tolerance,
-            )
-            self._since = obs.t
-            if not self._runs:
-                return self._finish(obs)
-        if self._phase is not Phase.last and obs.t - self._since > self.motion.timeout:
-            self.status = Status.failed
-            self.reason = f"no progress on leg {self._leg + 1} for {self.motion.timeout:g} s"
-            return [protocol.stop()]
+        if self._phase is Phase.last:
+            return self._finish(obs)
+        if obs.t - self._since > self.motion.timeout:
+            return self.stop(f"no progress on leg {self._leg + 1} for {self.motion.timeout:g} s")
         run = self._runs[self._run]
         if self._phase is Phase.aim:
             return self._aim(obs, run)
         if self._phase is Phase.leg:
             return self._drive(obs, run, dt)
-        if self._phase is Phase.corner:
-            return self._corner(obs, run)
-        return self._finish(obs)
+        return self._corner(obs, run)
 
     def _sharpness(self) -> float:
         """The sharpness the turn acceleration draws at the route's speed (§4.9)."""
@@ -264,7 +258,7 @@ class ClothoidRoute:
 
     def _enter_last(self, obs: Observation, run: Run) -> list[str]:
         self._phase = Phase.last
-        final = self._run == len(self._runs or []) - 1
+        final = self._run == len(self._runs) - 1
         self._going = self._last_leg if final else GoTo(*run.legs[-1].end, self.motion)
         return self._finish(obs)
 
@@ -276,7 +270,6 @@ class ClothoidRoute:
         if going.status is Status.failed:
             self.status = Status.failed
         elif going.status is Status.done:
-            assert self._runs is not None
             if going is self._last_leg:
                 self.status = Status.done
             else:

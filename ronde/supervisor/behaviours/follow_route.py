@@ -6,45 +6,36 @@ moving through the corners, each turned on a clothoid pair (§4.9, see clothoid_
 
 from __future__ import annotations
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
 from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.clothoid_route import ClothoidRoute, Point
 from ronde.supervisor.behaviours.go_to import GoTo
 from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
+from ronde.supervisor.behaviours.sequence import Sequence
 
 PROCEDURES = ("straight", "clothoid")
 
 
-class StraightRoute:
-    """The straight procedure: a GoTo to each point in turn."""
+class StraightRoute(Sequence):
+    """The straight procedure: a sequence of GoTos, one to each point in turn."""
 
     name = "follow-route"
 
     def __init__(self, goals: list[GoTo]) -> None:
-        self.status = Status.running
+        super().__init__(goals)
         self.reason = f"following a route of {len(goals)} points"
-        self._goals = goals
-        self._next = 0
+        self.end = goals[-1]
 
-    def step(self, obs: Observation) -> list[str]:
-        commands: list[str] = []
-        while self.status is Status.running:
-            goal = self._goals[self._next]
-            commands += goal.step(obs)
-            self.reason = f"point {self._next + 1} of {len(self._goals)}: {goal.reason}"
-            if goal.status is Status.failed:
-                self.status = Status.failed
-            elif goal.status is Status.done:
-                self._next += 1
-                if self._next == len(self._goals):
-                    self.status = Status.done
-                    self.reason = f"route done at {at(goal.x, goal.y)}"
-            else:
-                break
+    def update(self, obs: Observation) -> list[str]:
+        commands = super().update(obs)
+        if self.status is Status.done:
+            self.reason = f"route done at {at(self.end.x, self.end.y)}"
+        else:
+            self.reason = f"point {self.current + 1} of {len(self.children)}: {self.reason}"
         return commands
 
 
-class FollowRoute:
+class FollowRoute(Behaviour):
     """Drive through `points` in order by `procedure` as `motion` says, ending stopped at
     the last one (facing `heading`, radians, if given). A clothoid's sharpness comes from
     the motion's `turn_accel` at its `speed` (§4.9: k = a / v_s^2) and its curvature is
@@ -78,11 +69,15 @@ class FollowRoute:
             self._driver = ClothoidRoute(list(points), motion, heading)
         else:
             raise ValueError(f"procedure {procedure!r}: expected one of {', '.join(PROCEDURES)}")
-        self.status = self._driver.status
-        self.reason = self._driver.reason
+        super().__init__(self._driver.reason)
 
-    def step(self, obs: Observation) -> list[str]:
+    def update(self, obs: Observation) -> list[str]:
         commands = self._driver.step(obs)
         self.status = self._driver.status
         self.reason = self._driver.reason
+        return commands
+
+    def stop(self, reason: str) -> list[str]:
+        commands = self._driver.stop(reason)
+        self.status, self.reason = self._driver.status, reason
         return commands

@@ -13,7 +13,7 @@ import math
 from enum import StrEnum
 
 from ronde.angles import wrap
-from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
 from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, stopped
 from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
@@ -64,7 +64,7 @@ class Phase(StrEnum):
     face = "face"  # turn to the final heading
 
 
-class GoTo:
+class GoTo(Behaviour):
     """Go to (x, y) and stop within the motion's `tolerance` of it, then face `heading`
     (radians) if given, moving and turning as `motion` says.
 
@@ -85,8 +85,7 @@ class GoTo:
         self.y = check_finite("y", y)
         self.motion = motion
         self.heading = None if heading is None else check_finite("heading", heading)
-        self.status = Status.running
-        self.reason = f"going to {at(x, y)}"
+        super().__init__(f"going to {at(x, y)}")
         self._phase = Phase.aim
         self._turning: TurnTo | None = None
         self._watch: Watch | None = None  # the stop while aiming, the move while driving
@@ -94,16 +93,14 @@ class GoTo:
         self._best = math.inf  # the closest it came, at time _since
         self._since = 0.0
 
-    def step(self, obs: Observation) -> list[str]:
-        if self.status is not Status.running:
-            return []
+    def update(self, obs: Observation) -> list[str]:
         distance = math.hypot(self.x - obs.x, self.y - obs.y)
         if self._phase is not Phase.face and distance < self._best - PROGRESS:
             self._best, self._since = distance, obs.t
         if obs.t - self._since > self.motion.timeout:
             if self._phase is Phase.face:
-                return self._fail(f"final turn not over after {self.motion.timeout:g} s")
-            return self._fail(
+                return self.stop(f"final turn not over after {self.motion.timeout:g} s")
+            return self.stop(
                 f"no progress toward {at(self.x, self.y)} for {self.motion.timeout:g} s: "
                 f"still {distance:.2f} m away"
             )
@@ -182,8 +179,3 @@ class GoTo:
             self.status = Status.done
             self.reason = f"arrived at {at(self.x, self.y)}, {self._turning.reason}"
         return commands
-
-    def _fail(self, reason: str) -> list[str]:
-        self.status = Status.failed
-        self.reason = reason
-        return [protocol.stop()]

@@ -5,17 +5,16 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status, at
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
 from ronde.supervisor.behaviours.checks import check_finite, check_positive
 from ronde.supervisor.behaviours.go_to import GoTo
 from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.wait import Wait
-from ronde.vehicle import protocol
 
 RETURN_TOLERANCE = 0.15  # m, or half the radius when that is smaller
 
 
-class Hold:
+class Hold(Behaviour):
     """Stay within `radius` of (x, y) until sim time `until`; done then.
 
     Sends `stop` once at the start; when the estimated pose drifts outside the radius a
@@ -38,19 +37,16 @@ class Hold:
         self.radius = check_positive("radius", radius, "metres")
         self.until = check_finite("until", until)
         self._return = replace(motion, tolerance=min(RETURN_TOLERANCE, radius / 2))
-        self.status = Status.running
-        self.reason = f"holding {at(x, y)} until t = {until:g} s"
+        super().__init__(f"holding {at(x, y)} until t = {until:g} s")
         self._waiting = Wait(self.until)  # the stop at the start, and the end of the hold
         self._going: GoTo | None = None
 
-    def step(self, obs: Observation) -> list[str]:
-        if self.status is not Status.running:
-            return []
+    def update(self, obs: Observation) -> list[str]:
         commands = self._waiting.step(obs)
         if self._waiting.status is Status.done:
             self.status = Status.done
             self.reason = f"held {at(self.x, self.y)} until t = {self.until:g} s"
-            return commands if self._going is None else [protocol.stop()]
+            return commands if self._going is None else self._going.stop(self.reason)
         if self._going is None and math.hypot(self.x - obs.x, self.y - obs.y) > self.radius:
             self._going = GoTo(self.x, self.y, self._return)
         if self._going is not None:

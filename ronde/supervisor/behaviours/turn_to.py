@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from ronde.angles import wrap
-from ronde.supervisor.behaviours.behaviour import Observation, Status
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, moving, stopped
 from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
@@ -14,7 +14,7 @@ from ronde.vehicle import protocol
 TOLERANCE = math.radians(2.0)
 
 
-class TurnTo:
+class TurnTo(Behaviour):
     """Face `heading` (radians) turning at the motion's turn speed and acceleration: done
     when within TOLERANCE of it and still.
 
@@ -31,13 +31,10 @@ class TurnTo:
     ) -> None:
         self.heading = wrap(check_finite("heading", heading))
         self.motion = motion
-        self.status = Status.running
-        self.reason = f"turning to {math.degrees(self.heading):.0f}°"
+        super().__init__(f"turning to {math.degrees(self.heading):.0f}°")
         self._watch: Watch | None = None
 
-    def step(self, obs: Observation) -> list[str]:
-        if self.status is not Status.running:
-            return []
+    def update(self, obs: Observation) -> list[str]:
         if self._watch is not None:
             if not self._watch.over(obs):
                 return []

@@ -2,28 +2,25 @@
 
 from __future__ import annotations
 
-from ronde.supervisor.behaviours.behaviour import Observation, Status
+from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.checks import check_finite
 from ronde.vehicle import protocol
 
 
-class Wait:
+class Wait(Behaviour):
     """Send `stop` once, then nothing until sim time `until`; done then."""
 
     name = "wait"
 
     def __init__(self, until: float) -> None:
         self.until = check_finite("until", until)
-        self.status = Status.running
-        self.reason = f"waiting until t = {until:g} s"
-        self._started = False
+        super().__init__(f"waiting until t = {until:g} s")
 
-    def step(self, obs: Observation) -> list[str]:
-        if self.status is not Status.running:
-            return []
-        commands = [] if self._started else [protocol.stop()]
-        self._started = True
+    def start(self, obs: Observation) -> list[str]:
+        return [protocol.stop()]
+
+    def update(self, obs: Observation) -> list[str]:
         if obs.t >= self.until:
             self.status = Status.done
             self.reason = f"waited until t = {self.until:g} s"
-        return commands
+        return []

@@ -71,7 +71,7 @@ class Behaviour(ABC):
         """The text commands to send this cycle, often none; none once it is over."""
         if self.status is not Status.running:
             return []
-        commands = []
+        commands: list[str] = []
         if not self.started:
             self.started = True
             commands += self.start(obs)

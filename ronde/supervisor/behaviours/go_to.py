@@ -37,7 +37,7 @@ def translate_and_steer(
     `ahead` when there is some, and, when the heading error (None: not steering) exceeds
     HEADING_THRESHOLD, `t` by it at the angular speed of the maximum permissible curvature
     for the current speed, omega = c_max |v_s|, at most `turn_speed`."""
-    commands = []
+    commands: list[str] = []
     if ahead > 0:
         commands.append(protocol.move(ahead, motion.speed, motion.accel))
     if error is not None and abs(error) > HEADING_THRESHOLD:

@@ -21,10 +21,11 @@ import time
 import networkx as nx
 import numpy as np
 
+from ronde.missions.planner import plan_mission, survey_tour
+from ronde.missions.taskfile import parse_mission
+from ronde.missions.times import format_time
 from ronde.places.graph import build_graph
 from ronde.places.model import Place, PlaceNetwork, Route
-from ronde.places.planner import plan_mission, survey_tour
-from ronde.supervisor.mission import format_time, parse_mission
 
 SIDE = 100  # places along each side of the grid
 SMALL_SIDE = 50  # the grid the naive survey falls back to

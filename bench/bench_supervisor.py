@@ -16,14 +16,15 @@ import time
 
 import msgspec
 
+from ronde.missions.planner import plan_mission
+from ronde.missions.taskfile import parse_mission
+from ronde.missions.times import format_time
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
-from ronde.places.planner import plan_mission
 from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
-from ronde.supervisor.mission import format_time, parse_mission
 from ronde.vehicle.core import VehicleCore
 
 SIDE, SPACING = 15, 3.0

@@ -25,11 +25,11 @@ import zenoh
 from ronde import wire
 from ronde.bus import ANY_LOOPBACK, hub_options, open_session
 from ronde.launch import Launch
+from ronde.missions.planner import Infeasible, Plan, plan_mission
+from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
-from ronde.places.planner import Infeasible, Plan, plan_mission
 from ronde.recording import merge_recordings, read_recording
-from ronde.supervisor.mission import Mission, check_against
 
 NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped

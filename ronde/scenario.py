@@ -32,6 +32,7 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 
 from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
+from ronde.missions.taskfile import Mission, parse_mission
 from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import (
     MAX_BYTES,
@@ -44,7 +45,6 @@ from ronde.places.load import (
 )
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data
-from ronde.supervisor.mission import Mission, parse_mission
 from ronde.wire import ROBOT_NAME
 
 DEMO = "demo"  # `places:` naming the bundled building

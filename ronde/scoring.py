@@ -14,9 +14,10 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from ronde.missions.taskfile import Mission, Task, TaskKind
+from ronde.missions.times import format_time
 from ronde.places.model import PlaceNetwork
 from ronde.places.regions import in_region
-from ronde.supervisor.mission import Mission, Task, TaskKind, format_time
 from ronde.wire import Alarm, SimEvent, Truth
 
 SIGNAL_DELAY = 2.0  # s

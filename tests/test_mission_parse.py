@@ -7,19 +7,19 @@ from pathlib import Path
 import pytest
 
 from ronde.diagnostics import InvalidInput
-from ronde.places.bundled import DEMO_BUILDING
-from ronde.places.load import load_network
-from ronde.places.model import Place, PlaceNetwork
-from ronde.supervisor.mission import (
+from ronde.missions.taskfile import (
     Mission,
     Task,
     TaskKind,
     Window,
     check_against,
-    format_time,
     load_mission,
     parse_mission,
 )
+from ronde.missions.times import format_time
+from ronde.places.bundled import DEMO_BUILDING
+from ronde.places.load import load_network
+from ronde.places.model import Place, PlaceNetwork
 
 from conftest import DATA
 

@@ -13,11 +13,7 @@ import numpy as np
 import pytest
 
 from ronde.diagnostics import InvalidInput
-from ronde.places.bundled import DEMO_BUILDING
-from ronde.places.graph import build_graph
-from ronde.places.load import load_network
-from ronde.places.model import Place, PlaceNetwork, Route, Surveillance
-from ronde.places.planner import (
+from ronde.missions.planner import (
     EXACT_VISITS,
     Infeasible,
     Plan,
@@ -28,8 +24,12 @@ from ronde.places.planner import (
     route_between,
     survey_tour,
 )
+from ronde.missions.taskfile import load_mission, parse_mission
+from ronde.places.bundled import DEMO_BUILDING
+from ronde.places.graph import build_graph
+from ronde.places.load import load_network
+from ronde.places.model import Place, PlaceNetwork, Route, Surveillance
 from ronde.supervisor.behaviours.options import MotionOptions
-from ronde.supervisor.mission import load_mission, parse_mission
 
 from conftest import DATA
 

@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 
 from ronde.diagnostics import InvalidInput
+from ronde.missions.planner import plan_mission
+from ronde.missions.taskfile import parse_mission
 from ronde.places.graph import build_graph
 from ronde.places.model import Place, PlaceNetwork, Route
-from ronde.places.planner import plan_mission
 from ronde.places.regions import distance_to_segment, in_area
-from ronde.supervisor.mission import parse_mission
 from ronde.supervisor.rulebase import RuleBase
 
 CONTEXTS = ["MAIN", "REPORT", "EVALUATE", "SELECT", "EXPAND", "COMMIT", "DISPATCH"]

@@ -9,12 +9,12 @@ from pathlib import Path
 import pytest
 
 from ronde.diagnostics import InvalidInput
+from ronde.missions.planner import Infeasible, plan_mission
+from ronde.missions.taskfile import Task, TaskKind, Window
 from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.graph import build_graph
-from ronde.places.planner import Infeasible, plan_mission
 from ronde.scenario import RobotSpec, Verdict, load_scenario, parse_scenario
 from ronde.sim.script import Box, BoxEvent, DoorEvent, Intruder, IntruderEvent, WorldScript
-from ronde.supervisor.mission import Task, TaskKind, Window
 
 from conftest import DATA
 

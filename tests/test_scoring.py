@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import msgspec
 
+from ronde.missions.taskfile import parse_mission
 from ronde.places.model import PlaceNetwork
 from ronde.scoring import Verdict, judge
-from ronde.supervisor.mission import parse_mission
 from ronde.wire import Alarm, SimEvent, Truth
 
 NETWORK = msgspec.convert(

@@ -8,9 +8,10 @@ from pathlib import Path
 import pytest
 
 from ronde.diagnostics import InvalidInput
+from ronde.missions.planner import plan_mission
+from ronde.missions.taskfile import parse_mission
 from ronde.places.graph import build_graph
 from ronde.places.model import Place, PlaceNetwork, Route
-from ronde.places.planner import plan_mission
 from ronde.supervisor.behaviours import (
     Behaviour,
     FollowRoute,
@@ -23,7 +24,6 @@ from ronde.supervisor.behaviours import (
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.core import GoalView, StepOutput, SupervisorCore
-from ronde.supervisor.mission import parse_mission
 from ronde.wire import SupervisorEvent
 
 DT = 0.5  # s between steps

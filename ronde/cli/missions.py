@@ -14,8 +14,8 @@ from ronde.cli import app, errors
 from ronde.cli.robot import _start_place
 
 if TYPE_CHECKING:
-    from ronde.places.planner import Plan, Subgoal
-    from ronde.supervisor.mission import Mission
+    from ronde.missions.planner import Plan, Subgoal
+    from ronde.missions.taskfile import Mission
 
 INFEASIBLE = 2
 ROUTE_SHOWN = 3  # a route of more places is shown by its ends and its length
@@ -33,11 +33,11 @@ def plan(
 ) -> None:
     """Plan a mission: its subgoals, times of arrival, distance and duration; exit 2 with
     every reason when it cannot be done on time."""
+    from ronde.missions.planner import Infeasible, plan_mission
+    from ronde.missions.taskfile import load_mission
     from ronde.places.bundled import DEMO_BUILDING
     from ronde.places.graph import build_graph
     from ronde.places.load import load_network
-    from ronde.places.planner import Infeasible, plan_mission
-    from ronde.supervisor.mission import load_mission
 
     network = load_network(places or DEMO_BUILDING)
     tasks = load_mission(mission, network)
@@ -52,7 +52,7 @@ def plan(
 
 
 def _print_plan(mission: Mission, plan: Plan, building: str) -> None:
-    from ronde.supervisor.mission import format_time
+    from ronde.missions.times import format_time
 
     out = Console(highlight=False)
     out.print(
@@ -80,7 +80,7 @@ def _print_plan(mission: Mission, plan: Plan, building: str) -> None:
 
 def _places(subgoal: Subgoal) -> str:
     """A subgoal's places: a route by its ends when long, a watch by its region."""
-    from ronde.places.planner import SubgoalKind
+    from ronde.missions.planner import SubgoalKind
 
     places = subgoal.places
     if subgoal.kind is SubgoalKind.watch:

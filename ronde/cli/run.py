@@ -54,11 +54,11 @@ def supervisor(
     """Run the supervisor: plan the mission, then fly it with the rule base (a node)."""
     import math
 
+    from ronde.missions.planner import Infeasible, plan_mission
+    from ronde.missions.taskfile import load_mission
     from ronde.node import Node
     from ronde.places.graph import build_graph
-    from ronde.places.planner import Infeasible, plan_mission
     from ronde.supervisor.core import SupervisorCore
-    from ronde.supervisor.mission import load_mission
     from ronde.supervisor.node import SupervisorNode
 
     network = _network(places)
@@ -123,10 +123,10 @@ def run(
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
     exit 0 if and only if every task succeeded."""
+    from ronde.missions.taskfile import load_mission
     from ronde.places.bundled import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
-    from ronde.supervisor.mission import load_mission
     from ronde.supervisor.rulebase import RuleBase
 
     demo = mission is None
@@ -162,9 +162,9 @@ def run(
 def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     """Run with a progress bar and the event stream, then write and print the report;
     every robot's verdicts."""
-    from ronde.places.planner import Infeasible
+    from ronde.missions.planner import Infeasible
+    from ronde.missions.times import format_time
     from ronde.run import run as run_mission
-    from ronde.supervisor.mission import format_time
     from ronde.wire import SupervisorEvent
 
     # The report draws with matplotlib, whose import takes most of a second: done while
@@ -215,7 +215,7 @@ def scenario(
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
     import msgspec
 
-    from ronde.places.planner import Infeasible
+    from ronde.missions.planner import Infeasible
     from ronde.run import RobotRun, RunSpec, plan_robots
     from ronde.scenario import load_scenario
 

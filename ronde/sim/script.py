@@ -6,24 +6,22 @@ times, written as a YAML list of events:
     - {at: "+1m", intruder: {name: i1, path: [[20, 8], [24, 8]], speed: 0.8, radius: 0.25}}
 
 `at` is sim time: seconds, a clock time like 00:01:30 or an offset like +90s, read as task
-files read them. An intruder walks its path at constant speed from `at` and then leaves the
-world. Every mistake is reported at once with file, line, column and field, by the passes
-that read place networks (ronde.places.load).
+files read them (ronde.missions.times). An intruder walks its path at constant speed from
+`at` and then leaves the world. Every mistake is reported at once with file, line, column
+and field, by the checks that read place networks (ronde.yamlcheck).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-import re
-from functools import cache
 from pathlib import Path
 
 import msgspec
-from lark import Token
 from ruamel.yaml.comments import CommentedSeq
 
-from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
+from ronde.diagnostics import InvalidInput, did_you_mean, read_input
+from ronde.missions.times import TimeError, is_time, parse_time
 from ronde.places.load import (
     MAX_BYTES,
     FieldPath,
@@ -34,7 +32,6 @@ from ronde.places.load import (
     yaml_document,
 )
 from ronde.places.model import PlaceNetwork, Point
-from ronde.supervisor.mission import _parser, _seconds
 
 
 class Box(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
@@ -79,7 +76,6 @@ class IntruderEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fi
 
 WorldEvent = DoorEvent | BoxEvent | IntruderEvent
 KINDS: dict[str, type[WorldEvent]] = {"door": DoorEvent, "box": BoxEvent, "intruder": IntruderEvent}
-TIMES = ("CLOCK", "OFFSET")  # the task-file grammar's terminals for a time
 
 
 class WorldScript(msgspec.Struct, frozen=True, kw_only=True):
@@ -198,13 +194,6 @@ def _length(path: list[Point]) -> float:
     return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
 
 
-@cache
-def _time_patterns() -> dict[str, re.Pattern[str]]:
-    """The task-file grammar's own patterns for a clock time and an offset."""
-    parser = _parser()
-    return {name: re.compile(parser.get_terminal(name).pattern.to_regexp()) for name in TIMES}
-
-
 def _at(value: object) -> float | str:
     """Sim seconds from an event's `at`, else what is wrong with it."""
     expected = "expected seconds, a time like 00:01:30 or an offset like +90s"
@@ -214,9 +203,9 @@ def _at(value: object) -> float | str:
         return float(value)
     if not isinstance(value, str):
         return f"{expected}, got {_show(value)}"
-    kind = next((k for k, p in _time_patterns().items() if p.fullmatch(value.strip())), None)
-    if kind is None:
+    if not is_time(value.strip()):
         return f"{expected}, got {value!r}"
-    problems: list[Diagnostic] = []
-    seconds = _seconds(Token(kind, value.strip(), column=1), 1, "", problems)
-    return problems[0].message if seconds is None else seconds
+    try:
+        return parse_time(value.strip())
+    except TimeError as exc:
+        return exc.problems[0][1]

@@ -1,1 +1,2 @@
-"""The task level (paper §2.1, §2.2): missions, their tasks and the supervisor that runs them."""
+"""The task level (paper §2.1, §2.2): the supervisor that flies a planned mission, its CLIPS
+rule base and its behaviours."""

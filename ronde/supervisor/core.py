@@ -19,13 +19,13 @@ import networkx as nx
 
 from ronde import wire
 from ronde.diagnostics import did_you_mean
+from ronde.missions.planner import Plan
+from ronde.missions.taskfile import Mission
 from ronde.places.model import PlaceNetwork
-from ronde.places.planner import Plan
 from ronde.supervisor.behaviours import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.explain import GoalView, explain, task_label
-from ronde.supervisor.mission import Mission
 from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests

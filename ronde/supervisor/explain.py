@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
-from ronde.supervisor.mission import Task
+from ronde.missions.taskfile import Task
 
 WAITING = ("formulated", "selected", "expanded", "committed")  # before dispatched
 

@@ -22,10 +22,11 @@ import clips
 import networkx as nx
 
 from ronde.diagnostics import Diagnostic, InvalidInput
+from ronde.missions.planner import Infeasible, Plan, SubgoalKind, route_between
+from ronde.missions.taskfile import Mission
+from ronde.missions.times import format_time
 from ronde.places.model import PlaceNetwork, Point
-from ronde.places.planner import Infeasible, Plan, SubgoalKind, route_between
 from ronde.places.regions import REGION_MARGIN, in_area, region_points
-from ronde.supervisor.mission import Mission, format_time
 
 MAIN_FILE = "main.clp"
 CONTEXT_FILES = (

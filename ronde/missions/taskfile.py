@@ -1,5 +1,5 @@
-"""Missions (DESIGN §4, paper §2.2): a task file read with the grammar in `mission.lark`, one
-task per line in the paper's phrasing, every mistake reported with its line and column:
+"""Missions (DESIGN §4, paper §2.2): a task file read with the grammar in `taskfile.lark`,
+one task per line in the paper's phrasing, every mistake reported with its line and column:
 
     be at door-a during 00:01:00-00:02:00
     survey east-wing during +2m-+6m          # times count from the mission start
@@ -20,10 +20,10 @@ from pathlib import Path
 from lark import Lark, Token, Tree, UnexpectedInput, UnexpectedToken
 
 from ronde.diagnostics import Diagnostic, InvalidInput, read_input
+from ronde.missions.times import CLOCK, OFFSET, TimeError, format_time, parse_time
 from ronde.places.model import PlaceNetwork
 
 MAX_BYTES = 1024 * 1024
-MAX_HOURS = 99
 KNOWN_NAMES_SHOWN = 5
 
 # What each terminal of the grammar is, in the words of an error message.
@@ -52,7 +52,6 @@ KEYWORDS = {
     "DURING": "during",
 }
 TIMES = {"CLOCK", "OFFSET"}
-OFFSET_UNITS = {"h": 3600, "m": 60, "s": 1}
 
 
 class TaskKind(StrEnum):
@@ -146,18 +145,11 @@ def check_against(mission: Mission, network: PlaceNetwork) -> None:
         raise InvalidInput(diagnostics)
 
 
-def format_time(seconds: float) -> str:
-    """Seconds from the mission start as hh:mm:ss, to the nearest second."""
-    total = round(seconds)
-    sign = "-" if total < 0 else ""
-    hours, rest = divmod(abs(total), 3600)
-    minutes, secs = divmod(rest, 60)
-    return f"{sign}{hours:02d}:{minutes:02d}:{secs:02d}"
-
-
 @cache
 def _parser() -> Lark:
-    grammar = files("ronde.supervisor").joinpath("mission.lark").read_text(encoding="utf-8")
+    """The grammar of `taskfile.lark`, with the times' patterns of ronde.missions.times."""
+    grammar = files("ronde.missions").joinpath("taskfile.lark").read_text(encoding="utf-8")
+    grammar += f"CLOCK: /{CLOCK.pattern}/\nOFFSET: /{OFFSET.pattern}/\n"
     return Lark(grammar, start="task", parser="lalr")
 
 
@@ -244,40 +236,13 @@ def _task(
 
 
 def _seconds(token: Token, number: int, file: str, problems: list[Diagnostic]) -> float | None:
-    """A time token as seconds from the mission start; None (with a diagnostic) if invalid."""
-    text = str(token)
-    if token.type == "OFFSET":
-        parts = re.findall(r"(\d+)([hms])", text)
-        units = [unit for _, unit in parts]
-        if units != sorted(set(units), key="hms".index):
-            problems.append(
-                Diagnostic(
-                    file,
-                    number,
-                    token.column,
-                    None,
-                    f"offset {text}: give hours, minutes and seconds at most once each,"
-                    " in that order (like +1h30m or +1m30s)",
-                )
-            )
-            return None
-        return float(sum(int(value) * OFFSET_UNITS[unit] for value, unit in parts))
-    fields = text.split(":")
-    # hours count from the mission start, so may pass 23; minutes and seconds are two digits
-    rules = (("hours", f"0 to {MAX_HOURS}"), ("minutes", "00 to 59"), ("seconds", "00 to 59"))
-    column = token.column
-    valid = True
-    for (name, allowed), value in zip(rules, fields, strict=True):
-        fits = len(value) <= 2 if name == "hours" else len(value) == 2 and int(value) <= 59
-        if not fits:
-            valid = False
-            message = f"{name} must be {allowed} in {text}, got {value}"
-            problems.append(Diagnostic(file, number, column, None, message))
-        column += len(value) + 1
-    if not valid:
+    """A time token as seconds from the mission start; None (with diagnostics) if invalid."""
+    try:
+        return parse_time(str(token))
+    except TimeError as exc:
+        for at, message in exc.problems:
+            problems.append(Diagnostic(file, number, token.column + at, None, message))
         return None
-    hours, minutes, secs = (int(value) for value in fields)
-    return float(hours * 3600 + minutes * 60 + secs)
 
 
 def _kind(tree: Tree) -> TaskKind:

@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import difflib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+
+CLOSE = 0.6  # how alike (difflib's ratio) a known name must be to be suggested
+SHORT = 2  # characters: a name this short is one letter off at 0.5, and suggested from there
+KNOWN_SHOWN = 5  # known names listed when none is close
 
 
 @dataclass(frozen=True)
@@ -71,9 +76,27 @@ def read_input(path: Path, max_bytes: int) -> str:
         raise InvalidInput.single(file, message, line, column) from None
 
 
-def did_you_mean(name: str, known: list[str]) -> str:
-    """A hint after an unknown name: the closest known one, else the known ones, else ''."""
-    close = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+def suggestion(text: str) -> str:
+    """The one way ronde suggests what was meant, after what was not: ` (did you mean 'x'?)`."""
+    return f" (did you mean {text!r}?)"
+
+
+def did_you_mean(
+    word: str,
+    known: Iterable[str],
+    *,
+    list_known: bool = True,
+    written: Mapping[str, str] | None = None,
+) -> str:
+    """A hint after an unknown word: the suggestion of the closest known one (as `written`
+    gives it, if given: `{"be": "be at"}`); else, with `list_known`, up to KNOWN_SHOWN of the
+    known ones, ` (known: a, b and 3 more)`; else ''."""
+    names = list(known)
+    cutoff = CLOSE if len(word) > SHORT else 0.5
+    close = difflib.get_close_matches(word, names, n=1, cutoff=cutoff)
     if close:
-        return f" (did you mean {close[0]!r}?)"
-    return f" (known: {', '.join(sorted(known))})" if known else ""
+        return suggestion((written or {}).get(close[0], close[0]))
+    if not (list_known and names):
+        return ""
+    more = f" and {len(names) - KNOWN_SHOWN} more" if len(names) > KNOWN_SHOWN else ""
+    return f" (known: {', '.join(names[:KNOWN_SHOWN])}{more})"

@@ -99,8 +99,8 @@ def test_unknown_names_exit_2_with_a_suggestion() -> None:
     done = ronde_plan(mission)
     assert done.returncode == 2
     assert done.stderr.splitlines() == [
-        f"error: {mission}:1:7: unknown place 'dok'; did you mean 'dock'?",
-        f"error: {mission}:2:8: unknown region 'east-wng'; did you mean 'east-wing'?",
+        f"error: {mission}:1:7: unknown place 'dok' (did you mean 'dock'?)",
+        f"error: {mission}:2:8: unknown region 'east-wng' (did you mean 'east-wing'?)",
         f"error: {mission}:3:24: unknown region 'robotics-door': it is a place",
     ]
 

@@ -328,8 +328,8 @@ def test_unknown_places_and_regions_are_named_where_they_are_written() -> None:
         check_against(mission, LAB)
     file = mission.file
     assert [str(d) for d in caught.value.diagnostics] == [
-        f"{file}:1:7: unknown place 'dok'; did you mean 'dock'?",
-        f"{file}:2:8: unknown region 'east-wng'; did you mean 'east-wing'?",
+        f"{file}:1:7: unknown place 'dok' (did you mean 'dock'?)",
+        f"{file}:2:8: unknown region 'east-wng' (did you mean 'east-wing'?)",
         f"{file}:3:24: unknown region 'robotics-door': it is a place",
     ]
 
@@ -339,8 +339,8 @@ def test_a_region_where_a_place_belongs_and_the_other_way_round() -> None:
     with pytest.raises(InvalidInput) as caught:
         check_against(parse_mission(text, "m"), LAB)
     assert [str(d) for d in caught.value.diagnostics] == [
-        "m:1:9: unknown place 'west-wing': it is a region; did you mean 'survey west-wing'?",
-        "m:2:8: unknown region 'dock': it is a place; did you mean 'be at dock'?",
+        "m:1:9: unknown place 'west-wing': it is a region (did you mean 'survey west-wing'?)",
+        "m:2:8: unknown region 'dock': it is a place (did you mean 'be at dock'?)",
     ]
 
 
@@ -348,8 +348,8 @@ def test_an_unknown_name_with_nothing_close_lists_some_known_ones() -> None:
     with pytest.raises(InvalidInput) as caught:
         check_against(parse_mission("be at zzz during +1m-+2m", "m"), LAB)
     assert str(caught.value) == (
-        "m:1:7: unknown place 'zzz'; known places: corridor-1, corridor-2, corridor-3,"
-        " corridor-4, dock and 8 more"
+        "m:1:7: unknown place 'zzz' (known: corridor-1, corridor-2, corridor-3,"
+        " corridor-4, dock and 8 more)"
     )
 
 
@@ -361,8 +361,8 @@ def test_one_run_names_every_bad_line_and_the_unknown_names_of_the_others() -> N
         f"{file}:2:1: {VERBS} 'bee' (did you mean 'be at'?)",
         f"{file}:3:37: minutes must be 00 to 59 in 25:99:00, got 99",
         f"{file}:4:30: the window ends at 00:02:00, not after its start 00:05:00",
-        f"{file}:5:7: unknown place 'statoin'; did you mean 'station'?",
-        f"{file}:6:24: unknown region 'east-wimg'; did you mean 'east-wing'?",
+        f"{file}:5:7: unknown place 'statoin' (did you mean 'station'?)",
+        f"{file}:6:24: unknown region 'east-wimg' (did you mean 'east-wing'?)",
     ]
 
 
@@ -373,9 +373,9 @@ def test_a_line_with_a_wrong_window_still_has_its_name_checked() -> None:
         "signal intruder within ward-a during +1m1m-+3m\n"
     )
     assert errors(text, NIGHT) == [
-        "m:1:7: unknown place 'statoin'; did you mean 'station'?",
+        "m:1:7: unknown place 'statoin' (did you mean 'station'?)",
         "m:1:31: the window ends at 00:01:00, not after its start 00:02:00",
-        "m:2:8: unknown region 'east-wimg'; did you mean 'east-wing'?",
+        "m:2:8: unknown region 'east-wimg' (did you mean 'east-wing'?)",
         "m:2:37: minutes must be 00 to 59 in 00:61:00, got 61",
         "m:3:24: unknown region 'ward-a': it is a place",
         "m:3:38: offset +1m1m: give hours, minutes and seconds at most once each,"

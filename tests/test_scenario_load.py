@@ -110,7 +110,7 @@ def test_an_inline_mission_block_is_reported_line_for_line_in_the_scenario():
               survey east-wing durin 00:02:00-00:08:00
         """
     ) == [
-        "s.yaml:7:13: robots[0].mission: unknown place 'dok'; did you mean 'dock'?",
+        "s.yaml:7:13: robots[0].mission: unknown place 'dok' (did you mean 'dock'?)",
         "s.yaml:9:24: robots[0].mission: expected 'during', got 'durin' (did you mean 'during'?)",
     ]
     assert errors(
@@ -125,8 +125,8 @@ def test_an_inline_mission_block_is_reported_line_for_line_in_the_scenario():
             expect: {t1: failure}
         """
     ) == [
-        "s.yaml:6:15: robots[0].mission: unknown place 'dok'; did you mean 'dock'?",
-        "s.yaml:7:16: robots[0].mission: unknown region 'east-wng'; did you mean 'east-wing'?",
+        "s.yaml:6:15: robots[0].mission: unknown place 'dok' (did you mean 'dock'?)",
+        "s.yaml:7:16: robots[0].mission: unknown region 'east-wng' (did you mean 'east-wing'?)",
     ]
 
 
@@ -140,8 +140,8 @@ def test_a_one_line_mission_is_reported_column_for_column():
           - {name: r3, start: dock, mission: 'be at dock during 00:03:00-00:02:00'}
         """
     ) == [
-        "s.yaml:3:44: robots[0].mission: unknown place 'dok'; did you mean 'dock'?",
-        "s.yaml:4:45: robots[1].mission: unknown place 'dok'; did you mean 'dock'?",
+        "s.yaml:3:44: robots[0].mission: unknown place 'dok' (did you mean 'dock'?)",
+        "s.yaml:4:45: robots[1].mission: unknown place 'dok' (did you mean 'dock'?)",
         "s.yaml:5:66: robots[2].mission: the window ends at 00:02:00, not after its start 00:03:00",
     ]
 
@@ -162,7 +162,8 @@ def test_a_mission_whose_lines_cannot_be_traced_is_reported_at_its_value():
     ) == [
         "s.yaml:5:14: robots[0].mission: mission line 1: expected the end of the task"
         " (one task per line), got 'be'",
-        "s.yaml:8:38: robots[1].mission: mission line 2: unknown place 'dok'; did you mean 'dock'?",
+        "s.yaml:8:38: robots[1].mission: mission line 2: unknown place 'dok'"
+        " (did you mean 'dock'?)",
         "s.yaml:9:38: robots[2].mission: mission line 1: empty mission: expected at least"
         " one task, such as 'be at PLACE during 00:01:00-00:02:00'",
     ]
@@ -177,10 +178,10 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
         "many-errors.yaml:9:24: robots[0].mission: expected 'during', got 'durin'"
         " (did you mean 'during'?)",
         "many-errors.yaml:10:11: robots[1].name: robot 'r1' is already given by robots[0]",
-        "many-errors.yaml:13:13: robots[1].mission: unknown place 'office-2';"
-        " did you mean 'office-1'?",
-        "many-errors.yaml:14:14: robots[1].mission: unknown region 'west-wing';"
-        " did you mean 'east-wing'?",
+        "many-errors.yaml:13:13: robots[1].mission: unknown place 'office-2'"
+        " (did you mean 'office-1'?)",
+        "many-errors.yaml:14:14: robots[1].mission: unknown region 'west-wing'"
+        " (did you mean 'east-wing'?)",
         "many-errors.yaml:15:18: robots[1].expect.t1: unknown verdict 'sucess'"
         " (did you mean 'success'?); allowed: success, failure",
         "many-errors.yaml:16:11: robots[2].name: robot name 'robot one':"
@@ -306,8 +307,8 @@ def test_mistakes_in_the_files_a_scenario_names_are_reported_in_those_files():
         """
     )
     assert found == [
-        f"{missions}:1:7: unknown place 'dok'; did you mean 'dock'?",
-        f"{missions}:2:8: unknown region 'east-wng'; did you mean 'east-wing'?",
+        f"{missions}:1:7: unknown place 'dok' (did you mean 'dock'?)",
+        f"{missions}:2:8: unknown region 'east-wng' (did you mean 'east-wing'?)",
         f"{missions}:3:24: unknown region 'robotics-door': it is a place",
     ]
 

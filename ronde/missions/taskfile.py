@@ -8,7 +8,6 @@ one task per line in the paper's phrasing, every mistake reported with its line 
 
 from __future__ import annotations
 
-import difflib
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -19,12 +18,11 @@ from pathlib import Path
 
 from lark import Lark, Token, Tree, UnexpectedInput, UnexpectedToken
 
-from ronde.diagnostics import Diagnostic, InvalidInput, read_input
+from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input, suggestion
 from ronde.missions.times import CLOCK, OFFSET, TimeError, format_time, parse_time
 from ronde.places.model import PlaceNetwork
 
 MAX_BYTES = 1024 * 1024
-KNOWN_NAMES_SHOWN = 5
 
 # What each terminal of the grammar is, in the words of an error message.
 EXPECTED = {
@@ -187,10 +185,10 @@ def _syntax_error(exc: UnexpectedInput, line: str, file: str, number: int) -> Di
         word = _word_at(line, column - 1, stop_at_dash=expected <= TIMES)
         got = _quote(word)
         # a keyword is suggested as written in full: `bee` gets 'be at'
-        keywords = {KEYWORDS[name]: EXPECTED[name] for name in expected if name in KEYWORDS}
-        close = difflib.get_close_matches(word.lower(), sorted(keywords), n=1)
-        if close:
-            got += f" (did you mean {keywords[close[0]]}?)"
+        keywords = {
+            KEYWORDS[name]: EXPECTED[name].strip("'") for name in expected & KEYWORDS.keys()
+        }
+        got += did_you_mean(word.lower(), keywords, list_known=False, written=keywords)
     return Diagnostic(file, number, column, None, f"expected {_expected(expected)}, got {got}")
 
 
@@ -289,8 +287,8 @@ def _unknown_place(name: str | None, network: PlaceNetwork) -> str | None:
     if name in network.places:
         return None
     if name in network.regions:
-        return f"unknown place '{name}': it is a region; did you mean 'survey {name}'?"
-    return f"unknown place '{name}'" + _suggest(str(name), network.places, "places")
+        return f"unknown place '{name}': it is a region" + suggestion(f"survey {name}")
+    return f"unknown place '{name}'" + did_you_mean(str(name), list(network.places))
 
 
 def _unknown_region(name: str | None, network: PlaceNetwork, kind: TaskKind) -> str | None:
@@ -299,19 +297,7 @@ def _unknown_region(name: str | None, network: PlaceNetwork, kind: TaskKind) -> 
             return f"region '{name}' has no places to survey"
         return None
     if name in network.places:
-        hint = f"; did you mean 'be at {name}'?" if kind is TaskKind.survey else ""
+        hint = suggestion(f"be at {name}") if kind is TaskKind.survey else ""
         return f"unknown region '{name}': it is a place{hint}"
-    return f"unknown region '{name}'" + _suggest(str(name), network.regions, "regions")
-
-
-def _suggest(name: str, known: Iterable[str], what: str) -> str:
-    """ "; did you mean 'x'?", else a few of the known names."""
-    known = list(known)
-    close = difflib.get_close_matches(name, known, n=1)
-    if close:
-        return f"; did you mean '{close[0]}'?"
-    if not known:
-        return f"; the network has no {what}"
-    shown = ", ".join(known[:KNOWN_NAMES_SHOWN])
-    more = f" and {len(known) - KNOWN_NAMES_SHOWN} more" if len(known) > KNOWN_NAMES_SHOWN else ""
-    return f"; known {what}: {shown}{more}"
+    hint = did_you_mean(str(name), list(network.regions)) or " (the network has no regions)"
+    return f"unknown region '{name}'" + hint

@@ -15,7 +15,6 @@ Loading runs in four passes over the text:
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 import typing
@@ -39,7 +38,7 @@ from ruamel.yaml.events import (
 from ruamel.yaml.reader import ReaderError
 from ruamel.yaml.scalarbool import ScalarBoolean
 
-from ronde.diagnostics import Diagnostic, InvalidInput, read_input
+from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.places.graph import build_graph, unreachable_places
 from ronde.places.model import Beacon, Place, PlaceNetwork, Route
 
@@ -304,10 +303,10 @@ class _Source:
             if key not in fields:
                 fits = False
                 allowed = ", ".join(fields)
+                hint = did_you_mean(str(key), fields, list_known=False)
                 self.report(
                     (*path, str(key)),
-                    f"unknown field {key!r} in a {what}{_did_you_mean(str(key), fields)};"
-                    f" allowed: {allowed}",
+                    f"unknown field {key!r} in a {what}{hint}; allowed: {allowed}",
                     key=True,
                 )
         for name, info in fields.items():
@@ -353,7 +352,7 @@ class _Source:
                     self.report(
                         ("regions", str(region), index),
                         f"region {region!r} names unknown place {member!r}"
-                        f"{_did_you_mean(member, names)}",
+                        f"{did_you_mean(member, names, list_known=False)}",
                     )
         walls = data.get("walls")
         for index, wall in enumerate(walls if isinstance(walls, list) else []):
@@ -368,10 +367,8 @@ class _Source:
         for end, name in zip(("from", "to"), ends, strict=True):
             if isinstance(name, str) and name not in names:
                 known = False
-                self.report(
-                    ("routes", index, end),
-                    f"route {end} unknown place {name!r}{_did_you_mean(name, names)}",
-                )
+                hint = did_you_mean(name, names, list_known=False)
+                self.report(("routes", index, end), f"route {end} unknown place {name!r}{hint}")
         start, stop = ends
         if not (known and isinstance(start, str) and isinstance(stop, str)):
             return
@@ -430,7 +427,8 @@ def _leaf_message(value: object, tp: typing.Any, exc: msgspec.ValidationError) -
         allowed = [str(member.value) for member in tp]
         return (
             f"unknown {tp.__name__.lower()} {_show(value)}"
-            f"{_did_you_mean(str(value), allowed)}; allowed: {', '.join(allowed)}"
+            f"{did_you_mean(str(value), allowed, list_known=False)};"
+            f" allowed: {', '.join(allowed)}"
         )
     expected = {
         str: "text",
@@ -465,11 +463,6 @@ def _show(value: object) -> str:
 def _quote(value: object) -> str:
     """A hint for a number or boolean written where a name belongs."""
     return f" (quote it: '{_show(value)}')" if isinstance(value, int | float) else ""
-
-
-def _did_you_mean(word: str, choices: typing.Iterable[str]) -> str:
-    close = difflib.get_close_matches(word, list(choices), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _dotted(path: FieldPath) -> str:

@@ -25,7 +25,6 @@ from ronde.missions.times import TimeError, is_time, parse_time
 from ronde.places.load import (
     MAX_BYTES,
     FieldPath,
-    _did_you_mean,
     _dotted,
     _show,
     _Source,
@@ -137,7 +136,7 @@ def _event(
     kinds = [kind for kind in KINDS if kind in item]
     if not kinds:
         unknown = [str(key) for key in item if key != "at"]
-        hint = _did_you_mean(unknown[0], KINDS) if unknown else ""
+        hint = did_you_mean(unknown[0], KINDS, list_known=False) if unknown else ""
         source.report(path, f"an event needs one of: {', '.join(KINDS)}{hint}")
         return None
     if len(kinds) > 1:

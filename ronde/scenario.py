@@ -34,18 +34,11 @@ from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.missions.taskfile import Mission, parse_mission
 from ronde.places.bundled import DEMO_BUILDING
-from ronde.places.load import (
-    MAX_BYTES,
-    FieldPath,
-    _dotted,
-    _show,
-    _Source,
-    load_network,
-    yaml_document,
-)
+from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data
 from ronde.wire import ROBOT_NAME
+from ronde.yamlcheck import MAX_BYTES, FieldPath, Source, document, dotted, show
 
 DEMO = "demo"  # `places:` naming the bundled building
 
@@ -113,18 +106,8 @@ def load_scenario(path: Path) -> Scenario:
 def parse_scenario(text: str, file: str) -> Scenario:
     """Validate the scenario written in `text`; `file` names it in diagnostics, and the
     places and mission files it names are found relative to it."""
-    document, root = yaml_document(text, file)
-    if document is None:
-        raise InvalidInput.single(
-            file, "empty file: expected a scenario (a mapping with name and robots)", 1, 1
-        )
-    if not isinstance(document, CommentedMap):
-        raise InvalidInput.single(
-            file,
-            f"expected a scenario (a mapping with name and robots), got {_show(document)}",
-            *root,
-        )
-    return _Reader(text, file, document).scenario()
+    root = document(text, file, CommentedMap, "a scenario (a mapping with name and robots)")
+    return _Reader(text, file, root).scenario()
 
 
 @dataclass(frozen=True)
@@ -156,7 +139,7 @@ class _Reader:
         self.file = file
         self.base = Path(file).parent
         self.document = document
-        self.source = _Source(file)
+        self.source = Source(file)
         self.data: dict = self.source.plain(document, ())
         self.network: PlaceNetwork | None = None
         self.places: Path | None = None
@@ -203,14 +186,19 @@ class _Reader:
             return
         self.places = path.resolve()
 
+    def _items(self, field: str, empty: str) -> list:
+        """The items of a list field, reporting `empty` when it has none ([] when it is no
+        list: the type check reports that)."""
+        items = self.data.get(field)
+        if not isinstance(items, list):
+            return []
+        if not items:
+            self.source.report((field,), empty)
+        return items
+
     def _robots(self) -> None:
-        robots = self.data.get("robots")
-        if not isinstance(robots, list):
-            return
-        if not robots:
-            self.source.report(("robots",), "a scenario needs at least one robot")
         names: dict[str, int] = {}
-        for index, robot in enumerate(robots):
+        for index, robot in enumerate(self._items("robots", "a scenario needs at least one robot")):
             self._robot(index, robot, names)
 
     def _robot(self, index: int, robot: object, names: dict[str, int]) -> None:
@@ -292,7 +280,7 @@ class _Reader:
         except InvalidInput as exc:
             found = exc.diagnostics
             if inline is not None:
-                field = _dotted((*path, "mission"))
+                field = dotted((*path, "mission"))
                 found = [inline.place(d, self.file, field) for d in found]
             self.source.diagnostics += found
             return None
@@ -353,7 +341,7 @@ class _Reader:
         if world is None:
             return
         if not isinstance(world, CommentedSeq):
-            shown = _show(self.data["world"])
+            shown = show(self.data["world"])
             self.source.report(("world",), f"expected a list of world events, got {shown}")
         elif self.network is not None:
             try:
@@ -362,15 +350,11 @@ class _Reader:
                 self.source.diagnostics += exc.diagnostics
 
     def _seeds(self) -> None:
-        seeds = self.data.get("seeds")
-        if not isinstance(seeds, list):
-            return
-        if not seeds:
-            self.source.report(("seeds",), "give at least one seed (or leave seeds out for [0])")
+        seeds = self._items("seeds", "give at least one seed (or leave seeds out for [0])")
         seen: dict[int, int] = {}
         for index, seed in enumerate(seeds):
             if not isinstance(seed, int) or isinstance(seed, bool):
-                self.source.report(("seeds", index), f"expected a whole number, got {_show(seed)}")
+                self.source.report(("seeds", index), f"expected a whole number, got {show(seed)}")
                 continue
             if seed < 0:
                 self.source.report(("seeds", index), f"a seed must not be negative, got {seed}")

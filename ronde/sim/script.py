@@ -22,15 +22,8 @@ from ruamel.yaml.comments import CommentedSeq
 
 from ronde.diagnostics import InvalidInput, did_you_mean, read_input
 from ronde.missions.times import TimeError, is_time, parse_time
-from ronde.places.load import (
-    MAX_BYTES,
-    FieldPath,
-    _dotted,
-    _show,
-    _Source,
-    yaml_document,
-)
 from ronde.places.model import PlaceNetwork, Point
+from ronde.yamlcheck import MAX_BYTES, FieldPath, Source, document, dotted, show
 
 
 class Box(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
@@ -90,14 +83,8 @@ def load_world(path: Path, network: PlaceNetwork) -> WorldScript:
 
 def parse_world(text: str, file: str, network: PlaceNetwork) -> WorldScript:
     """Validate the world script written in `text`; `file` names it in diagnostics."""
-    document, root = yaml_document(text, file)
-    if document is None:
-        raise InvalidInput.single(file, "empty file: expected a list of world events", 1, 1)
-    if not isinstance(document, CommentedSeq):
-        raise InvalidInput.single(
-            file, f"expected a list of world events, got {_show(document)}", *root
-        )
-    return world_from_data(document, file, network)
+    root = document(text, file, CommentedSeq, "a list of world events")
+    return world_from_data(root, file, network)
 
 
 def world_from_data(
@@ -105,7 +92,7 @@ def world_from_data(
 ) -> WorldScript:
     """The world script in a round-trip YAML list, such as a scenario's `world`; its
     diagnostics name `file`, the node's own positions and fields below `field`."""
-    source = _Source(file)
+    source = Source(file)
     data = source.plain(node, field)
     events = []
     names: dict[str, int] = {}  # intruder name -> index of its event
@@ -117,7 +104,7 @@ def world_from_data(
                 source.report(
                     (*field, index, "intruder", "name"),
                     f"intruder {event.intruder.name!r} is already given by"
-                    f" {_dotted((*field, first))}",
+                    f" {dotted((*field, first))}",
                 )
         if event is not None:
             events.append(event)
@@ -127,11 +114,11 @@ def world_from_data(
 
 
 def _event(
-    source: _Source, item: object, path: FieldPath, network: PlaceNetwork
+    source: Source, item: object, path: FieldPath, network: PlaceNetwork
 ) -> WorldEvent | None:
     """The event an item of the list describes; None (with diagnostics) if it is wrong."""
     if not isinstance(item, dict):
-        source.report(path, f"expected a mapping for a world event, got {_show(item)}")
+        source.report(path, f"expected a mapping for a world event, got {show(item)}")
         return None
     kinds = [kind for kind in KINDS if kind in item]
     if not kinds:
@@ -161,7 +148,7 @@ def _event(
     return event if _sound(source, event, path, network) and fits else None
 
 
-def _sound(source: _Source, event: WorldEvent, path: FieldPath, network: PlaceNetwork) -> bool:
+def _sound(source: Source, event: WorldEvent, path: FieldPath, network: PlaceNetwork) -> bool:
     """The rules beyond types: known doors, boxes and intruders of positive size, paths
     that go somewhere."""
     problems: list[tuple[FieldPath, str]] = []
@@ -201,7 +188,7 @@ def _at(value: object) -> float | str:
             return f"expected seconds from the start, 0 or more, got {value!r}"
         return float(value)
     if not isinstance(value, str):
-        return f"{expected}, got {_show(value)}"
+        return f"{expected}, got {show(value)}"
     if not is_time(value.strip()):
         return f"{expected}, got {value!r}"
     try:

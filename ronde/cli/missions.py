@@ -10,8 +10,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ronde.cli import app, errors
-from ronde.cli.robot import _start_place
+from ronde.cli import app, errors, options
 
 if TYPE_CHECKING:
     from ronde.missions.planner import Plan, Subgoal
@@ -24,31 +23,25 @@ ROUTE_SHOWN = 3  # a route of more places is shown by its ends and its length
 @app.command()
 def plan(
     mission: Annotated[Path, typer.Argument(help="Task file, one task per line.")],
-    places: Annotated[
-        Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
-    ] = None,
-    start: Annotated[
-        str | None, typer.Option("--start", help="Start place (default: the first).")
-    ] = None,
+    places: options.Places = None,
+    start: options.Start = None,
 ) -> None:
     """Plan a mission: its subgoals, times of arrival, distance and duration; exit 2 with
     every reason when it cannot be done on time."""
     from ronde.missions.planner import Infeasible, plan_mission
     from ronde.missions.taskfile import load_mission
-    from ronde.places.bundled import DEMO_BUILDING
     from ronde.places.graph import build_graph
-    from ronde.places.load import load_network
 
-    network = load_network(places or DEMO_BUILDING)
-    tasks = load_mission(mission, network)
-    start = _start_place(network, start)
+    building = options.network(places)
+    tasks = load_mission(mission, building)
+    start = options.start_place(building, start)
     try:
-        result = plan_mission(tasks, network, build_graph(network), start)
+        result = plan_mission(tasks, building, build_graph(building), start)
     except Infeasible as exc:
         for reason in exc.reasons:
             errors.print(f"[red]infeasible[/red]: {escape(f'{mission}: {reason}')}")
         raise typer.Exit(INFEASIBLE) from None
-    _print_plan(tasks, result, network.name)
+    _print_plan(tasks, result, building.name)
 
 
 def _print_plan(mission: Mission, plan: Plan, building: str) -> None:

@@ -48,7 +48,7 @@ def check(file: PlacesFile = None) -> None:
         summary.add_row(part, str(len(getattr(network, part))))
     summary.add_row("route length", f"{total_route_length(network):.2f} m")
     summary.add_row("strongly connected", "yes" if connected else "no")
-    console = Console(highlight=False)
+    console = Console(highlight=False, soft_wrap=True)
     console.print(f"[green]ok[/green]: {path} is a valid place network")
     console.print(summary)
 

@@ -14,82 +14,33 @@ from rich.console import Console
 from rich.table import Table
 
 from ronde.angles import wrap
-from ronde.bus import BusOptions, hub_options, peer_options
-from ronde.cli import CommandError, app
-from ronde.diagnostics import did_you_mean
+from ronde.bus import peer_options
+from ronde.cli import CommandError, app, options
 
 if TYPE_CHECKING:
-    from ronde.places.model import PlaceNetwork
     from ronde.wire import Pose, Truth
 
 out = Console(highlight=False)
 
-Robot = Annotated[str, typer.Option("--robot", help="Robot namespace: ronde/<robot>/...")]
-Listen = Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on.")]
-Connect = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect.")]
-ZenohConfig = Annotated[
-    Path | None, typer.Option("--zenoh-config", help="A JSON5 zenoh config file.")
-]
-Realtime = Annotated[
-    float | None,
-    typer.Option(
-        "--realtime",
-        flag_value=1.0,
-        is_flag=False,
-        metavar="[FACTOR]",
-        help="Pace on the wall clock (default factor 1); lockstep otherwise.",
-    ),
-]
-Timeout = Annotated[float, typer.Option(help="Seconds to wait for the reply.")]
-Places = Annotated[
-    Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
-]
-
-
-def _options(
-    hub: bool, listen: list[str] | None, connect: list[str] | None, config: Path | None
-) -> BusOptions:
-    make = hub_options if hub else peer_options
-    return make(tuple(listen or ()), tuple(connect or ()), config)
-
-
-def _start_place(network: PlaceNetwork, start: str | None) -> str:
-    start = start or next(iter(network.places))
-    if start not in network.places:
-        hint = did_you_mean(start, list(network.places))
-        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
-    return start
-
-
-def _network(places: Path | None) -> PlaceNetwork:
-    from ronde.places.bundled import DEMO_BUILDING
-    from ronde.places.load import load_network
-
-    return load_network(places or DEMO_BUILDING)
-
 
 @app.command()
+@options.node_options
 def sim(
-    places: Places = None,
-    start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of every random draw.")] = 0,
-    realtime: Realtime = None,
+    node: options.NodeOptions,
+    places: options.Places = None,
+    start: options.Start = None,
+    seed: options.Seed = 0,
+    realtime: options.Realtime = None,
     expect: Annotated[
         list[str] | None,
         typer.Option(help="Nodes that must join before the clock starts (default: vehicle)."),
     ] = None,
     duration: Annotated[float | None, typer.Option(help="Stop after this many sim s.")] = None,
     sonars: Annotated[bool, typer.Option(help="Fire the sonar ring.")] = True,
-    world: Annotated[
-        Path | None, typer.Option(help="World script: timed doors, boxes and intruders.")
-    ] = None,
+    world: options.World = None,
     record: Annotated[
         Path | None, typer.Option(help="Record the robot's bus traffic into this MCAP file.")
     ] = None,
-    robot: Robot = "r1",
-    listen: Listen = None,
-    connect: Connect = None,
-    zenoh_config: ZenohConfig = None,
 ) -> None:
     """Run the simulated robot and its building (listens on the hub endpoint)."""
     from ronde.node import Node
@@ -101,15 +52,15 @@ def sim(
 
     if realtime is not None and not (math.isfinite(realtime) and realtime > 0):
         raise CommandError(f"--realtime: {realtime}, expected a positive factor")
-    network = _network(places)
+    building = options.network(places)
     try:
-        pose = start_pose(network, start or next(iter(network.places)))
+        pose = start_pose(building, start or next(iter(building.places)))
     except ValueError as exc:
         raise CommandError(f"--start: {exc}") from None
     config = SimConfig(sonars_on=sonars)
-    core = SimCore(network, RobotConfig(), start=pose, seed=seed, config=config)
+    core = SimCore(building, RobotConfig(), start=pose, seed=seed, config=config)
     if world is not None:
-        core.schedule(load_world(world, network))
+        core.schedule(load_world(world, building))
     expected = {"vehicle"} if expect is None else {e for e in expect if e}
     with contextlib.ExitStack() as stack:
         recording = None
@@ -118,74 +69,40 @@ def sim(
                 recording = stack.enter_context(Recording(record))
             except OSError as exc:
                 raise CommandError(f"--record: cannot write {record}: {exc}") from None
-        node = stack.enter_context(
-            Node("sim", robot, _options(True, listen, connect, zenoh_config))
-        )
-        SimNode(node, core, expected, realtime, duration, recording=recording).run()
+        bus = stack.enter_context(Node("sim", node.robot, node.bus(hub=True)))
+        SimNode(bus, core, expected, realtime, duration, recording=recording).run()
 
 
 @app.command()
-def vehicle(
-    robot: Robot = "r1",
-    listen: Listen = None,
-    connect: Connect = None,
-    zenoh_config: ZenohConfig = None,
-) -> None:
+@options.node_options
+def vehicle(node: options.NodeOptions) -> None:
     """Run the standard vehicle controller (connects to the hub endpoint)."""
     from ronde.node import Node
     from ronde.vehicle.core import VehicleCore
     from ronde.vehicle.node import VehicleNode
 
-    with Node("vehicle", robot, _options(False, listen, connect, zenoh_config)) as node:
-        VehicleNode(node, VehicleCore()).run()
+    with Node("vehicle", node.robot, node.bus()) as bus:
+        VehicleNode(bus, VehicleCore()).run()
 
 
 @app.command()
+@options.node_options
 def send(
+    node: options.NodeOptions,
     command: Annotated[str, typer.Argument(help='A vehicle command, e.g. "m 1.0, 0.3".')],
-    timeout: Timeout = 2.0,
-    robot: Robot = "r1",
-    listen: Listen = None,
-    connect: Connect = None,
-    zenoh_config: ZenohConfig = None,
+    timeout: options.Timeout = 2.0,
 ) -> None:
     """Send one text command to the vehicle and print its JSON reply on one line; exit 2
     when it is refused or none comes."""
     from ronde.node import Node
     from ronde.vehicle.client import NoAnswer, VehicleClient
 
-    with Node("send", robot, _options(False, listen, connect, zenoh_config)) as node:
-        answer = VehicleClient(node, timeout).send(command)
+    with Node("send", node.robot, node.bus()) as bus:
+        answer = VehicleClient(bus, timeout).send(command)
     if isinstance(answer, NoAnswer):
         raise CommandError(answer.error)
     print(json.dumps(msgspec.to_builtins(answer)))
     if not answer.ok:
-        raise typer.Exit(2)
-
-
-def _ask(key: str, text: str, timeout: float, options: BusOptions, who: str) -> None:
-    """Query `key` with `text` until an answer comes or `timeout`; print the JSON reply on
-    one line (machine-readable: no console wrapping); exit 2 unless it is ok."""
-    import time
-
-    import zenoh
-
-    from ronde.bus import open_session
-
-    deadline = time.monotonic() + timeout
-    answers: list[zenoh.Sample] = []
-    with open_session(options) as session:
-        while not answers and time.monotonic() < deadline:  # a new session finds routes late
-            remaining = max(deadline - time.monotonic(), 0.01)
-            replies = session.get(key, payload=text.encode(), timeout=remaining)
-            answers = [r.ok for r in replies if r.ok is not None]
-            if not answers:
-                time.sleep(0.05)
-    if not answers:
-        raise CommandError(f"no {who} answered on {key} within {timeout:g} s")
-    reply = msgspec.json.decode(answers[0].payload.to_bytes())
-    print(json.dumps(reply))
-    if not reply.get("ok"):
         raise typer.Exit(2)
 
 
@@ -210,13 +127,13 @@ def drive(
             help="Steps separated by ';', each run to completion; '&' joins commands of a step."
         ),
     ] = "m 4; t 180; m 2",
-    places: Places = None,
-    start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated world.")] = 0,
+    places: options.Places = None,
+    start: options.Start = None,
+    seed: options.Seed = 0,
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the final truth and estimate as JSON.")
     ] = False,
-    robot: Robot = "r1",
+    robot: options.Robot = "r1",
 ) -> None:
     """Start sim and vehicle together, drive a script, print truth against estimate."""
     from ronde.driver import DriveError, ScriptDriver
@@ -227,10 +144,10 @@ def drive(
     steps = [s.strip() for s in script.split(";") if s.strip()]
     if not steps:
         raise CommandError('--script: no commands; expected e.g. "m 4; t 180; m 2"')
-    network = _network(places)
-    start = start or next(iter(network.places))
+    building = options.network(places)
+    start = start or next(iter(building.places))
     try:
-        x, y, theta = start_pose(network, start)
+        x, y, theta = start_pose(building, start)
     except ValueError as exc:
         raise CommandError(f"--start: {exc}") from None
     steps.insert(0, reset_pos((x, y, theta)))

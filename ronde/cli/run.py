@@ -3,29 +3,19 @@
 from __future__ import annotations
 
 import importlib
+import json
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
+import msgspec
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
 
-from ronde.cli import CommandError, app, errors
-from ronde.cli.robot import (
-    Connect,
-    Listen,
-    Places,
-    Realtime,
-    Robot,
-    Timeout,
-    ZenohConfig,
-    _ask,
-    _network,
-    _options,
-    _start_place,
-)
+from ronde.bus import BusOptions
+from ronde.cli import CommandError, app, errors, options
 
 if TYPE_CHECKING:
     from ronde.run import RunSpec
@@ -35,21 +25,15 @@ out = Console(highlight=False)
 INFEASIBLE = 2
 FAILED = 1
 
-Rules = Annotated[
-    list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
-]
-
 
 @app.command()
+@options.node_options
 def supervisor(
+    node: options.NodeOptions,
     mission: Annotated[Path, typer.Option("--mission", help="Task file.")],
-    places: Places = None,
-    start: Annotated[str | None, typer.Option(help="Start place (default: the first).")] = None,
-    rules: Rules = None,
-    robot: Robot = "r1",
-    listen: Listen = None,
-    connect: Connect = None,
-    zenoh_config: ZenohConfig = None,
+    places: options.Places = None,
+    start: options.Start = None,
+    rules: options.Rules = None,
 ) -> None:
     """Run the supervisor: plan the mission, then fly it with the rule base (a node)."""
     import math
@@ -61,40 +45,61 @@ def supervisor(
     from ronde.supervisor.core import SupervisorCore
     from ronde.supervisor.node import SupervisorNode
 
-    network = _network(places)
-    start = _start_place(network, start)
-    tasks = load_mission(mission, network)
-    graph = build_graph(network)
+    building = options.network(places)
+    start = options.start_place(building, start)
+    tasks = load_mission(mission, building)
+    graph = build_graph(building)
     try:
-        plan = plan_mission(tasks, network, graph, start)
+        plan = plan_mission(tasks, building, graph, start)
     except Infeasible as exc:
         raise CommandError("; ".join(exc.reasons)) from None
-    core = SupervisorCore(network, graph, tasks, plan, rule_dirs=tuple(rules or ()))
-    place = network.places[start]
+    core = SupervisorCore(building, graph, tasks, plan, rule_dirs=tuple(rules or ()))
+    place = building.places[start]
     pose = (place.x, place.y, math.radians(place.heading or 0.0))
-    with Node("supervisor", robot, _options(False, listen, connect, zenoh_config)) as node:
-        SupervisorNode(node, core, pose).run()
+    with Node("supervisor", node.robot, node.bus()) as bus:
+        SupervisorNode(bus, core, pose).run()
 
 
 @app.command()
+@options.node_options
 def mission(
+    node: options.NodeOptions,
     request: Annotated[
         list[str] | None,
         typer.Argument(help="status (the default), cancel (the whole mission) or cancel TASK."),
     ] = None,
-    timeout: Timeout = 2.0,
-    robot: Robot = "r1",
-    listen: Listen = None,
-    connect: Connect = None,
-    zenoh_config: ZenohConfig = None,
+    timeout: options.Timeout = 2.0,
 ) -> None:
     """Ask a running supervisor for its mission's status, or cancel a task or the mission;
     print its JSON reply."""
-    from ronde.wire import Keys
-
     text = " ".join(request or ["status"])
-    options = _options(False, listen, connect, zenoh_config)
-    _ask(Keys(robot).mission, text, timeout, options, "supervisor")
+    _ask(node.keys().mission, text, timeout, node.bus(), "supervisor")
+
+
+def _ask(key: str, text: str, timeout: float, bus: BusOptions, who: str) -> None:
+    """Query `key` with `text` until an answer comes or `timeout`; print the JSON reply on
+    one line (machine-readable: no console wrapping); exit 2 unless it is ok."""
+    import time
+
+    import zenoh
+
+    from ronde.bus import open_session
+
+    deadline = time.monotonic() + timeout
+    answers: list[zenoh.Sample] = []
+    with open_session(bus) as session:
+        while not answers and time.monotonic() < deadline:  # a new session finds routes late
+            remaining = max(deadline - time.monotonic(), 0.01)
+            replies = session.get(key, payload=text.encode(), timeout=remaining)
+            answers = [r.ok for r in replies if r.ok is not None]
+            if not answers:
+                time.sleep(0.05)
+    if not answers:
+        raise CommandError(f"no {who} answered on {key} within {timeout:g} s")
+    reply = msgspec.json.decode(answers[0].payload.to_bytes())
+    print(json.dumps(reply))
+    if not reply.get("ok"):
+        raise typer.Exit(2)
 
 
 @app.command()
@@ -102,7 +107,7 @@ def run(
     mission: Annotated[
         Path | None, typer.Argument(help="Task file (default: the demo night round).")
     ] = None,
-    places: Places = None,
+    places: options.Places = None,
     start: Annotated[
         str | None,
         typer.Option(help="Start place (default: the dock on the demo, else the first place)."),
@@ -110,16 +115,12 @@ def run(
     out_dir: Annotated[Path, typer.Option("--out", help="Where the run's files go.")] = Path(
         "out/run"
     ),
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the simulated world.")] = 0,
-    realtime: Realtime = None,
-    world: Annotated[
-        Path | None, typer.Option(help="World script: doors, boxes, intruders.")
-    ] = None,
-    rules: Rules = None,
-    explain: Annotated[
-        bool, typer.Option(help="Print what held back every goal not dispatched.")
-    ] = False,
-    robot: Robot = "r1",
+    seed: options.Seed = 0,
+    realtime: options.Realtime = None,
+    world: options.World = None,
+    rules: options.Rules = None,
+    explain: options.Explain = False,
+    robot: options.Robot = "r1",
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
     exit 0 if and only if every task succeeded."""
@@ -131,22 +132,22 @@ def run(
 
     demo = mission is None
     places = places or DEMO_BUILDING
-    network = _network(places)
+    building = options.network(places)
     mission = mission or DEMO_MISSION
     if demo and start is None:
         start = DEMO_START
     if demo and world is None:
         world = DEMO_WORLD
-    start = _start_place(network, start)
-    tasks = load_mission(mission, network)
+    start = options.start_place(building, start)
+    tasks = load_mission(mission, building)
     if world is not None:
-        load_world(world, network)  # refused here, before a single process starts
+        load_world(world, building)  # refused here, before a single process starts
     if rules:
         RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
     robots = (RobotRun(robot, start, tasks, mission.resolve()),)
     spec = RunSpec(
         places=places.resolve(),
-        network=network,
+        network=building,
         robots=robots,
         out=out_dir,
         seed=seed,
@@ -208,9 +209,7 @@ def scenario(
     out_dir: Annotated[Path, typer.Option("--out", help="Where the runs' files go.")] = Path(
         "out/scenario"
     ),
-    explain: Annotated[
-        bool, typer.Option(help="Print what held back every goal not dispatched.")
-    ] = False,
+    explain: options.Explain = False,
 ) -> None:
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
     import msgspec

@@ -1,0 +1,132 @@
+"""The options ronde's commands share, each defined once: the node options every process
+takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command as one
+NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
+the simulated world (`--seed`, `--world`, `--realtime`), `--rules`, `--timeout` and
+`--explain`, and what a command makes of them."""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from ronde.bus import BusOptions, hub_options, peer_options
+from ronde.cli import CommandError
+from ronde.diagnostics import did_you_mean
+
+if TYPE_CHECKING:
+    from ronde.places.model import PlaceNetwork
+    from ronde.wire import Keys
+
+Robot = Annotated[str, typer.Option("--robot", help="Robot namespace: ronde/<robot>/...")]
+Listen = Annotated[list[str] | None, typer.Option("--listen", help="Zenoh endpoint to listen on.")]
+Connect = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint to connect.")]
+ZenohConfig = Annotated[
+    Path | None, typer.Option("--zenoh-config", help="A JSON5 zenoh config file.")
+]
+Places = Annotated[
+    Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
+]
+Start = Annotated[str | None, typer.Option("--start", help="Start place (default: the first).")]
+Seed = Annotated[int, typer.Option("--seed", min=0, help="Seed of the simulated world.")]
+World = Annotated[
+    Path | None,
+    typer.Option("--world", help="World script: timed doors, boxes and intruders."),
+]
+Realtime = Annotated[
+    float | None,
+    typer.Option(
+        "--realtime",
+        flag_value=1.0,
+        is_flag=False,
+        metavar="[FACTOR]",
+        help="Pace on the wall clock (default factor 1); lockstep otherwise.",
+    ),
+]
+Rules = Annotated[
+    list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
+]
+Timeout = Annotated[float, typer.Option("--timeout", help="Seconds to wait for the reply.")]
+Explain = Annotated[
+    bool, typer.Option("--explain", help="Print what held back every goal not dispatched.")
+]
+
+
+@dataclass(frozen=True)
+class NodeOptions:
+    """Where a node process is on the bus: its robot's namespace and its zenoh endpoints."""
+
+    robot: str
+    listen: tuple[str, ...] = ()
+    connect: tuple[str, ...] = ()
+    zenoh_config: Path | None = None
+
+    def bus(self, hub: bool = False) -> BusOptions:
+        """The session options of a hub (the sim, which others connect to) or of a peer."""
+        make = hub_options if hub else peer_options
+        return make(self.listen, self.connect, self.zenoh_config)
+
+    def keys(self) -> Keys:
+        """The robot's key expressions; a CommandError for a name that cannot be one."""
+        from ronde.wire import Keys, WireError
+
+        try:
+            return Keys(self.robot)
+        except WireError as exc:
+            raise CommandError(f"--robot: {exc}") from None
+
+
+_NODE_OPTIONS = [
+    inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=option)
+    for name, default, option in (
+        ("robot", "r1", Robot),
+        ("listen", None, Listen),
+        ("connect", None, Connect),
+        ("zenoh_config", None, ZenohConfig),
+    )
+]
+
+
+def node_options(command: Callable[..., None]) -> Callable[..., None]:
+    """`command` given the node options --robot, --listen, --connect and --zenoh-config after
+    its own, which it takes as one parameter `node: NodeOptions` (its robot name checked)."""
+    own = inspect.signature(command, eval_str=True)
+    parameters = [parameter for name, parameter in own.parameters.items() if name != "node"]
+
+    @functools.wraps(command)
+    def with_node_options(
+        *,
+        robot: str,
+        listen: list[str] | None,
+        connect: list[str] | None,
+        zenoh_config: Path | None,
+        **given: object,
+    ) -> None:
+        node = NodeOptions(robot, tuple(listen or ()), tuple(connect or ()), zenoh_config)
+        node.keys()
+        command(node=node, **given)
+
+    with_node_options.__signature__ = own.replace(parameters=[*parameters, *_NODE_OPTIONS])
+    return with_node_options
+
+
+def network(places: Path | None) -> PlaceNetwork:
+    """The place network of `--places`, else the bundled demo building."""
+    from ronde.places.bundled import DEMO_BUILDING
+    from ronde.places.load import load_network
+
+    return load_network(places or DEMO_BUILDING)
+
+
+def start_place(network: PlaceNetwork, start: str | None) -> str:
+    """The place of `--start`, else the network's first; a CommandError for an unknown one."""
+    start = start or next(iter(network.places))
+    if start not in network.places:
+        hint = did_you_mean(start, list(network.places))
+        raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
+    return start

@@ -23,7 +23,8 @@ from ronde.supervisor.behaviours import (
 )
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
-from ronde.supervisor.core import GoalView, StepOutput, SupervisorCore
+from ronde.supervisor.core import StepOutput, SupervisorCore
+from ronde.supervisor.goal import Goal
 from ronde.wire import SupervisorEvent
 
 DT = 0.5  # s between steps
@@ -142,7 +143,7 @@ def statuses(events: list[SupervisorEvent], goal: str) -> list[str]:
     return [e.detail["status"] for e in events if e.kind == "goal" and e.detail["goal"] == goal]
 
 
-def goal(core: SupervisorCore, goal_id: str) -> GoalView:
+def goal(core: SupervisorCore, goal_id: str) -> Goal:
     return next(view for view in core.goals() if view.id == goal_id)
 
 

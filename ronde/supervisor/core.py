@@ -25,8 +25,9 @@ from ronde.places.model import PlaceNetwork
 from ronde.supervisor.behaviours import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
-from ronde.supervisor.explain import GoalView, explain, task_label
-from ronde.supervisor.rulebase import GoalChange, Request, RuleBase
+from ronde.supervisor.explain import explain, task_label
+from ronde.supervisor.goal import Goal
+from ronde.supervisor.rulebase import Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
 
@@ -61,7 +62,7 @@ class SupervisorCore:
         self._rules.set_robot(start.x, start.y, math.radians(start.heading or 0.0))
         self._factory = behaviour_factory or Behaviours(network, graph)
         self._labels = {task.id: task_label(task) for task in mission.tasks}
-        self._goals: dict[str, GoalView] = {}
+        self._goals: dict[str, Goal] = {}
         self._dispatched: set[str] = set()
         self._active: dict[str, Behaviour] = {}  # goal id -> its running behaviour
         self._moving: str | None = None  # the goal whose behaviour moves the robot
@@ -71,7 +72,7 @@ class SupervisorCore:
         self._pending = StepOutput()  # the goals formulated, told with the first step
         self._rules.settle()
         order = {goal: index for index, goal in enumerate(ids)}
-        changes = sorted(self._rules.take_changes(), key=lambda change: order[change.goal])
+        changes = sorted(self._rules.take_changes(), key=lambda change: order[change.id])
         self._report_changes(self._pending, changes)
 
     def step(self, obs: Observation) -> StepOutput:
@@ -124,7 +125,7 @@ class SupervisorCore:
         """The mission's task ids, in order."""
         return list(self._tasks)
 
-    def goals(self) -> list[GoalView]:
+    def goals(self) -> list[Goal]:
         """Every goal as the rules last left it, in the order they were formulated."""
         return list(self._goals.values())
 
@@ -201,30 +202,19 @@ class SupervisorCore:
             self._rules.set_behaviour(behaviour.name)
         self._step_behaviour(goal, obs, out)
 
-    def _report_changes(self, out: StepOutput, changes: list[GoalChange]) -> None:
-        for change in changes:
-            before = self._goals.get(change.goal)
-            view = GoalView(
-                change.goal,
-                change.task,
-                change.kind,
-                change.status,
-                change.verdict,
-                change.reason,
-                change.places,
-                change.start,
-                change.end,
-            )
-            self._goals[change.goal] = view
-            if before and before.status == view.status and before.verdict == view.verdict:
+    def _report_changes(self, out: StepOutput, changes: list[Goal]) -> None:
+        for goal in changes:
+            before = self._goals.get(goal.id)
+            self._goals[goal.id] = goal
+            if before and before.status == goal.status and before.verdict == goal.verdict:
                 continue  # a change of places or order, not of the lifecycle
-            detail = {"goal": view.id, "kind": view.kind, "status": view.status}
-            if view.verdict != "none":
-                detail["verdict"] = view.verdict
-            if view.reason:
-                detail["reason"] = view.reason
+            detail = {"goal": goal.id, "kind": goal.kind, "status": goal.status}
+            if goal.verdict != "none":
+                detail["verdict"] = goal.verdict
+            if goal.reason:
+                detail["reason"] = goal.reason
             out.events.append(
-                wire.SupervisorEvent(t=self._t, kind="goal", task=view.task, detail=detail)
+                wire.SupervisorEvent(t=self._t, kind="goal", task=goal.task, detail=detail)
             )
         for line in self._rules.take_output():
             out.events.append(wire.SupervisorEvent(t=self._t, kind="rules", detail={"text": line}))

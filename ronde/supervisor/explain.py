@@ -4,26 +4,11 @@
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping, Sequence
-from dataclasses import dataclass
 
 from ronde.missions.taskfile import Task
+from ronde.supervisor.goal import Goal
 
 WAITING = ("formulated", "selected", "expanded", "committed")  # before dispatched
-
-
-@dataclass(frozen=True)
-class GoalView:
-    """A goal as the supervisor last saw it."""
-
-    id: str
-    task: str
-    kind: str
-    status: str
-    verdict: str  # none, done or failed
-    reason: str
-    places: tuple[str, ...]
-    start: float  # planned, s from the mission start
-    end: float
 
 
 def task_label(task: Task) -> str:
@@ -33,7 +18,7 @@ def task_label(task: Task) -> str:
 
 
 def explain(
-    goals: Sequence[GoalView],
+    goals: Sequence[Goal],
     hold_backs: Mapping[str, Sequence[str]],
     labels: Mapping[str, str],
     dispatched: Collection[str],

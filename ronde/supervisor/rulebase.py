@@ -27,6 +27,7 @@ from ronde.missions.taskfile import Mission
 from ronde.missions.times import format_time
 from ronde.places.model import PlaceNetwork, Point
 from ronde.places.regions import REGION_MARGIN, in_area, region_points
+from ronde.supervisor.goal import Goal
 
 MAIN_FILE = "main.clp"
 CONTEXT_FILES = (
@@ -42,21 +43,6 @@ CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's mes
 CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
 TEMPLATES = ("place", "route", "region", "task", "goal", "hold-back", "robot", "clock")
 TEMPLATES += ("percept", "alarm", "outcome", "request", "cancel")
-
-
-@dataclass(frozen=True)
-class GoalChange:
-    """A goal as a rule just made it."""
-
-    goal: str
-    task: str
-    kind: str
-    places: tuple[str, ...]
-    start: float
-    end: float
-    status: str
-    verdict: str
-    reason: str
 
 
 @dataclass(frozen=True)
@@ -101,7 +87,7 @@ class RuleBase:
         self.graph = nx.DiGraph()
         self.costs: dict[tuple[str, str], float] = {}  # route time factors the rules set
         self._regions: dict[str, list[Point]] = {}
-        self._changes: list[GoalChange] = []
+        self._changes: list[Goal] = []
         user_files = _user_files(rule_dirs)
         with ExitStack() as stack:
             rules = files("ronde") / "rules"
@@ -241,8 +227,9 @@ class RuleBase:
             fact.retract()
         return taken
 
-    def take_changes(self) -> list[GoalChange]:
-        """Every goal change since the last call, in the order the rules made them."""
+    def take_changes(self) -> list[Goal]:
+        """Every goal as each change since the last call left it, in the order the rules
+        made them."""
         changes, self._changes = self._changes, []
         return changes
 
@@ -299,8 +286,8 @@ class RuleBase:
     def _goal_changed(self, *slots: Any) -> None:
         goal, task, kind, start, end, status, verdict, reason, *places = slots  # places spliced
         names = tuple(str(place) for place in places)
-        change = GoalChange(
-            str(goal), str(task), str(kind), names, start, end, str(status), str(verdict), reason
+        change = Goal(
+            str(goal), str(task), str(kind), str(status), str(verdict), reason, names, start, end
         )
         self._changes.append(change)
 

@@ -8,6 +8,7 @@ from dataclasses import asdict
 from itertools import pairwise
 from typing import Any
 
+import msgspec
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -16,6 +17,7 @@ from ronde.angles import wrap
 from ronde.picture import draw_run
 from ronde.run import RobotLog, RunResult
 from ronde.scoring import Verdict, judge
+from ronde.wire import MissionPlan
 
 
 def localization(log: RobotLog) -> dict[str, float]:
@@ -55,18 +57,29 @@ def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
     return judged
 
 
+def _planned(plan: MissionPlan | None) -> dict[str, Any] | None:
+    """The plan the robot's supervisor announced (None if it announced none)."""
+    if plan is None:
+        return None
+    return {
+        "distance_m": plan.distance,
+        "duration_s": plan.duration,
+        "subgoals": [msgspec.to_builtins(subgoal) for subgoal in plan.subgoals],
+    }
+
+
 def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, Any]:
     sim = min((log.t for log in result.logs.values()), default=0.0)
     robots = {}
     for robot in result.spec.robots:
-        log, plan = result.logs[robot.name], result.plans[robot.name]
+        log = result.logs[robot.name]
         robots[robot.name] = {
             "start": robot.start,
             "mission": str(robot.mission_file),
             "success": all(v.success for v in judged[robot.name]),
             "tasks": [asdict(v) for v in judged[robot.name]],
             "distance_m": travelled(log),
-            "planned": {"distance_m": plan.distance, "duration_s": plan.duration},
+            "planned": _planned(log.plan),
             "localization": localization(log),
             "alarms": [{"t": a.t, "event": a.event, "region": a.region} for a in log.alarms],
             "percepts": len(log.percepts),

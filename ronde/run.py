@@ -5,7 +5,9 @@ robot's namespace, all in lockstep with that robot's sim, on the run's own zenoh
 (the nodes find each other through it). Each sim records its robot's traffic; the run
 process follows the sims' clocks and the supervisors' events, stops when every mission has
 finished or the time is up, and then reads the recordings back: they become `run.mcap`
-(one JSON channel per key) and the logs the verdicts and pictures are made from.
+(one JSON channel per key) and the logs the verdicts and pictures are made from. The plan a
+report gives is the one each supervisor announced on `supervisor/plan`; the run plans only
+to refuse an infeasible mission before a process starts and to know how long to wait.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ FILED = {  # what the run reads back from the recordings
     wire.SupervisorEvent,
     wire.Alarm,
     wire.PerceptionEvent,
+    wire.MissionPlan,
 }
 
 
@@ -78,6 +81,7 @@ class RobotLog:
     events: list[wire.SupervisorEvent] = field(default_factory=list)
     alarms: list[wire.Alarm] = field(default_factory=list)
     percepts: list[wire.PerceptionEvent] = field(default_factory=list)
+    plan: wire.MissionPlan | None = None  # as the supervisor announced it
     t: float = 0.0
     finished: bool = False
 
@@ -85,7 +89,6 @@ class RobotLog:
 @dataclass
 class RunResult:
     spec: RunSpec
-    plans: dict[str, Plan]
     logs: dict[str, RobotLog]
     wall: float
     exits: dict[str, int]
@@ -126,6 +129,8 @@ def _file_message(log: RobotLog, message: msgspec.Struct) -> None:
             log.alarms.append(message)
         case wire.PerceptionEvent():
             log.percepts.append(message)
+        case wire.MissionPlan():
+            log.plan = message
 
 
 def read_log(path: Path) -> RobotLog:
@@ -228,8 +233,10 @@ def run(
     on_progress: Callable[[float, float], None] = lambda t, end: None,
     explain: bool = False,
 ) -> RunResult:
-    """Plan, start the nodes, follow them until every mission finished or the time is up;
-    then read what each sim recorded into `run.mcap` and the robots' logs."""
+    """Plan (to refuse an infeasible mission before a process starts, and to know how long
+    to wait), start the nodes, follow them until every mission finished or the time is up;
+    then read what each sim recorded into `run.mcap` and the robots' logs, the plan each
+    supervisor announced among them."""
     plans = plan_robots(spec)
     end = max(
         [plan.duration for plan in plans.values()]
@@ -266,7 +273,7 @@ def run(
         raise SystemExit(128 + signal.SIGTERM)
     logs = {name: read_log(records[name]) for name in names}
     _gather(list(records.values()), spec.out / "run.mcap")
-    return RunResult(spec, plans, logs, time.monotonic() - started, exits, stopped_by, explained)
+    return RunResult(spec, logs, time.monotonic() - started, exits, stopped_by, explained)
 
 
 def _follow(

@@ -49,6 +49,7 @@ class Keys:
         self.supervisor_events = f"{base}/supervisor/events"
         self.alarms = f"{base}/supervisor/alarms"
         self.mission = f"{base}/supervisor/mission"
+        self.plan = f"{base}/supervisor/plan"
         self.all = f"{base}/**"
 
     def ack(self, node: str) -> str:
@@ -199,6 +200,31 @@ class SupervisorEvent(Message, kw_only=True, omit_defaults=True):
     detail: dict[str, Any] = {}
 
 
+class PlannedSubgoal(msgspec.Struct, kw_only=True, omit_defaults=True):
+    """One subgoal of a plan: what the robot does for a stretch of a task (route, wait,
+    hold, visit or watch), over which places, planned from `start` to `end`."""
+
+    task: str
+    kind: str
+    places: list[str]
+    start: float
+    end: float
+    distance: float = 0.0  # metres (route)
+    region: str | None = None  # visit, watch
+
+
+class MissionPlan(Message, kw_only=True):
+    """The supervisor's advance plan of its mission (paper §2.2), announced once as it
+    starts: the subgoals in execution order (watches run alongside), the metres the robot
+    will drive and when the last subgoal ends."""
+
+    t: float
+    start_place: str
+    distance: float
+    duration: float
+    subgoals: list[PlannedSubgoal]
+
+
 class Alarm(Message, kw_only=True):
     t: float
     event: str
@@ -220,6 +246,7 @@ TOPIC_TYPES: dict[str, type[Message]] = {
     "perception/events": PerceptionEvent,
     "supervisor/events": SupervisorEvent,
     "supervisor/alarms": Alarm,
+    "supervisor/plan": MissionPlan,
 }
 
 

@@ -10,8 +10,15 @@ from mcap.reader import make_reader
 
 from ronde import wire
 from ronde.bus import peer_options
+from ronde.missions.planner import plan_mission
+from ronde.missions.taskfile import parse_mission
 from ronde.node import Node
+from ronde.places.bundled import DEMO_BUILDING
+from ronde.places.graph import build_graph
+from ronde.places.load import load_network
 from ronde.recording import RAW, Recording, merge_recordings, read_recording
+from ronde.run import read_log
+from ronde.supervisor.node import plan_message
 
 from robot_network import drive, robot_processes
 
@@ -66,6 +73,24 @@ def test_merged_recordings_are_in_sim_time_order(tmp_path: Path) -> None:
         ("r1", 200_000_000),
         ("r2", 300_000_000),
         ("r1", 400_000_000),
+    ]
+
+
+def test_the_plan_a_supervisor_announces_is_read_back_from_its_robots_recording(
+    tmp_path: Path,
+) -> None:
+    network = load_network(DEMO_BUILDING)
+    mission = parse_mission("be at office-3 during 00:01:30-00:02:30\n")
+    plan = plan_mission(mission, network, build_graph(network), "corridor-1")
+    announced = plan_message(plan, 0.0)
+    path = tmp_path / "r1.mcap"
+    with Recording(path) as recording:
+        recording.add("ronde/r1/supervisor/plan", wire.encode(announced), 0.0, checked=True)
+    found = read_log(path).plan
+    assert found == announced
+    assert found is not None and (found.distance, found.duration) == (plan.distance, plan.duration)
+    assert [(s.kind, tuple(s.places), s.end) for s in found.subgoals] == [
+        (str(s.kind), s.places, s.end) for s in plan.subgoals
     ]
 
 

@@ -32,10 +32,22 @@ def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> No
     assert report["robots"]["r1"]["localization"]["rms_m"] < 0.2
     assert (run / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     topics = {}
+    plans = []
     with (run / "run.mcap").open("rb") as stream:
         for _, channel, message in make_reader(stream).iter_messages():
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
             assert channel.message_encoding == "json"
             json.loads(message.data)
+            if channel.topic == "ronde/r1/supervisor/plan":
+                plans.append(json.loads(message.data))
     for key in ("sim/truth", "sim/clock", "vehicle/pose", "supervisor/events"):
         assert topics.get(f"ronde/r1/{key}", 0) > 0, key
+    # the supervisor announced its plan once, and the report gives that plan
+    assert len(plans) == 1
+    planned = report["robots"]["r1"]["planned"]
+    assert (planned["distance_m"], planned["duration_s"]) == (
+        plans[0]["distance"],
+        plans[0]["duration"],
+    )
+    assert planned["subgoals"] == plans[0]["subgoals"]
+    assert [s["kind"] for s in planned["subgoals"]] == ["route", "wait", "hold"]

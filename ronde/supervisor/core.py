@@ -54,6 +54,7 @@ class SupervisorCore:
         rule_dirs: Sequence[Path] = (),
         behaviour_factory: BehaviourFactory | None = None,
     ) -> None:
+        self.plan = plan  # the advance plan the rules start from (§2.2)
         self._rules = RuleBase(rule_dirs)
         self._rules.assert_network(network, graph)
         self._rules.assert_mission(mission)

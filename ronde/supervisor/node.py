@@ -3,10 +3,11 @@
 Each tick, once the vehicle's pose of that tick is in, the core steps; its vehicle
 commands are sent (and answered) before the tick is acknowledged, so a run is
 reproducible; one the vehicle refuses, or does not answer, is told as a `command-refused`
-event. Perception events become percepts; goal changes go out on
-`supervisor/events`, alarms on `supervisor/alarms`. The `supervisor/mission` queryable
-answers `status` with every goal and, for those not dispatched, what held them back, and
-takes `cancel` (the whole mission) or `cancel TASK`.
+event. On its first tick it announces its mission's plan on `supervisor/plan`. Perception
+events become percepts; goal changes go out on `supervisor/events`, alarms on
+`supervisor/alarms`. The `supervisor/mission` queryable answers `status` with every goal
+and, for those not dispatched, what held them back, and takes `cancel` (the whole mission)
+or `cancel TASK`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import msgspec
 
 from ronde import wire
 from ronde.diagnostics import InvalidInput, did_you_mean
+from ronde.missions.planner import Plan
 from ronde.node import Node
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
@@ -126,7 +128,9 @@ class SupervisorNode:
         return True
 
     def _place(self, t: float) -> None:
-        """Tell the vehicle where it was put: the start place, known to START_SIGMA."""
+        """Announce the plan, and tell the vehicle where it was put: the start place, known
+        to START_SIGMA."""
+        self.node.put(self.node.keys.plan, plan_message(self.core.plan, t))
         x, y, theta = self.start
         cov = [[START_SIGMA[i] ** 2 if i == j else 0.0 for j in range(3)] for i in range(3)]
         self._send(protocol.reset_pos((x, y, theta), cov), t)
@@ -143,3 +147,26 @@ class SupervisorNode:
                 self.node.run_once(0.05)
         finally:
             self.node.leave_lockstep()
+
+
+def plan_message(plan: Plan, t: float) -> wire.MissionPlan:
+    """A plan as the supervisor announces it on `supervisor/plan`."""
+    subgoals = [
+        wire.PlannedSubgoal(
+            task=subgoal.task,
+            kind=str(subgoal.kind),
+            places=list(subgoal.places),
+            start=subgoal.start,
+            end=subgoal.end,
+            distance=subgoal.distance,
+            region=subgoal.region,
+        )
+        for subgoal in plan.subgoals
+    ]
+    return wire.MissionPlan(
+        t=t,
+        start_place=plan.start_place,
+        distance=plan.distance,
+        duration=plan.duration,
+        subgoals=subgoals,
+    )

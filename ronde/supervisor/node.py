@@ -150,23 +150,6 @@ class SupervisorNode:
 
 
 def plan_message(plan: Plan, t: float) -> wire.MissionPlan:
-    """A plan as the supervisor announces it on `supervisor/plan`."""
-    subgoals = [
-        wire.PlannedSubgoal(
-            task=subgoal.task,
-            kind=str(subgoal.kind),
-            places=list(subgoal.places),
-            start=subgoal.start,
-            end=subgoal.end,
-            distance=subgoal.distance,
-            region=subgoal.region,
-        )
-        for subgoal in plan.subgoals
-    ]
-    return wire.MissionPlan(
-        t=t,
-        start_place=plan.start_place,
-        distance=plan.distance,
-        duration=plan.duration,
-        subgoals=subgoals,
-    )
+    """A plan as the supervisor announces it on `supervisor/plan`: the planner's own fields,
+    its subgoals' kinds as text."""
+    return msgspec.convert({**dataclasses.asdict(plan), "t": t}, wire.MissionPlan)

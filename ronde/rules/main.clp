@@ -1,12 +1,12 @@
 ;;; ronde's supervisor: the facts every context shares (paper §2.1, §2.2).
 ;;;
 ;;; The supervisor is a symbolic servo loop in contexts, one CLIPS module each, run every
-;;; cycle in the order servo-cycle gives: EVALUATE the consequences of the behaviours
-;;; running, SELECT the goals whose time has come, EXPAND them into place sequences, COMMIT
-;;; the robot to one, DISPATCH it as a behaviour. The paper's loop is select, activate,
-;;; evaluate; starting each cycle with EVALUATE lets a behaviour's end and the next
-;;; behaviour's start fall in the same cycle. Python asserts the facts below, answers the
-;;; graph queries (ronde-route, ronde-in-region, ronde-time) and carries out `request`s.
+;;; cycle in the order servo-cycle gives: EVALUATE, SELECT, EXPAND, COMMIT, DISPATCH, each
+;;; moving goals on through the lifecycle the goal template below documents. The paper's
+;;; loop is select, activate, evaluate; starting each cycle with EVALUATE lets a behaviour's
+;;; end and the next behaviour's start fall in the same cycle. Python asserts the facts
+;;; below, answers the graph queries (ronde-route, ronde-in-region, ronde-time) and carries
+;;; out `request`s; REPORT tells it of every goal change.
 
 (defmodule MAIN (export ?ALL))
 
@@ -56,8 +56,16 @@
    (slot end (type NUMBER)))
 
 (deftemplate MAIN::goal
-   "A subgoal of a task. Positional goals (all kinds but watch) run one at a time, each
-   after the goal in `after`; a retry of a goal keeps its `origin` and counts `attempt`."
+   "A subgoal of a task. Its lifecycle, each status moved on by one context (§2.1):
+   formulated (asserted by Python from the plan's subgoal) -> selected (SELECT: its start
+   has come) -> expanded (EXPAND: its places found) -> committed (COMMIT: the robot is free
+   for it) -> dispatched (DISPATCH: its behaviour started) -> finished (EVALUATE: the
+   behaviour ended, Python asserted its outcome) -> evaluated (EVALUATE: with its verdict,
+   done or failed, and the reason). A goal that cannot go on (no route, never reached,
+   cancelled) is evaluated failed from any status before dispatched, and a replan sends
+   expanded and committed routes back to selected. Positional goals (all kinds but watch)
+   run one at a time, each after the goal in `after`; a retry of a goal keeps its `origin`
+   and counts `attempt`."
    (slot id (type SYMBOL))
    (slot task (type SYMBOL))
    (slot kind (type SYMBOL))

@@ -30,9 +30,12 @@ from ronde.places.regions import REGION_MARGIN, in_area, region_points
 from ronde.supervisor.goal import Goal
 
 MAIN_FILE = "main.clp"
-CONTEXT_FILES = (
+CONTEXT_FILES = (  # each context's file first; EVALUATE's rules by concern
     "report.clp",
     "evaluate.clp",
+    "evaluate-recovery.clp",
+    "evaluate-cancel.clp",
+    "evaluate-watch.clp",
     "select.clp",
     "expand.clp",
     "commit.clp",

@@ -7,7 +7,7 @@ S = H C H^T + J_b C_b J_b^T + C_o, gated on nu^T S^-1 nu, K = C H^T S^-1.
 
 The vehicle takes corrections only in the pose-space form `CorrectPos Y, K` (§4.2):
 X += K Y, C := C - K C, with Y a 3-vector and K 3x3, so the covariance update is the simple
-form C := (I - K H) C rather than DESIGN's Joseph form (equal for the optimal K; the vehicle
+form C := (I - K H) C of DESIGN §3, not Joseph's form (equal for the optimal K; the vehicle
 symmetrizes it and refuses it unless positive definite). One sighting becomes K3 = K H and
 Y3 = pinv(H) nu (H has full row rank, so K3 Y3 = K nu and C - K3 C = (I - K H) C). The
 sightings of one batch are applied in turn to a copy of (X, C) and sent as one command with

@@ -1,7 +1,8 @@
 """The `sim` node: publishes the simulated robot's sensors and the clock, applies wheel orders.
 
 Lockstep (DESIGN §1): the sim advances a tick only when every registered node has
-acknowledged the previous one; nodes join and leave on the `sim/lockstep` queryable. Before
+acknowledged the last tick it acts on (a member joins with its cadence, every n-th tick);
+nodes join and leave on the `sim/lockstep` queryable. Before
 the first tick the sim announces tick 0 (clock, encoders, truth) every 100 ms until every
 expected node has joined and acknowledged it: an acknowledgement proves the member's
 subscriptions reach the sim, so no member misses tick 1. A member silent for `lost_after`

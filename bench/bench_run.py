@@ -19,7 +19,7 @@ from pathlib import Path
 
 from bench_sim import bench_core
 
-from ronde.places.bundled import DEMO_BUILDING
+from ronde.demo import DEMO_BUILDING
 from ronde.sim.core import DEFAULT_CONFIG
 
 MEMORY_TARGET_MB = 150.0

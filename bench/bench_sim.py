@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time
 
-from ronde.places.bundled import DEMO_BUILDING
+from ronde.demo import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore

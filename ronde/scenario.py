@@ -31,9 +31,9 @@ import msgspec
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.missions.taskfile import Mission, parse_mission
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data

@@ -8,7 +8,7 @@ import math
 import msgspec
 import networkx as nx
 
-from ronde.places.bundled import DEMO_BUILDING
+from ronde.demo import DEMO_BUILDING
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network
 from ronde.places.model import Door, Place, PlaceNetwork, Point, Procedure, Route

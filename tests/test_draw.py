@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon
 
-from ronde.places.bundled import DEMO_BUILDING
+from ronde.demo import DEMO_BUILDING
 from ronde.places.draw import (
     CLOSED_DOOR_COLOUR,
     DPI,

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
 from ronde.missions.taskfile import (
     Mission,
@@ -17,7 +18,6 @@ from ronde.missions.taskfile import (
     parse_mission,
 )
 from ronde.missions.times import format_time
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.places.model import Place, PlaceNetwork
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from ronde.demo import DEMO_BUILDING
 from ronde.launch import Launch
-from ronde.places.bundled import DEMO_BUILDING
 
 from conftest import run_ronde
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from ronde import wire
+from ronde.demo import DEMO_BUILDING
 from ronde.perception.core import PerceptionCore, check_beacons, check_pose, check_sonar
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.places.model import Beacon, Place, PlaceNetwork
 from ronde.robot import RobotConfig

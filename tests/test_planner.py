@@ -12,6 +12,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
 from ronde.missions.planner import (
     EXACT_VISITS,
@@ -25,7 +26,6 @@ from ronde.missions.planner import (
     survey_tour,
 )
 from ronde.missions.taskfile import load_mission, parse_mission
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network
 from ronde.places.model import Place, PlaceNetwork, Route, Surveillance

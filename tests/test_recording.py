@@ -10,10 +10,10 @@ from mcap.reader import make_reader
 
 from ronde import wire
 from ronde.bus import peer_options
+from ronde.demo import DEMO_BUILDING
 from ronde.missions.planner import plan_mission
 from ronde.missions.taskfile import parse_mission
 from ronde.node import Node
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network
 from ronde.recording import RAW, Recording, merge_recordings, read_recording

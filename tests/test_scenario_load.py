@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
 from ronde.missions.planner import Infeasible, plan_mission
 from ronde.missions.taskfile import Task, TaskKind, Window
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.graph import build_graph
 from ronde.scenario import RobotSpec, Verdict, load_scenario, parse_scenario
 from ronde.sim.script import Box, BoxEvent, DoorEvent, Intruder, IntruderEvent, WorldScript

@@ -8,8 +8,8 @@ import math
 import msgspec
 import pytest
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.places.model import Door, Place, PlaceNetwork
 from ronde.robot import OdometryNoise, RobotConfig

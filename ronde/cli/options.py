@@ -117,7 +117,7 @@ def node_options(command: Callable[..., None]) -> Callable[..., None]:
 
 def network(places: Path | None) -> PlaceNetwork:
     """The place network of `--places`, else the bundled demo building."""
-    from ronde.places.bundled import DEMO_BUILDING
+    from ronde.demo import DEMO_BUILDING
     from ronde.places.load import load_network
 
     return load_network(places or DEMO_BUILDING)

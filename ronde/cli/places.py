@@ -22,7 +22,7 @@ def _places_file(file: Path | None) -> Path:
     """The file named on the command line, else the bundled demo building."""
     if file is not None:
         return file
-    from ronde.places.bundled import DEMO_BUILDING
+    from ronde.demo import DEMO_BUILDING
 
     return DEMO_BUILDING
 

@@ -124,8 +124,8 @@ def run(
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
     exit 0 if and only if every task succeeded."""
+    from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
     from ronde.missions.taskfile import load_mission
-    from ronde.places.bundled import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
     from ronde.supervisor.rulebase import RuleBase

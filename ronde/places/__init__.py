@@ -1,2 +1,2 @@
-"""Place networks: the building model, its YAML loader and JSON Schema, graph, regions,
-drawing and the bundled buildings."""
+"""Place networks: the building model, its YAML loader and JSON Schema, graph, regions and
+drawing."""

@@ -18,13 +18,13 @@ from ronde.sim.script import Box, BoxEvent, DoorEvent, Intruder, IntruderEvent, 
 
 from conftest import DATA
 
-SCENARIOS = DATA / "scenarios"
-RUNS = Path(__file__).parent / "scenarios"
+RUNS = Path(__file__).parent / "scenarios"  # the scenarios flown on the demo building
+SCENARIOS = RUNS / "office"  # scenarios of the small office, read but not flown
 FILE = SCENARIOS / "s.yaml"  # where the texts below are, for the files they name
 
 
 def errors(text: str) -> list[str]:
-    """Every diagnostic for the scenario `text`, as printed, paths from tests/data/scenarios."""
+    """Every diagnostic for the scenario `text`, as printed, paths from tests/scenarios/office."""
     with pytest.raises(InvalidInput) as caught:
         parse_scenario(textwrap.dedent(text), str(FILE))
     return [str(d).replace(f"{SCENARIOS}/", "") for d in caught.value.diagnostics]
@@ -220,7 +220,7 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
         ),
         (
             "name: x\nrobots:\n  - name: r1\n    start: dock\n    mission: be at dock during"
-            " +1m-+2m\n    mission_file: ../missions/patrol.mission\n",
+            " +1m-+2m\n    mission_file: ../../data/missions/patrol.mission\n",
             [
                 "s.yaml:6:5: robots[0].mission_file: give the mission inline or as mission_file,"
                 " not both"
@@ -255,9 +255,9 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
             ],
         ),
         (
-            "name: x\nplaces: ../places/nowhere.yaml\nrobots:\n  - {name: r1, start: dock,"
+            "name: x\nplaces: ../../data/places/nowhere.yaml\nrobots:\n  - {name: r1, start: dock,"
             " mission: be at dock during +1m-+2m}\n",
-            ["s.yaml:2:9: places: no such place network: ../places/nowhere.yaml"],
+            ["s.yaml:2:9: places: no such place network: ../../data/places/nowhere.yaml"],
         ),
         (
             "name: x\nrobots:\n  - {name: r1, start: dock, mission: be at dock during +1m-+2m}\n"
@@ -290,20 +290,20 @@ def test_refusals_name_the_line_column_and_field(text: str, expected: list[str])
 
 
 def test_mistakes_in_the_files_a_scenario_names_are_reported_in_those_files():
-    places = "../places/duplicate.yaml"
+    places = "../../data/places/duplicate.yaml"
     found = errors(
         """\
         name: x
-        places: ../places/duplicate.yaml
+        places: ../../data/places/duplicate.yaml
         robots: [{name: r1, start: hall, mission: be at hall during +1m-+2m}]
         """
     )
     assert found == [f"{places}:4:3: places.hall: duplicate key 'hall' (first given at line 3)"]
-    missions = "../missions/unknown.mission"
+    missions = "../../data/missions/unknown.mission"
     found = errors(
         """\
         name: x
-        robots: [{name: r1, start: dock, mission_file: ../missions/unknown.mission}]
+        robots: [{name: r1, start: dock, mission_file: ../../data/missions/unknown.mission}]
         """
     )
     assert found == [

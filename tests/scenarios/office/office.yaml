@@ -1,6 +1,6 @@
-# Every field of a scenario, in the small office of tests/data/places.
+# Every field of a scenario, in the small office of tests/data/places (read, not flown).
 name: office round
-places: ../places/office.yaml
+places: ../../data/places/office.yaml
 robots:
   - name: r1
     start: hall

@@ -1,6 +1,6 @@
 # A scenario with a mistake in nearly every field.
 name: many errors
-places: ../places/office.yaml
+places: ../../data/places/office.yaml
 robots:
   - name: r1
     start: hal

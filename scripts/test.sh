@@ -3,6 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/ruff check ronde tests bench
-.venv/bin/ruff format --check ronde tests bench
+.venv/bin/ruff check ronde tests bench examples
+.venv/bin/ruff format --check ronde tests bench examples
 .venv/bin/python -m pytest -q "$@"

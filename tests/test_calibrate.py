@@ -8,7 +8,7 @@ from ronde.calibrate import Calibration, calibrate
 from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig
 
-from conftest import run_ronde
+from helpers import run_ronde
 
 ROBOT = RobotConfig()
 
@@ -44,6 +44,7 @@ def test_error_rates_match_the_simulated_world(unbalanced: tuple[SimConfig, Cali
         assert abs(estimate.value - world) < 4 * estimate.error, (estimate, world)
 
 
+@pytest.mark.processes
 def test_the_command_prints_its_table_and_refuses_bad_options() -> None:
     done = run_ronde("calibrate", "--runs", "5")
     assert done.returncode == 0, done.stderr

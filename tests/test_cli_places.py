@@ -4,26 +4,17 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from ronde.places.schema import place_schema
 
-RONDE = Path(sys.executable).with_name("ronde")
-PLACES = Path(__file__).parent / "data" / "places"
+from helpers import DATA, run_ronde
 
+pytestmark = pytest.mark.processes
 
-def ronde(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [str(RONDE), *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        stdin=subprocess.DEVNULL,
-    )
+PLACES = DATA / "places"
 
 
 def summary(stdout: str) -> dict[str, str]:
@@ -33,7 +24,7 @@ def summary(stdout: str) -> dict[str, str]:
 
 
 def test_check_summarises_a_valid_network():
-    result = ronde("check", PLACES / "office.yaml")
+    result = run_ronde("check", PLACES / "office.yaml")
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""
     assert f"ok: {PLACES / 'office.yaml'} is a valid place network" in result.stdout
@@ -52,7 +43,7 @@ def test_check_summarises_a_valid_network():
 
 
 def test_check_defaults_to_the_bundled_demo_building():
-    result = ronde("check")
+    result = run_ronde("check")
     assert result.returncode == 0, result.stderr
     assert "lab.yaml is a valid place network" in result.stdout
     assert summary(result.stdout)["name"] == "lifia-lab"
@@ -70,7 +61,7 @@ BAD = {
 
 @pytest.mark.parametrize(("name", "expected"), BAD.items(), ids=BAD.keys())
 def test_check_refuses_a_bad_network_naming_file_and_line(name: str, expected: str):
-    result = ronde("check", PLACES / name)
+    result = run_ronde("check", PLACES / name)
     assert result.returncode == 2
     assert f"error: {PLACES / expected}" in result.stderr
     assert "Traceback" not in result.stderr
@@ -78,14 +69,14 @@ def test_check_refuses_a_bad_network_naming_file_and_line(name: str, expected: s
 
 
 def test_check_reports_every_error_of_a_file():
-    result = ronde("check", PLACES / "many-errors.yaml")
+    result = run_ronde("check", PLACES / "many-errors.yaml")
     lines = result.stderr.splitlines()
     assert len(lines) == 10
     assert all(line.startswith(f"error: {PLACES / 'many-errors.yaml'}:") for line in lines)
 
 
 def test_check_refuses_a_missing_file():
-    result = ronde("check", PLACES / "nowhere.yaml")
+    result = run_ronde("check", PLACES / "nowhere.yaml")
     assert result.returncode == 2
     assert result.stderr == f"error: {PLACES / 'nowhere.yaml'}: no such file\n"
 
@@ -93,13 +84,13 @@ def test_check_refuses_a_missing_file():
 def test_check_refuses_a_file_that_is_not_text(tmp_path: Path):
     path = tmp_path / "photo.yaml"
     path.write_bytes(b"name: t\nplaces: \xff\xd8\xff\xe0")
-    result = ronde("check", path)
+    result = run_ronde("check", path)
     assert result.returncode == 2
     assert result.stderr == f"error: {path}:2:9: not UTF-8 text: byte 0xff at byte offset 16\n"
 
 
 def test_schema_prints_the_json_schema():
-    result = ronde("schema")
+    result = run_ronde("schema")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout) == place_schema()
 
@@ -121,7 +112,7 @@ def test_schema_names_fields_as_the_user_writes_them():
 
 def test_show_draws_the_map(tmp_path: Path):
     out = tmp_path / "maps" / "warehouse.png"
-    result = ronde("show", PLACES / "warehouse.yaml", "--out", out)
+    result = run_ronde("show", PLACES / "warehouse.yaml", "--out", out)
     assert result.returncode == 0, result.stderr
     assert result.stdout == f"map of warehouse written to {out}\n"
     assert out.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
@@ -129,7 +120,7 @@ def test_show_draws_the_map(tmp_path: Path):
 
 def test_show_refuses_a_bad_network(tmp_path: Path):
     out = tmp_path / "map.png"
-    result = ronde("show", PLACES / "duplicate.yaml", "--out", out)
+    result = run_ronde("show", PLACES / "duplicate.yaml", "--out", out)
     assert result.returncode == 2
     assert "duplicate.yaml:4:3: places.hall: duplicate key 'hall'" in result.stderr
     assert "Traceback" not in result.stderr
@@ -137,7 +128,7 @@ def test_show_refuses_a_bad_network(tmp_path: Path):
 
 
 def test_help_lists_the_commands():
-    result = ronde("--help")
+    result = run_ronde("--help")
     assert result.returncode == 0
     for command in ("check", "schema", "show"):
         assert command in result.stdout

@@ -2,25 +2,21 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 from pathlib import Path
 
-from conftest import DATA, RONDE
+import pytest
+
+from helpers import DATA, run_ronde
+
+pytestmark = pytest.mark.processes
 
 MISSIONS = DATA / "missions"
 
 
 def ronde_plan(*args: str | Path) -> subprocess.CompletedProcess[str]:
     """`ronde plan ARGS` on a terminal wide enough for the table's rows not to wrap."""
-    return subprocess.run(
-        [*RONDE, "plan", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        stdin=subprocess.DEVNULL,
-        env={**os.environ, "COLUMNS": "200"},
-    )
+    return run_ronde("plan", *args, columns=200)
 
 
 def rows(stdout: str) -> list[list[str]]:

@@ -6,8 +6,11 @@ import json
 import subprocess
 import time
 
-from conftest import RONDE, run_ronde
-from robot_network import ARENA
+import pytest
+
+from helpers import ARENA, run_ronde, start_ronde
+
+pytestmark = pytest.mark.processes
 
 
 def _send(hub: str, command: str) -> subprocess.CompletedProcess[str]:
@@ -15,11 +18,8 @@ def _send(hub: str, command: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_send_prints_the_reply_and_exits_2_when_refused(hub: str) -> None:
-    sim = subprocess.Popen(
-        [*RONDE, "sim", "--places", str(ARENA), "--start", "centre", "--listen", hub],
-        stdin=subprocess.DEVNULL,
-    )
-    vehicle = subprocess.Popen([*RONDE, "vehicle", "--connect", hub], stdin=subprocess.DEVNULL)
+    sim = start_ronde("sim", "--places", ARENA, "--start", "centre", "--listen", hub)
+    vehicle = start_ronde("vehicle", "--connect", hub)
     try:
         for _ in range(50):
             done = _send(hub, "GetEstSpeed")

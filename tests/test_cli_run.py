@@ -8,7 +8,11 @@ import subprocess
 import time
 from pathlib import Path
 
-from conftest import DATA, RONDE, run_ronde
+import pytest
+
+from helpers import DATA, SCENARIOS, run_ronde, start_ronde
+
+pytestmark = pytest.mark.processes
 
 MISSIONS = DATA / "missions"
 
@@ -46,7 +50,7 @@ def test_bad_places_start_seed_world_and_rules_exit_2(tmp_path: Path) -> None:
 
 
 def test_explain_says_why_goals_were_never_dispatched(tmp_path: Path) -> None:
-    scenario = Path(__file__).parent / "scenarios" / "doors-locked.yaml"
+    scenario = SCENARIOS / "doors-locked.yaml"
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), "--explain", timeout=600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     lines = " ".join(done.stdout.split())  # the table wraps long lines
@@ -77,11 +81,14 @@ def _alive(pid: int) -> bool:
 
 
 def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> None:
-    run = subprocess.Popen(
-        [*RONDE, "run", "--realtime", "1", "--out", str(tmp_path)],
+    run = start_ronde(
+        "run",
+        "--realtime",
+        "1",
+        "--out",
+        tmp_path,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
-        text=True,
     )
     nodes: list[int] = []
     for _ in range(200):  # until its four nodes run ronde (forked, and past their exec)
@@ -93,4 +100,4 @@ def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> No
     run.send_signal(signal.SIGTERM)
     assert run.wait(timeout=10) == 128 + signal.SIGTERM
     assert not [pid for pid in nodes if _alive(pid)]
-    assert "Traceback" not in run.stderr.read()
+    assert b"Traceback" not in run.stderr.read()

@@ -11,7 +11,9 @@ import pytest
 from ronde.bus import peer_options
 from ronde.node import Node
 
-from robot_network import drive, robot_processes
+from helpers import drive, robot_processes
+
+pytestmark = pytest.mark.processes
 
 GARBAGE = [
     b"",

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 
-from conftest import run_ronde
-from robot_network import ARENA
+import pytest
+
+from helpers import ARENA, run_ronde
+
+pytestmark = pytest.mark.processes
 
 SCRIPT = "m 2, 0.4, 0.4 & t 45, 30, 30; t -90; m 1"
 

@@ -21,7 +21,7 @@ from ronde.missions.times import format_time
 from ronde.places.load import load_network
 from ronde.places.model import Place, PlaceNetwork
 
-from conftest import DATA
+from helpers import DATA
 
 MISSIONS = DATA / "missions"
 LAB = load_network(DEMO_BUILDING)

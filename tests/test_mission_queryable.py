@@ -12,7 +12,9 @@ import pytest
 from ronde.demo import DEMO_BUILDING
 from ronde.launch import Launch
 
-from conftest import run_ronde
+from helpers import run_ronde
+
+pytestmark = pytest.mark.processes
 
 MISSION = "be at vision-door during 00:05:00-00:06:00\nbe at dock during 00:08:00-00:09:00\n"
 

@@ -11,8 +11,9 @@ import pytest
 from ronde.bus import peer_options
 from ronde.node import Node
 
-from conftest import RONDE
-from robot_network import ARENA
+from helpers import ARENA, start_ronde
+
+pytestmark = pytest.mark.processes
 
 
 def _answers(hub: str, key: str) -> bool:
@@ -25,14 +26,12 @@ def _answers(hub: str, key: str) -> bool:
     return False
 
 
-def _start(args: list[str]) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([*RONDE, *args], stdin=subprocess.DEVNULL, stderr=subprocess.PIPE)
-
-
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_vehicle_exits_within_a_second_of_a_signal(hub: str, sig: signal.Signals) -> None:
-    sim = _start(["sim", "--places", str(ARENA), "--start", "centre", "--listen", hub])
-    vehicle = _start(["vehicle", "--connect", hub])
+    sim = start_ronde(
+        "sim", "--places", str(ARENA), "--start", "centre", "--listen", hub, stderr=subprocess.PIPE
+    )
+    vehicle = start_ronde("vehicle", "--connect", hub, stderr=subprocess.PIPE)
     try:
         assert _answers(hub, "ronde/r1/vehicle/cmd")
         vehicle.send_signal(sig)
@@ -48,7 +47,7 @@ def test_vehicle_exits_within_a_second_of_a_signal(hub: str, sig: signal.Signals
 
 
 def test_vehicle_alone_exits_on_sigterm_while_waiting_for_the_sim(hub: str) -> None:
-    vehicle = _start(["vehicle", "--connect", hub])
+    vehicle = start_ronde("vehicle", "--connect", hub, stderr=subprocess.PIPE)
     try:
         time.sleep(1.5)  # let it open its session and start asking for the sim
         assert vehicle.poll() is None

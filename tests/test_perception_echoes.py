@@ -15,6 +15,8 @@ from ronde.robot import RobotConfig
 from ronde.sim.sonar import specular_range
 from ronde.sim.world import Segment
 
+from helpers import always_clear
+
 ROBOT = RobotConfig()
 ROOM = PlaceNetwork(
     name="room",
@@ -37,10 +39,6 @@ BOX = [
     Surface((10.0, 6.0), (0.0, 6.0)),
     Surface((0.0, 6.0), (0.0, 0.0)),
 ]  # the room, doors shut
-
-
-def always_clear(p, q):
-    return True
 
 
 def test_expected_surfaces_are_the_walls_and_the_doors_the_map_says_are_closed() -> None:

@@ -18,8 +18,9 @@ from ronde.driver import Drive
 from ronde.launch import Launch
 from ronde.node import Node
 
-from conftest import run_ronde
-from robot_network import ARENA, drive
+from helpers import ARENA, drive, run_ronde
+
+pytestmark = pytest.mark.processes
 
 BOX = "- {at: 0, box: {x: 12.6, y: 10.1, width: 0.5, height: 0.5}}\n"
 

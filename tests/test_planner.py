@@ -31,7 +31,7 @@ from ronde.places.load import load_network
 from ronde.places.model import Place, PlaceNetwork, Route, Surveillance
 from ronde.supervisor.behaviours.options import MotionOptions
 
-from conftest import DATA
+from helpers import DATA
 
 ROUTE, WAIT, HOLD, VISIT, WATCH = (
     SubgoalKind.route,

@@ -20,7 +20,7 @@ from ronde.recording import RAW, Recording, merge_recordings, read_recording
 from ronde.run import read_log
 from ronde.supervisor.node import plan_message
 
-from robot_network import drive, robot_processes
+from helpers import drive, robot_processes
 
 
 def test_a_recording_reads_back_key_payload_and_sim_time(tmp_path: Path) -> None:
@@ -94,6 +94,7 @@ def test_the_plan_a_supervisor_announces_is_read_back_from_its_robots_recording(
     ]
 
 
+@pytest.mark.processes
 @pytest.mark.timeout(120)
 def test_the_sim_records_what_it_says_and_what_it_hears(tmp_path: Path) -> None:
     path = tmp_path / "r1.mcap"

@@ -15,7 +15,9 @@ from ronde.driver import Drive
 from ronde.launch import Launch
 from ronde.node import Node
 
-from robot_network import drive, robot_processes
+from helpers import drive, robot_processes
+
+pytestmark = pytest.mark.processes
 
 
 @pytest.fixture(scope="module")

@@ -16,22 +16,21 @@ from ronde.places.graph import build_graph
 from ronde.scenario import RobotSpec, Verdict, load_scenario, parse_scenario
 from ronde.sim.script import Box, BoxEvent, DoorEvent, Intruder, IntruderEvent, WorldScript
 
-from conftest import DATA
+from helpers import DATA, SCENARIOS
 
-RUNS = Path(__file__).parent / "scenarios"  # the scenarios flown on the demo building
-SCENARIOS = RUNS / "office"  # scenarios of the small office, read but not flown
-FILE = SCENARIOS / "s.yaml"  # where the texts below are, for the files they name
+OFFICE = SCENARIOS / "office"  # scenarios of the small office, read but not flown
+FILE = OFFICE / "s.yaml"  # where the texts below are, for the files they name
 
 
 def errors(text: str) -> list[str]:
     """Every diagnostic for the scenario `text`, as printed, paths from tests/scenarios/office."""
     with pytest.raises(InvalidInput) as caught:
         parse_scenario(textwrap.dedent(text), str(FILE))
-    return [str(d).replace(f"{SCENARIOS}/", "") for d in caught.value.diagnostics]
+    return [str(d).replace(f"{OFFICE}/", "") for d in caught.value.diagnostics]
 
 
 def test_loads_every_field_of_a_scenario():
-    path = SCENARIOS / "office.yaml"
+    path = OFFICE / "office.yaml"
     scenario = load_scenario(path)
     assert (scenario.name, scenario.file) == ("office round", str(path))
     assert scenario.places == (DATA / "places" / "office.yaml").resolve()
@@ -64,7 +63,7 @@ def test_loads_every_field_of_a_scenario():
     assert r1.mission.tasks == (
         Task("t1", TaskKind.be_at, Window(30, 60), place="door-a", line=7, text=text),
     )
-    mission_file = SCENARIOS / "office.mission"
+    mission_file = OFFICE / "office.mission"
     assert (r2.name, r2.start, r2.mission.file) == ("r2", "office-1", str(mission_file))
     assert r2.mission_text == mission_file.read_text()
     assert [(t.id, t.line) for t in r2.mission.tasks] == [("t1", 2), ("t2", 3)]
@@ -82,7 +81,7 @@ def test_a_short_scenario_takes_the_demo_building_one_seed_and_no_world():
     assert parse_scenario("name: short\nworld:\n" + robots, str(FILE)).world == WorldScript()
 
 
-@pytest.mark.parametrize("path", sorted(RUNS.glob("*.yaml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.name)
 def test_every_scenario_to_run_loads_and_plans_as_it_expects(path: Path):
     scenario = load_scenario(path)
     graph = build_graph(scenario.network)
@@ -171,8 +170,8 @@ def test_a_mission_whose_lines_cannot_be_traced_is_reported_at_its_value():
 
 def test_every_mistake_in_a_scenario_file_is_reported_at_once():
     with pytest.raises(InvalidInput) as caught:
-        load_scenario(SCENARIOS / "many-errors.yaml")
-    assert [str(d).replace(f"{SCENARIOS}/", "") for d in caught.value.diagnostics] == [
+        load_scenario(OFFICE / "many-errors.yaml")
+    assert [str(d).replace(f"{OFFICE}/", "") for d in caught.value.diagnostics] == [
         "many-errors.yaml:6:12: robots[0].start: unknown place 'hal' in small-office"
         " (did you mean 'hall'?)",
         "many-errors.yaml:9:24: robots[0].mission: expected 'during', got 'durin'"
@@ -330,4 +329,4 @@ def test_files_that_are_no_scenario_are_refused(text: str, message: str):
 
 def test_a_missing_scenario_file_is_refused():
     with pytest.raises(InvalidInput, match="no such file"):
-        load_scenario(SCENARIOS / "nowhere.yaml")
+        load_scenario(OFFICE / "nowhere.yaml")

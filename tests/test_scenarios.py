@@ -8,13 +8,15 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from conftest import run_ronde
+from helpers import SCENARIOS, run_ronde
 
-SCENARIOS = sorted((Path(__file__).parent / "scenarios").glob("*.yaml"))
+pytestmark = pytest.mark.processes
+
+FLOWN = sorted(SCENARIOS.glob("*.yaml"))  # the folder's own: those of office/ are only read
 
 
 @pytest.mark.timeout(900)
-@pytest.mark.parametrize("scenario", SCENARIOS, ids=[s.stem for s in SCENARIOS])
+@pytest.mark.parametrize("scenario", FLOWN, ids=[s.stem for s in FLOWN])
 def test_scenario_verdicts_are_as_expected(scenario: Path, tmp_path: Path) -> None:
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
@@ -22,7 +24,7 @@ def test_scenario_verdicts_are_as_expected(scenario: Path, tmp_path: Path) -> No
 
 
 def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> None:
-    scenario = Path(__file__).parent / "scenarios" / "be-at.yaml"
+    scenario = SCENARIOS / "be-at.yaml"
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     run = tmp_path / "seed-0"

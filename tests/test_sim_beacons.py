@@ -10,9 +10,7 @@ from ronde.robot import RobotConfig
 from ronde.sim.beacons import BeaconSensor, sight
 from ronde.sim.world import World
 
-
-def always_clear(p, q):
-    return True
+from helpers import always_clear
 
 
 def test_range_and_bearing_are_relative_to_the_heading():

@@ -15,6 +15,8 @@ from ronde.sim.script import Intruder, IntruderEvent, WorldScript
 from ronde.sim.sonar import specular_range
 from ronde.sim.world import Circle, Segment, World
 
+from helpers import always_clear
+
 HALF = math.radians(12.5)
 MAX = 5.0
 NO_NOISE = SimConfig(noise=OdometryNoise(k_s=0.0, k_drift=0.0, k_rot=0.0))
@@ -25,10 +27,6 @@ TICK = SimConfig().tick
 
 def walker(at: float, path: list[tuple[float, float]], speed: float = 0.5) -> IntruderEvent:
     return IntruderEvent(at=at, intruder=Intruder(name="i1", path=path, speed=speed))
-
-
-def always_clear(p, q):
-    return True
 
 
 def echo(sensor, circles, segments=(), clear=always_clear):

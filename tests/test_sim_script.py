@@ -25,7 +25,7 @@ from ronde.sim.script import (
     parse_world,
 )
 
-from conftest import DATA, run_ronde
+from helpers import DATA, run_ronde
 
 WORLD = DATA / "world"
 LAB = load_network(DEMO_BUILDING)
@@ -259,6 +259,7 @@ def test_the_same_seed_and_script_give_the_same_world_bit_for_bit():
     assert run(5, scripted=False)[1] != first[1]  # the script is heard by the sonars
 
 
+@pytest.mark.processes
 def test_ronde_sim_refuses_a_bad_world_script_naming_its_lines():
     result = run_ronde("sim", "--world", str(WORLD / "bad.yaml"), "--duration", "1")
     assert result.returncode == 2

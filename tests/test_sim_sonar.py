@@ -10,12 +10,10 @@ from ronde.robot import RobotConfig, SonarMount
 from ronde.sim.sonar import SonarRing, sensor_pose, specular_range
 from ronde.sim.world import Segment, World
 
+from helpers import always_clear
+
 HALF = math.radians(12.5)
 MAX = 5.0
-
-
-def always_clear(p, q):
-    return True
 
 
 def echo(sensor, segments, clear=always_clear):

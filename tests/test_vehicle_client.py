@@ -17,7 +17,7 @@ from ronde.node import Node
 from ronde.vehicle import protocol
 from ronde.vehicle.client import NoAnswer, VehicleClient
 
-from robot_network import robot_processes
+from helpers import robot_processes
 
 
 @pytest.fixture(scope="module")
@@ -26,6 +26,7 @@ def robot() -> Iterator[Launch]:
         yield launch
 
 
+@pytest.mark.processes
 def test_a_new_sessions_first_command_is_answered(robot: Launch) -> None:
     """No waiting for routes by hand: the client asks again until the vehicle is found."""
     with Node("client", "r1", peer_options(connect=(robot.hub,))) as node:
@@ -35,6 +36,7 @@ def test_a_new_sessions_first_command_is_answered(robot: Launch) -> None:
     assert answer.cov is not None and len(answer.cov) == 3
 
 
+@pytest.mark.processes
 def test_the_writers_commands_are_taken_as_written(robot: Launch) -> None:
     pose = (10.0, 10.0, math.radians(30.0))
     cov = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 3e-4]]
@@ -52,6 +54,7 @@ def test_the_writers_commands_are_taken_as_written(robot: Launch) -> None:
     assert isinstance(stopped, wire.Reply) and stopped.command == "stop"
 
 
+@pytest.mark.processes
 def test_a_refusal_is_a_reply_that_is_not_ok(robot: Launch) -> None:
     with Node("client", "r1", peer_options(connect=(robot.hub,))) as node:
         answer = VehicleClient(node, timeout=10.0).send("m fast")

@@ -1,4 +1,5 @@
-"""Issue 3's acceptance: a zenoh client that does not import ronde drives the robot."""
+"""The wire contract is enough: examples/zenoh_client.py, which does not import ronde,
+drives the simulated robot and has its malformed commands refused."""
 
 from __future__ import annotations
 
@@ -9,32 +10,19 @@ import sys
 
 import pytest
 
-from conftest import DATA, RONDE
-from robot_network import ARENA
+from helpers import ARENA, EXAMPLES, start_ronde
+
+pytestmark = pytest.mark.processes
 
 
 def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str) -> None:
     nodes = [
-        subprocess.Popen(
-            [
-                *RONDE,
-                "sim",
-                "--places",
-                str(ARENA),
-                "--start",
-                "centre",
-                "--seed",
-                "11",
-                "--listen",
-                hub,
-            ],
-            stdin=subprocess.DEVNULL,
-        ),
-        subprocess.Popen([*RONDE, "vehicle", "--connect", hub], stdin=subprocess.DEVNULL),
+        start_ronde("sim", "--places", ARENA, "--start", "centre", "--seed", "11", "--listen", hub),
+        start_ronde("vehicle", "--connect", hub),
     ]
     try:
         client = subprocess.run(
-            [sys.executable, str(DATA / "robot" / "raw_client.py"), hub],
+            [sys.executable, str(EXAMPLES / "zenoh_client.py"), hub],
             capture_output=True,
             text=True,
             timeout=120,

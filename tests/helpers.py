@@ -1,0 +1,69 @@
+"""What several tests share: the test data, `ronde` run as a user runs it, the simulated
+robot as processes on a loopback zenoh network, and a line of sight nothing blocks."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from ronde.bus import peer_options
+from ronde.driver import Drive, ScriptDriver
+from ronde.launch import Launch
+
+TESTS = Path(__file__).parent
+DATA = TESTS / "data"
+SCENARIOS = TESTS / "scenarios"
+EXAMPLES = TESTS.parent / "examples"
+ARENA = DATA / "robot" / "arena.yaml"
+RONDE = [str(Path(sys.executable).with_name("ronde"))]  # the installed command
+
+
+def run_ronde(
+    *args: str | Path, timeout: float = 60.0, columns: int | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Run `ronde ARGS` as a user would, capturing its output (on a terminal `columns` wide,
+    when given, so that tables do not wrap)."""
+    env = None if columns is None else {**os.environ, "COLUMNS": str(columns)}
+    return subprocess.run(
+        [*RONDE, *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+        env=env,
+    )
+
+
+def start_ronde(*args: str | Path, **popen: Any) -> subprocess.Popen[bytes]:
+    """Start `ronde ARGS` as a process of its own, its stdin closed."""
+    return subprocess.Popen([*RONDE, *map(str, args)], stdin=subprocess.DEVNULL, **popen)
+
+
+@contextmanager
+def robot_processes(
+    seed: int = 0, robot: str = "r1", record: Path | None = None
+) -> Iterator[Launch]:
+    """`ronde sim` (in the arena, at its centre) and `ronde vehicle`, on a fresh port; the
+    sim records the robot's traffic into `record` when given."""
+    with Launch() as launch:
+        sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", str(seed)]
+        if record is not None:
+            sim += ["--record", str(record)]
+        launch.start("sim", [*sim, "--robot", robot], hub=True)
+        launch.start("vehicle", ["vehicle", "--robot", robot])
+        yield launch
+
+
+def drive(launch: Launch, *script: str, robot: str = "r1") -> Drive:
+    """Run a script in lockstep against the launched robot."""
+    return ScriptDriver(peer_options(connect=(launch.hub,)), robot).run(list(script))
+
+
+def always_clear(p: object, q: object) -> bool:
+    """A line of sight between any two points: nothing blocks it."""
+    return True

@@ -10,6 +10,7 @@ from dataclasses import replace
 import pytest
 
 from ronde import wire
+from ronde.motion import MotionOptions
 from ronde.supervisor.behaviours import (
     Behaviour,
     FollowRoute,
@@ -22,7 +23,6 @@ from ronde.supervisor.behaviours import (
     Wait,
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
-from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.behaviours.sequence import Sequence
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 from ronde.vehicle.protocol import MOVE_DEFAULTS, MOVE_LIMITS, TURN_DEFAULTS, TURN_LIMITS

@@ -8,9 +8,9 @@ import re
 import numpy as np
 import pytest
 
+from ronde.motion import MotionOptions
 from ronde.supervisor.behaviours import FollowRoute, GoTo, Hold, Observation, Status
 from ronde.supervisor.behaviours.behaviour import Behaviour
-from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 
 CYCLE = 0.08  # s, the vehicle controller's cycle (§2.1)

@@ -26,10 +26,10 @@ from ronde.missions.planner import (
     survey_tour,
 )
 from ronde.missions.taskfile import load_mission, parse_mission
+from ronde.motion import MotionOptions
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network
 from ronde.places.model import Place, PlaceNetwork, Route, Surveillance
-from ronde.supervisor.behaviours.options import MotionOptions
 
 from helpers import DATA
 

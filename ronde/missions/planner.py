@@ -27,8 +27,8 @@ import networkx as nx
 from ronde.angles import wrap
 from ronde.missions.taskfile import Mission, Task, TaskKind, Window, check_against
 from ronde.missions.times import format_time
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.places.model import PlaceNetwork, Surveillance
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 
 EPS = 1e-6  # s: two times this close are the same time
 SURVEY_TURN = 2 * math.pi  # rad: a full turn on the spot to survey a place

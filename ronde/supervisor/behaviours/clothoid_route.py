@@ -17,6 +17,7 @@ from enum import StrEnum
 from itertools import pairwise
 
 from ronde.angles import wrap
+from ronde.motion import MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
 from ronde.supervisor.behaviours.go_to import (
     ALIGN,
@@ -26,7 +27,6 @@ from ronde.supervisor.behaviours.go_to import (
     translate_and_steer,
 )
 from ronde.supervisor.behaviours.motion import Watch
-from ronde.supervisor.behaviours.options import MotionOptions
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.supervisor.clothoid import ClothoidTurn, clothoid_turn, sharpness_for
 from ronde.vehicle import protocol

@@ -13,11 +13,11 @@ from itertools import pairwise
 
 import networkx as nx
 
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.places.model import PlaceNetwork, Surveillance
 from ronde.supervisor.behaviours.behaviour import Behaviour
 from ronde.supervisor.behaviours.follow_route import FollowRoute
 from ronde.supervisor.behaviours.hold import Hold
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.behaviours.survey import Survey
 from ronde.supervisor.behaviours.wait import Wait

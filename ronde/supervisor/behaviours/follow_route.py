@@ -6,11 +6,11 @@ moving through the corners, each turned on a clothoid pair (§4.9, see clothoid_
 
 from __future__ import annotations
 
+from ronde.checks import check_finite
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
-from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.clothoid_route import ClothoidRoute, Point
 from ronde.supervisor.behaviours.go_to import GoTo
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.sequence import Sequence
 
 PROCEDURES = ("straight", "clothoid")

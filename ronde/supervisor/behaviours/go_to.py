@@ -13,10 +13,10 @@ import math
 from enum import StrEnum
 
 from ronde.angles import wrap
+from ronde.checks import check_finite
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
-from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, stopped
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.vehicle import protocol
 

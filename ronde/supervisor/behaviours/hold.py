@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from ronde.checks import check_finite, check_positive
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
-from ronde.supervisor.behaviours.checks import check_finite, check_positive
 from ronde.supervisor.behaviours.go_to import GoTo
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.wait import Wait
 
 RETURN_TOLERANCE = 0.15  # m, or half the radius when that is smaller

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
 from ronde.supervisor.behaviours.motion import Watch
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.vehicle import protocol
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 
 from ronde.angles import wrap
+from ronde.checks import check_finite
+from ronde.motion import DEFAULT_MOTION, MotionOptions
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
-from ronde.supervisor.behaviours.checks import check_finite
 from ronde.supervisor.behaviours.motion import Watch, moving, stopped
-from ronde.supervisor.behaviours.options import DEFAULT_MOTION, MotionOptions
 from ronde.vehicle import protocol
 
 TOLERANCE = math.radians(2.0)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from ronde.checks import check_finite
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status
-from ronde.supervisor.behaviours.checks import check_finite
 from ronde.vehicle import protocol
 
 

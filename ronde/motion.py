@@ -1,17 +1,17 @@
-"""How the behaviours drive the vehicle, in one type: MotionOptions.
+"""How the robot is driven, in one type: MotionOptions, which every behaviour moves by and
+the advance planner times its moves and turns by.
 
 Speeds and accelerations are in the text protocol's units (m/s, m/s^2 for moves, deg/s,
 deg/s^2 for turns), within its limits; unless told otherwise a behaviour moves and turns as
 the vehicle does (protocol.MOVE_DEFAULTS, TURN_DEFAULTS). The options are checked once,
-when they are built: a ValueError names the field, its value and its range. The planner
-times its moves and turns by the same options the behaviours are built with.
+when they are built: a ValueError names the field, its value and its range.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ronde.supervisor.behaviours.checks import check_positive, check_rate
+from ronde.checks import check_positive, check_rate
 from ronde.vehicle.protocol import MOVE_DEFAULTS, MOVE_LIMITS, TURN_DEFAULTS, TURN_LIMITS
 
 

@@ -1,5 +1,5 @@
-"""The checks of a behaviour's parameters, made where the behaviour is built: a ValueError
-names the parameter and what was expected."""
+"""Checks of a user's parameters (a behaviour's, the motion options'), made where they are
+given: a ValueError names the parameter and what was expected."""
 
 from __future__ import annotations
 

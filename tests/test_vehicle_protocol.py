@@ -99,8 +99,8 @@ def test_bytes_are_utf8() -> None:
     [
         ("", "empty command: expected one of move, turn, stop"),
         ("   ", "empty command"),
-        ("mvoe 1", "unknown command 'mvoe' (did you mean move?)"),
-        ("getestpose", "unknown command 'getestpose' (did you mean GetEstPos?)"),
+        ("mvoe 1", "unknown command 'mvoe' (did you mean 'move'?)"),
+        ("getestpose", "unknown command 'getestpose' (did you mean 'GetEstPos'?)"),
         ("fly", "unknown command 'fly': expected one of move, turn, stop, GetEstPos"),
         ("moves 1", "unknown command 'moves'"),
         ("s", "unknown command 's'"),

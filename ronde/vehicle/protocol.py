@@ -21,7 +21,6 @@ with every number exact (repr), which MAX_LENGTH leaves room for.
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import re
@@ -31,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ronde.diagnostics import did_you_mean
 from ronde.vehicle.odometry import Matrix3, check_covariance
 
 MAX_LENGTH = 512  # characters: a CorrectPos of 12 floats of 24 characters (repr) takes 320
@@ -191,8 +191,7 @@ def _decode(text: str | bytes) -> str:
 
 
 def _unknown(word: str) -> str:
-    close = difflib.get_close_matches(word.lower(), _WORDS, n=1, cutoff=0.6)
-    hint = f" (did you mean {_WORDS[close[0]]}?)" if close else ""
+    hint = did_you_mean(word.lower(), _WORDS, list_known=False, written=_WORDS)
     return f"unknown command {word!r}{hint}: expected one of {', '.join(NAMES)}"
 
 

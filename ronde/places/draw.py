@@ -32,6 +32,7 @@ ROUTE_STYLES = {
     Procedure.follow_wall: "-.",
 }
 DPI = 150
+AREA_ALPHA = 0.12  # how lightly a region or a place's radius is filled
 
 
 def figure_size(network: PlaceNetwork) -> tuple[float, float]:
@@ -85,14 +86,7 @@ def _draw_regions(ax: Axes, network: PlaceNetwork) -> None:
         hull = region_outline(network, name)
         ax.add_patch(
             Polygon(
-                hull,
-                closed=True,
-                facecolor=colour,
-                edgecolor=colour,
-                alpha=0.12,
-                linewidth=1.0,
-                zorder=1,
-                gid=f"region:{name}",
+                hull, closed=True, **_shaded(colour), linewidth=1.0, zorder=1, gid=f"region:{name}"
             )
         )
         top = max(hull, key=lambda p: (p[1], -p[0]))
@@ -136,16 +130,14 @@ def _draw_doors(ax: Axes, network: PlaceNetwork) -> None:
             zorder=4,
             gid=f"door:{name}",
         )
-        ax.annotate(
+        _label(
+            ax,
             f"{name} ({'open' if door.open else 'closed'})",
             ((ax0 + bx) / 2, (ay0 + by) / 2),
-            xytext=(0, -9),
-            textcoords="offset points",
+            (0, -9),
+            OPEN_DOOR_COLOUR if door.open else CLOSED_DOOR_COLOUR,
+            f"door-label:{name}",
             ha="center",
-            fontsize=6,
-            color=OPEN_DOOR_COLOUR if door.open else CLOSED_DOOR_COLOUR,
-            zorder=6,
-            gid=f"door-label:{name}",
         )
 
 
@@ -190,9 +182,7 @@ def _draw_places(ax: Axes, network: PlaceNetwork) -> None:
             Circle(
                 (place.x, place.y),
                 place.radius,
-                facecolor=PLACE_COLOUR,
-                edgecolor=PLACE_COLOUR,
-                alpha=0.12,
+                **_shaded(PLACE_COLOUR),
                 linewidth=0.8,
                 zorder=2,
                 gid=f"place-radius:{name}",
@@ -222,16 +212,7 @@ def _draw_places(ax: Axes, network: PlaceNetwork) -> None:
                     gid=f"place-heading:{name}",
                 )
             )
-        ax.annotate(
-            name,
-            (place.x, place.y),
-            xytext=(4, 4),
-            textcoords="offset points",
-            fontsize=6,
-            color=PLACE_COLOUR,
-            zorder=6,
-            gid=f"place-label:{name}",
-        )
+        _label(ax, name, (place.x, place.y), (4, 4), PLACE_COLOUR, f"place-label:{name}")
 
 
 def _draw_beacons(ax: Axes, network: PlaceNetwork) -> None:
@@ -246,16 +227,7 @@ def _draw_beacons(ax: Axes, network: PlaceNetwork) -> None:
             zorder=5,
             gid=f"beacon:{name}",
         )
-        ax.annotate(
-            name,
-            (beacon.x, beacon.y),
-            xytext=(5, -9),
-            textcoords="offset points",
-            fontsize=6,
-            color="#7a3b00",
-            zorder=6,
-            gid=f"beacon-label:{name}",
-        )
+        _label(ax, name, (beacon.x, beacon.y), (5, -9), "#7a3b00", f"beacon-label:{name}")
 
 
 def _legend_handles(network: PlaceNetwork) -> list[Line2D | Patch]:
@@ -323,3 +295,25 @@ def _extent(network: PlaceNetwork) -> tuple[Point, Point]:
         return (-1.0, -1.0), (1.0, 1.0)
     xs, ys = zip(*points, strict=True)
     return (min(xs) - 1.0, min(ys) - 1.0), (max(xs) + 1.0, max(ys) + 1.0)
+
+
+def _label(
+    ax: Axes, text: str, at: Point, offset: tuple[float, float], colour: str, gid: str, **align: str
+) -> None:
+    """A name in the map's small type, `offset` points from the point it names."""
+    ax.annotate(
+        text,
+        at,
+        xytext=offset,
+        textcoords="offset points",
+        fontsize=6,
+        color=colour,
+        zorder=6,
+        gid=gid,
+        **align,
+    )
+
+
+def _shaded(colour: str) -> dict[str, str | float]:
+    """An area's style: edged and lightly filled in its colour."""
+    return {"facecolor": colour, "edgecolor": colour, "alpha": AREA_ALPHA}

@@ -20,18 +20,24 @@ class SonarMount(msgspec.Struct, frozen=True, kw_only=True):
 
 
 class OdometryNoise(msgspec.Struct, frozen=True, kw_only=True):
-    """Variance rates of the odometric error (DESIGN §3), the same form in sim and filter.
+    """Variance rates of the odometric filter's error model (DESIGN §3).
 
     Per cycle with displacement dS and rotation dtheta:
-    var_S = k_s |dS|, heading variance += k_drift |dS| + k_rot |dtheta|.
-    The defaults are a well-calibrated robot's: 3 mm per metre, 0.5 deg per metre of
-    drift, 0.5 deg per full turn (1 sigma). The paper's Robuter (§4.5) drifts about twice
-    as much per metre and 5 deg per turn: `k_drift = 1 deg^2/m`, `k_rot = (5 deg)^2 / 2 pi`.
+    var_S = k_s |dS| + k_pivot |dtheta|, heading variance += k_drift |dS| + k_rot |dtheta|.
+    k_pivot is the point between the wheels wandering along the heading as the robot turns
+    (its wheels slip as they roll, turning on the spot too); the others are DESIGN §3's.
+    A calibration file (ronde.calibration) gives the rates of one measured robot. The
+    defaults are an uncalibrated robot's: besides random slip they cover what wheel
+    tolerances of a few tenths of a percent in radius and imbalance and 1.5 % in wheel base
+    leave over about 5 m and one full turn between two position fixes: 7 mm per metre,
+    2 mm per radian turned, 1.2 deg per metre of drift, 6 deg per full turn (1 sigma). The
+    paper's Robuter (§4.5) measured about 1 deg^2/m of drift and 5 deg per turn.
     """
 
-    k_s: float = 1.0e-5  # m^2 per m travelled
-    k_drift: float = math.radians(0.5) ** 2  # rad^2 per m travelled
-    k_rot: float = math.radians(0.5) ** 2 / (2 * math.pi)  # rad^2 per rad turned
+    k_s: float = 0.007**2  # m^2 per m travelled
+    k_pivot: float = 0.002**2  # m^2 per rad turned
+    k_drift: float = math.radians(1.2) ** 2  # rad^2 per m travelled
+    k_rot: float = math.radians(6.0) ** 2 / (2 * math.pi)  # rad^2 per rad turned
 
 
 def sonar_ring(

@@ -56,6 +56,7 @@ class RobotRun:
     start: str
     mission: Mission
     mission_file: Path
+    calibration: Path | None = None  # its vehicle's calibration file
 
 
 @dataclass(frozen=True)
@@ -211,9 +212,12 @@ def _node_args(spec: RunSpec, robot: RobotRun, index: int, record: Path) -> dict
     supervisor += ["--mission", str(robot.mission_file), *common]
     for rules in spec.rules:
         supervisor += ["--rules", str(rules)]
+    vehicle = ["vehicle", *common]
+    if robot.calibration is not None:
+        vehicle += ["--calibration", str(robot.calibration)]
     return {
         "sim": sim,
-        "vehicle": ["vehicle", *common],
+        "vehicle": vehicle,
         "perception": ["perception", "--places", str(spec.places), *common],
         "supervisor": supervisor,
     }

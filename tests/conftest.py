@@ -1,6 +1,7 @@
-"""Fixtures, and the `processes` marker kept true: a test not marked `processes` that starts
-Python or `ronde` as a process (in its own body or in a fixture it sets up) fails, so
-`pytest -m "not processes"` starts none."""
+"""Fixtures (among them the simulator's first robots, calibrated), and the `processes`
+marker kept true: a test not marked `processes` that starts Python or `ronde` as a process
+(in its own body or in a fixture it sets up) fails, so `pytest -m "not processes"` starts
+none."""
 
 from __future__ import annotations
 
@@ -11,7 +12,11 @@ from pathlib import Path
 
 import pytest
 
+from ronde.calibrate import Measurement, calibrate
 from ronde.launch import free_port
+from ronde.robot import RobotConfig
+
+from helpers import CALIBRATED
 
 PROGRAMS = {sys.executable, str(Path(sys.executable).with_name("ronde"))}
 
@@ -20,6 +25,18 @@ PROGRAMS = {sys.executable, str(Path(sys.executable).with_name("ronde"))}
 def hub() -> str:
     """A fresh loopback endpoint for one test's zenoh network."""
     return f"tcp/127.0.0.1:{free_port()}"
+
+
+@pytest.fixture(scope="session")
+def calibrations() -> dict[int, Measurement]:
+    """Robots 0..9 calibrated by `ronde calibrate`'s own code for the odometry consistency
+    test's 3 m square: 240 m straight and 20 turns, the noise rates covering what that leaves
+    over the square's 12 m and one turn (5 % of the random slip's variance)."""
+    robot = RobotConfig()
+    return {
+        seed: calibrate(robot, seed, distance=240.0, turns=20.0, horizon=12.0)
+        for seed in CALIBRATED
+    }
 
 
 @pytest.hookimpl(wrapper=True)

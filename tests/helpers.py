@@ -1,5 +1,6 @@
 """What several tests share: the test data, `ronde` run as a user runs it, the simulated
-robot as processes on a loopback zenoh network, and a line of sight nothing blocks."""
+robot as processes on a loopback zenoh network, a line of sight nothing blocks, and which
+robots the `calibrations` fixture measures."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ DATA = TESTS / "data"
 SCENARIOS = TESTS / "scenarios"
 EXAMPLES = TESTS.parent / "examples"
 ARENA = DATA / "robot" / "arena.yaml"
+CALIBRATED = range(10)  # the robots (sim seeds) that the `calibrations` fixture measures
 RONDE = [str(Path(sys.executable).with_name("ronde"))]  # the installed command
 
 

@@ -11,7 +11,18 @@ PACKAGE = Path(__file__).parent.parent / "ronde"
 
 # From the bottom up: a module may import from its own layer and the layers below it.
 LAYERS = [
-    {"wire", "diagnostics", "angles", "checks", "yamlcheck", "robot", "bus", "node"},
+    {
+        "wire",
+        "diagnostics",
+        "angles",
+        "checks",
+        "yamlcheck",
+        "robot",
+        "bus",
+        "node",
+        "calibration",
+        "consistency",
+    },
     {"recording", "launch", "demo"},
     {"places"},
     {"vehicle"},

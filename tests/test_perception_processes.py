@@ -163,7 +163,8 @@ def test_the_same_seed_gives_the_same_corrected_estimate() -> None:
     them in step with the estimate they were computed from, bit for bit."""
     first, second = _corrected_drive(3), _corrected_drive(3)
     assert first == second
-    assert np.trace(np.array(first.cov)) < 5e-4  # corrected: odometry alone, about 2e-3
+    # corrected: odometry alone, with the uncalibrated robot's noise rates, about 0.1
+    assert np.trace(np.array(first.cov)) < 2e-3
 
 
 def test_the_perception_command_names_what_is_wrong(tmp_path: Path) -> None:

@@ -1,5 +1,5 @@
 """The sim core: driving, encoders, collisions, doors, boxes, sensors in ticks, determinism,
-and the slip statistics that make the error model the filter's."""
+the robot's own wheels drawn per seed, and the statistics of their slip."""
 
 import itertools
 import math
@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from ronde.places.model import Beacon, Door, Place, PlaceNetwork
-from ronde.robot import OdometryNoise, RobotConfig
+from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore, start_pose
+from ronde.sim.drive import EXACT, Wheels, filter_form
 
-NO_NOISE = SimConfig(noise=OdometryNoise(k_s=0.0, k_drift=0.0, k_rot=0.0))
+PERFECT = SimConfig(tolerances=EXACT, slip=0.0)  # nominal wheels that never slip: kinematics
 EXACT_ROBOT = RobotConfig(sonar_sigma=0.0, sonar_dropout=0.0)
 OPEN_FLOOR = PlaceNetwork(name="floor", places={})
 ACCEL = RobotConfig().max_wheel_accel
@@ -58,7 +59,7 @@ def corners(truth) -> list[tuple[float, float]]:
 
 
 def test_equal_orders_drive_along_the_heading():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (1.0, 2.0, 0.3), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (1.0, 2.0, 0.3), config=PERFECT)
     out = drive(core, 0.4, 0.4, 20)[-1]
     d = ramped_travel(0.4, 20 * TICK)
     assert out.truth.x == pytest.approx(1.0 + d * math.cos(0.3), abs=1e-9)
@@ -69,7 +70,7 @@ def test_equal_orders_drive_along_the_heading():
 
 
 def test_opposite_orders_turn_in_place():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (1.0, 2.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (1.0, 2.0, 0.0), config=PERFECT)
     out = drive(core, -0.3, 0.3, 10)[-1]
     w = RobotConfig().wheel_base
     assert out.truth.theta == pytest.approx(2 * ramped_travel(0.3, 10 * TICK) / w, abs=1e-9)
@@ -78,7 +79,7 @@ def test_opposite_orders_turn_in_place():
 
 
 def test_acceleration_is_limited():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     outputs = drive(core, 1.5, 1.5, 12)
     assert outputs[0].truth.x == pytest.approx(ACCEL * TICK**2 / 2)
     speeds = [0.0] + [out.truth.v_s for out in outputs]
@@ -87,7 +88,7 @@ def test_acceleration_is_limited():
 
 
 def test_watchdog_stops_the_robot_half_a_second_after_the_last_order():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     core.set_motors(0.4, 0.4)
     outputs = [core.tick() for _ in range(12)]
     assert outputs[5].truth.v_s == pytest.approx(0.4)  # t = 0.48 s
@@ -100,14 +101,14 @@ def test_watchdog_stops_the_robot_half_a_second_after_the_last_order():
 def test_encoders_count_rim_travel_in_whole_counts():
     robot = RobotConfig()
     k = robot.metres_per_count
-    core = SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), config=PERFECT)
     out = drive(core, 0.4, 0.4, 20)[-1]
     travel = ramped_travel(0.4, 20 * TICK)
     assert isinstance(out.encoders.left, int) and isinstance(out.encoders.right, int)
     assert out.encoders.left == out.encoders.right == math.floor(travel / k + 1e-9)
     assert out.truth.x == pytest.approx(travel)
 
-    core = SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), config=PERFECT)
     out = drive(core, -0.3, 0.3, 7)[-1]
     travel = ramped_travel(0.3, 7 * TICK)
     assert out.encoders.right == math.floor(travel / k + 1e-9)
@@ -116,7 +117,7 @@ def test_encoders_count_rim_travel_in_whole_counts():
 
 def test_encoders_ignore_slip():
     core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), seed=4)
-    quiet = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    quiet = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     noisy_out, quiet_out = drive(core, 0.5, 0.6, 20)[-1], drive(quiet, 0.5, 0.6, 20)[-1]
     assert noisy_out.encoders == quiet_out.encoders
     assert noisy_out.truth.x != quiet_out.truth.x
@@ -124,8 +125,8 @@ def test_encoders_ignore_slip():
 
 def test_a_smaller_left_wheel_curves_the_robot_left():
     e = 0.02
-    config = SimConfig(radius_imbalance=e, noise=NO_NOISE.noise)
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=config)
+    wheels = Wheels.nominal(RobotConfig(), imbalance=e)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT, wheels=wheels)
     out = drive(core, 0.5, 0.5, 25)[-1]
     travel = ramped_travel(0.5, 25 * TICK)
     assert out.truth.theta == pytest.approx(travel * e / RobotConfig().wheel_base, rel=1e-9)
@@ -166,7 +167,7 @@ def test_no_motion_ever_takes_the_body_through_a_wall():
 
 
 def test_a_closed_door_is_a_wall_and_an_open_one_is_not():
-    core = SimCore(building(door_open=True), EXACT_ROBOT, (2.0, 3.0, 0.0), config=NO_NOISE)
+    core = SimCore(building(door_open=True), EXACT_ROBOT, (2.0, 3.0, 0.0), config=PERFECT)
     core.set_door("d1", False)
     first = core.tick()
     assert [(e.kind, e.detail) for e in first.events] == [("door", {"door": "d1", "open": False})]
@@ -176,7 +177,7 @@ def test_a_closed_door_is_a_wall_and_an_open_one_is_not():
     assert [(e.kind, e.detail["with"]) for e in events] == [("collision", "door:d1")]
     assert core.truth().x + 0.9 < 4.98 + 1e-6
 
-    core = SimCore(building(door_open=False), EXACT_ROBOT, (2.0, 3.0, 0.0), config=NO_NOISE)
+    core = SimCore(building(door_open=False), EXACT_ROBOT, (2.0, 3.0, 0.0), config=PERFECT)
     core.set_door("d1", True)
     first = core.tick()
     assert [(e.kind, e.detail) for e in first.events] == [("door", {"door": "d1", "open": True})]
@@ -187,7 +188,7 @@ def test_a_closed_door_is_a_wall_and_an_open_one_is_not():
 
 
 def test_a_box_that_appears_is_an_obstacle_and_echoes():
-    core = SimCore(OPEN_FLOOR, EXACT_ROBOT, (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, EXACT_ROBOT, (0.0, 0.0, 0.0), config=PERFECT)
     core.add_box(3.0, 0.0, 0.5, 2.0)
     first = core.tick()
     assert first.events[0].kind == "box"
@@ -206,7 +207,7 @@ def test_sonars_fire_in_turn_every_sixty_milliseconds():
 
 def test_beacons_are_sighted_once_per_tick_through_open_doors_only():
     robot = RobotConfig(beacon_sigma_range=0.0, beacon_sigma_bearing=0.0)
-    core = SimCore(building(), robot, (2.0, 3.0, 0.5), config=NO_NOISE)
+    core = SimCore(building(), robot, (2.0, 3.0, 0.5), config=PERFECT)
     out = core.tick()
     assert out.beacons is not None and out.beacons.t == out.clock.t
     seen = {s.beacon: (s.range, s.bearing) for s in out.beacons.sightings}
@@ -221,13 +222,14 @@ def test_beacons_are_sighted_once_per_tick_through_open_doors_only():
 
 
 def test_the_same_seed_gives_the_same_world_bit_for_bit():
-    def run(seed: int, sonars_on: bool = True) -> tuple[list, list]:
+    def run(seed: int, sonars_on: bool = True, trial: int = 0) -> tuple[list, list]:
         core = SimCore(
             building(),
             RobotConfig(),
             (2.0, 3.0, 0.0),
             seed=seed,
             config=SimConfig(sonars_on=sonars_on),
+            trial=trial,
         )
         truths, sonar = [], []
         for k in range(500):
@@ -242,10 +244,31 @@ def test_the_same_seed_gives_the_same_world_bit_for_bit():
     assert truths == again_truths and sonar == again_sonar
     assert run(12)[0] != truths
     assert run(11, sonars_on=False)[0] == truths  # the sonars draw from their own stream
+    assert run(11, trial=1)[0] != truths  # another drive of the same robot slips otherwise
+
+
+def test_every_seed_is_a_robot_of_its_own_within_the_tolerances():
+    robot, tolerances = RobotConfig(), SimConfig().tolerances
+    robots = [SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), seed=seed).wheels for seed in range(50)]
+    assert len(set(robots)) == 50
+    imbalances = [wheels.imbalance for wheels in robots]
+    low, high = tolerances.imbalance
+    assert all(low - 1e-12 <= abs(e) <= high + 1e-12 for e in imbalances)
+    assert min(imbalances) < 0 < max(imbalances)  # either wheel is the larger
+    for wheels in robots:
+        mean = (wheels.left_radius + wheels.right_radius) / 2
+        assert abs(mean / robot.wheel_radius - 1) <= tolerances.radius + 1e-12
+        assert abs(wheels.wheel_base / robot.wheel_base - 1) <= tolerances.wheel_base + 1e-12
+    trials = [SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), seed=7, trial=t).wheels for t in range(3)]
+    assert trials == [robots[7]] * 3  # trials of a seed are drives of one robot
+    assert SimCore(OPEN_FLOOR, robot, (0.0, 0.0, 0.0), config=PERFECT).wheels == Wheels.nominal(
+        robot
+    )
 
 
 def slip_errors(orders: tuple[float, float], ticks: int, stop_ticks: int, seeds: int):
-    """(x, y, theta) of many seeded runs of the same orders, and the noise-free run's."""
+    """(x, y, theta) of many seeded runs of the same orders on nominal wheels, and the
+    run's without slip."""
 
     def run(seed: int, config: SimConfig):
         core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), seed=seed, config=config)
@@ -254,30 +277,39 @@ def slip_errors(orders: tuple[float, float], ticks: int, stop_ticks: int, seeds:
         t = core.truth()
         return t.x, t.y, t.theta
 
-    quiet = SimConfig(noise=NO_NOISE.noise, sonars_on=False, beacons_on=False)
-    noisy = SimConfig(sonars_on=False, beacons_on=False)
+    quiet = SimConfig(tolerances=EXACT, slip=0.0, sonars_on=False, beacons_on=False)
+    noisy = SimConfig(tolerances=EXACT, sonars_on=False, beacons_on=False)
     ideal = np.array(run(0, quiet))
     return np.array([run(seed, noisy) for seed in range(seeds)]) - ideal, ideal
 
 
-def test_slip_variance_grows_as_the_filter_assumes():
-    # 2 s at 0.5 m/s, ramps symmetric, then braking: exactly 1 m
+def test_each_wheel_slips_with_a_variance_growing_with_its_travel():
+    # 2 s at 0.5 m/s, ramps symmetric, then braking: exactly 1 m, both wheels 1 m each
     errors, ideal = slip_errors((0.5, 0.5), 25, 4, 200)
     assert ideal[0] == pytest.approx(1.0)
-    noise = OdometryNoise()
+    rate, w = SimConfig().slip, RobotConfig().wheel_base
     # the sample variance of n = 200 draws is within about +-30 % of the truth (chi-square, 3 sigma)
-    assert np.var(errors[:, 2], ddof=1) / (noise.k_drift * 1.0) == pytest.approx(1.0, abs=0.3)
-    assert np.var(errors[:, 0], ddof=1) / (noise.k_s * 1.0) == pytest.approx(1.0, abs=0.3)
-    assert abs(np.mean(errors[:, 2])) < 3 * math.sqrt(noise.k_drift / 200)
+    along = (rate * 1.0 + rate * 1.0) / 4  # dS = (sl + sr) / 2
+    heading = (rate * 1.0 + rate * 1.0) / w**2  # dtheta = (sr - sl) / w
+    assert np.var(errors[:, 0], ddof=1) / along == pytest.approx(1.0, abs=0.3)
+    assert np.var(errors[:, 2], ddof=1) / heading == pytest.approx(1.0, abs=0.3)
+    assert abs(np.mean(errors[:, 2])) < 3 * math.sqrt(heading / 200)
 
 
-def test_turn_variance_grows_with_the_angle_turned():
+def test_turning_on_the_spot_slips_the_heading_and_the_wheel_axis_centre():
     w = RobotConfig().wheel_base
     errors, ideal = slip_errors((-0.3, 0.3), 10, 3, 200)
     angle = ideal[2]
     assert angle == pytest.approx(2 * 0.3 * 10 * TICK / w)
-    noise = OdometryNoise()
-    assert np.var(errors[:, 2], ddof=1) / (noise.k_rot * angle) == pytest.approx(1.0, abs=0.3)
+    rolled = angle * w / 2  # each wheel's travel
+    rate = SimConfig().slip
+    assert np.var(errors[:, 2], ddof=1) / (2 * rate * rolled / w**2) == pytest.approx(1, abs=0.3)
+    wander = np.var(errors[:, 0], ddof=1) + np.var(errors[:, 1], ddof=1)
+    assert wander / (2 * rate * rolled / 4) == pytest.approx(1, abs=0.3)
+    # the same in the filter's form (DESIGN §3, ronde.robot), as calibration finds it
+    form = filter_form(rate, w)
+    assert form.k_rot * angle == pytest.approx(2 * rate * rolled / w**2)
+    assert form.k_pivot * angle == pytest.approx(2 * rate * rolled / 4)
 
 
 def test_start_pose_reads_a_place_in_radians():

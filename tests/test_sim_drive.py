@@ -1,12 +1,24 @@
-"""The drive train: motor ramps and watchdog, wheel kinematics, slip, encoder quantization."""
+"""The drive train: motor ramps and watchdog, wheel kinematics, the robot's own wheels and
+their slip, encoder quantization."""
 
 import itertools
 import math
 
+import numpy as np
 import pytest
 
-from ronde.robot import OdometryNoise
-from ronde.sim.drive import EncoderCounter, WheelMotors, ramp, slip, wheel_motion
+from ronde.robot import RobotConfig
+from ronde.sim.drive import (
+    EncoderCounter,
+    WheelMotors,
+    Wheels,
+    WheelTolerances,
+    draw_wheels,
+    filter_form,
+    ramp,
+    slip,
+    wheel_motion,
+)
 
 DT = 0.004
 
@@ -96,14 +108,44 @@ def test_wheel_motion_is_sum_and_difference():
     assert wheel_motion(-0.2, 0.2, 0.6) == pytest.approx((0.0, 0.4 / 0.6))
 
 
-def test_slip_has_the_filters_form():
-    noise = OdometryNoise(k_s=1e-4, k_drift=3e-4, k_rot=2e-3)
-    ds, dth = 0.01, -0.02
-    assert slip(ds, dth, noise, 0.0, 0.0) == (ds, dth)
-    true_ds, true_dth = slip(ds, dth, noise, 1.0, -2.0)
-    assert true_ds == pytest.approx(ds + math.sqrt(1e-4 * 0.01))
-    assert true_dth == pytest.approx(dth - 2.0 * math.sqrt(2e-3 * 0.02 + 3e-4 * 0.01))
-    assert slip(0.0, 0.0, noise, 3.0, 3.0) == (0.0, 0.0)
+def test_a_wheel_slips_by_a_variance_proportional_to_its_travel():
+    rate = 1e-4
+    assert slip(0.01, rate, 0.0) == 0.01
+    assert slip(0.01, rate, 1.5) == pytest.approx(0.01 + 1.5 * math.sqrt(1e-4 * 0.01))
+    assert slip(-0.02, rate, -1.0) == pytest.approx(-0.02 - math.sqrt(1e-4 * 0.02))
+    assert slip(0.0, rate, 3.0) == 0.0
+
+
+def test_wheels_are_drawn_within_their_tolerances():
+    robot = RobotConfig()
+    tolerances = WheelTolerances(imbalance=(0.002, 0.005), radius=0.003, wheel_base=0.015)
+    rng = np.random.default_rng(3)
+    drawn = [draw_wheels(robot, tolerances, rng) for _ in range(200)]
+    assert all(0.002 - 1e-12 <= abs(w.imbalance) <= 0.005 + 1e-12 for w in drawn)
+    assert 60 < sum(w.imbalance > 0 for w in drawn) < 140  # either sign, about as often
+    for w in drawn:
+        assert abs((w.left_radius + w.right_radius) / 2 / robot.wheel_radius - 1) <= 0.003 + 1e-12
+        assert abs(w.wheel_base / robot.wheel_base - 1) <= 0.015 + 1e-12
+    exact = WheelTolerances(imbalance=(0.0, 0.0), radius=0.0, wheel_base=0.0)
+    assert draw_wheels(robot, exact, rng) == Wheels.nominal(robot)
+
+
+def test_nominal_wheels_with_an_imbalance():
+    wheels = Wheels.nominal(RobotConfig(wheel_radius=0.1, wheel_base=0.5), imbalance=0.004)
+    assert (wheels.left_radius, wheels.right_radius) == pytest.approx((0.0998, 0.1002))
+    assert wheels.imbalance == pytest.approx(0.004)
+    assert wheels.wheel_base == 0.5
+
+
+def test_the_slip_in_the_filters_form():
+    # straight, each wheel rolling 1 m: var dS = 2 rate / 4, var dtheta = 2 rate / w^2;
+    # on the spot, dtheta = 1 rad: each wheel rolls w / 2
+    rate, w = 2e-5, 0.5
+    form = filter_form(rate, w)
+    assert form.k_s * 1.0 == pytest.approx(2 * rate / 4)
+    assert form.k_drift * 1.0 == pytest.approx(2 * rate / w**2)
+    assert form.k_rot * 1.0 == pytest.approx(2 * rate * (w / 2) / w**2)
+    assert form.k_pivot * 1.0 == pytest.approx(2 * rate * (w / 2) / 4)
 
 
 def test_encoders_floor_the_cumulative_count_and_keep_the_remainder():

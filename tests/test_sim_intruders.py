@@ -8,8 +8,9 @@ import math
 import pytest
 
 from ronde.places.model import PlaceNetwork
-from ronde.robot import OdometryNoise, RobotConfig
+from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore
+from ronde.sim.drive import EXACT
 from ronde.sim.intruders import Walk
 from ronde.sim.script import Intruder, IntruderEvent, WorldScript
 from ronde.sim.sonar import specular_range
@@ -19,7 +20,7 @@ from helpers import always_clear
 
 HALF = math.radians(12.5)
 MAX = 5.0
-NO_NOISE = SimConfig(noise=OdometryNoise(k_s=0.0, k_drift=0.0, k_rot=0.0))
+PERFECT = SimConfig(tolerances=EXACT, slip=0.0)  # nominal wheels that never slip
 EXACT_ROBOT = RobotConfig(sonar_sigma=0.0, sonar_dropout=0.0)
 OPEN_FLOOR = PlaceNetwork(name="floor", places={})
 TICK = SimConfig().tick
@@ -59,7 +60,7 @@ def intruder_events(core: SimCore, ticks: int) -> list:
 
 
 def test_an_intruder_enters_moves_every_tick_at_its_speed_and_leaves_once():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     core.schedule(WorldScript(events=(walker(0.4, [(5, 5), (5, 6), (4, 6)]),)))  # 2 m in 4 s
     events = intruder_events(core, 80)
     states = [e.detail["state"] for e in events]
@@ -120,7 +121,7 @@ def test_no_intruder_is_heard_through_a_wall_and_it_hides_the_wall_behind():
 
 
 def test_the_sim_sonars_hear_an_intruder_in_front():
-    core = SimCore(OPEN_FLOOR, EXACT_ROBOT, (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, EXACT_ROBOT, (0.0, 0.0, 0.0), config=PERFECT)
     core.schedule(WorldScript(events=(walker(0.0, [(3.0, 0.0), (3.0, 0.5)], speed=0.01),)))
     first = core.tick()
     assert first.sonar.ranges[0].sensor == 0
@@ -128,7 +129,7 @@ def test_the_sim_sonars_hear_an_intruder_in_front():
 
 
 def test_the_bumper_feels_an_intruder_and_the_robot_stops_short_of_it():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     core.schedule(WorldScript(events=(walker(0.0, [(3.0, 0.0), (3.0, 0.5)], speed=0.01),)))
     outputs = []
     for _ in range(100):
@@ -143,7 +144,7 @@ def test_the_bumper_feels_an_intruder_and_the_robot_stops_short_of_it():
 
 
 def test_an_intruder_walking_into_a_standing_robot_never_shoves_it():
-    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=NO_NOISE)
+    core = SimCore(OPEN_FLOOR, RobotConfig(), (0.0, 0.0, 0.0), config=PERFECT)
     core.schedule(WorldScript(events=(walker(0.0, [(3.0, 0.2), (-3.0, 0.2)], speed=0.8),)))
     outputs = [core.tick() for _ in range(100)]  # 8 s: it walks through and leaves at 7.5 s
     collisions = [e for out in outputs for e in out.events if e.kind == "collision"]

@@ -12,8 +12,9 @@ from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
 from ronde.places.load import load_network
 from ronde.places.model import Door, Place, PlaceNetwork
-from ronde.robot import OdometryNoise, RobotConfig
+from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig, SimCore
+from ronde.sim.drive import EXACT
 from ronde.sim.script import (
     Box,
     BoxEvent,
@@ -29,7 +30,7 @@ from helpers import DATA, run_ronde
 
 WORLD = DATA / "world"
 LAB = load_network(DEMO_BUILDING)
-NO_NOISE = SimConfig(noise=OdometryNoise(k_s=0.0, k_drift=0.0, k_rot=0.0))
+PERFECT = SimConfig(tolerances=EXACT, slip=0.0)  # nominal wheels that never slip
 EXACT_ROBOT = RobotConfig(sonar_sigma=0.0, sonar_dropout=0.0)
 
 
@@ -187,7 +188,7 @@ def sensor_0_ranges(outputs: list) -> list[float | None]:
 
 
 def test_doors_and_boxes_change_at_their_times():
-    core = SimCore(two_rooms(), EXACT_ROBOT, (2.0, 3.0, 0.0), config=NO_NOISE)
+    core = SimCore(two_rooms(), EXACT_ROBOT, (2.0, 3.0, 0.0), config=PERFECT)
     script = """\
 - {at: 1.0, door: d1, open: false}
 - {at: "+2s", box: {x: 4.0, y: 3.0, width: 0.5, height: 0.5}}
@@ -213,7 +214,7 @@ def test_doors_and_boxes_change_at_their_times():
 
 
 def test_events_already_due_apply_at_the_next_step():
-    core = SimCore(two_rooms(), EXACT_ROBOT, (2.0, 3.0, 0.0), config=NO_NOISE)
+    core = SimCore(two_rooms(), EXACT_ROBOT, (2.0, 3.0, 0.0), config=PERFECT)
     for _ in range(5):
         core.tick()
     core.schedule(parse_world("- {at: 0.1, door: d1, open: false}\n", "w", two_rooms()))

@@ -11,16 +11,17 @@ from ronde.angles import wrap
 from ronde.robot import OdometryNoise
 from ronde.vehicle.odometry import Odometry, predict_covariance
 
-NOISE = OdometryNoise(k_s=1e-3, k_drift=2e-3, k_rot=3e-3)
+NOISE = OdometryNoise(k_s=1e-3, k_pivot=4e-4, k_drift=2e-3, k_rot=3e-3)
 
 
 def reference_covariance(
     C: np.ndarray, theta: float, dS: float, dth: float, noise: OdometryNoise
 ) -> np.ndarray:
-    """DESIGN §3 written with matrices: Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw."""
+    """DESIGN §3 written with matrices: Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw, var_S
+    with the turn's term k_pivot |dth| (ronde.robot)."""
     Fx = np.array([[1, 0, -dS * math.sin(theta)], [0, 1, dS * math.cos(theta)], [0, 0, 1]])
     Fu = np.array([[math.cos(theta), 0], [math.sin(theta), 0], [0, 1]])
-    Q = np.diag([noise.k_s * abs(dS), noise.k_rot * abs(dth)])
+    Q = np.diag([noise.k_s * abs(dS) + noise.k_pivot * abs(dth), noise.k_rot * abs(dth)])
     Cw = np.diag([0, 0, noise.k_drift * abs(dS)])
     return Fx @ C @ Fx.T + Fu @ Q @ Fu.T + Cw
 
@@ -68,8 +69,13 @@ def test_covariance_by_hand_on_a_straight_line() -> None:
 
 
 def test_covariance_by_hand_for_a_turn_on_the_spot() -> None:
+    # the heading by k_rot; the point between the wheels wanders along the heading by k_pivot
     C = predict_covariance(np.zeros((3, 3)), 1.0, 0.0, -0.5, NOISE)
-    assert np.allclose(C, np.diag([0.0, 0.0, NOISE.k_rot * 0.5]), atol=1e-15)
+    c, s = math.cos(1.0), math.sin(1.0)
+    wander = NOISE.k_pivot * 0.5
+    expected = [[wander * c * c, wander * c * s, 0], [wander * c * s, wander * s * s, 0], [0, 0, 0]]
+    expected[2][2] = NOISE.k_rot * 0.5
+    assert np.allclose(C, expected, atol=1e-15)
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -1,4 +1,4 @@
-"""The translator of a differential drive (§4.7-4.8)."""
+"""The translator of a differential drive (§4.7-4.8), nominal and calibrated."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from ronde.robot import RobotConfig
+from ronde.calibration import Calibration, WheelPair
+from ronde.robot import OdometryNoise, RobotConfig
 from ronde.vehicle.translator import Translator
 
 ROBOT = RobotConfig(wheel_base=0.5, wheel_radius=0.1, encoder_counts=500, gear_ratio=4.0)
@@ -68,3 +69,32 @@ def test_motor_orders_are_scaled_together_keeping_the_curvature() -> None:
     assert max(abs(left), abs(right)) == pytest.approx(ROBOT.max_wheel_speed)
     v_s, v_theta = translator.body_speeds(left, right)
     assert v_theta / v_s == pytest.approx(4.0)
+
+
+CALIBRATED = Calibration(
+    version=1,
+    metres_per_count=WheelPair(left=K * 0.998, right=K * 1.003),
+    wheel_base=0.51,
+    noise=OdometryNoise(),
+)
+
+
+def test_a_calibration_gives_each_wheel_its_own_metres_per_count() -> None:
+    translator = Translator(ROBOT, CALIBRATED)
+    assert translator.metres_per_count == pytest.approx(K * 1.0005)
+    dS, dth = translator.displacement(1000, 1000)
+    assert dS == pytest.approx(1000 * K * (0.998 + 1.003) / 2)
+    assert dth == pytest.approx(1000 * K * (1.003 - 0.998) / 0.51)  # the imbalance curves it
+    assert translator.displacement(-300, 300)[1] == pytest.approx(300 * K * 2.001 / 0.51)
+
+
+def test_calibrated_motor_orders_are_rim_speeds_at_the_nominal_radius() -> None:
+    # the right wheel goes 0.3 % further per turn than nominal: it is ordered 0.3 % slower
+    translator = Translator(ROBOT, CALIBRATED)
+    left, right = translator.motor_orders(0.5, 0.0)
+    assert (left, right) == pytest.approx((0.5 / 0.998, 0.5 / 1.003))
+    ground = translator.body_speeds(left * 0.998, right * 1.003)
+    assert ground == pytest.approx((0.5, 0.0))
+    left, right = translator.motor_orders(0.0, 1.0)  # the calibrated wheel base
+    assert translator.body_speeds(left * 0.998, right * 1.003) == pytest.approx((0.0, 1.0))
+    assert right * 1.003 == pytest.approx(0.51 / 2)

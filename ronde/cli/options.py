@@ -1,8 +1,8 @@
 """The options ronde's commands share, each defined once: the node options every process
 takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command as one
 NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
-the simulated world (`--seed`, `--world`, `--realtime`), `--rules`, `--timeout` and
-`--explain`, and what a command makes of them."""
+the simulated world (`--seed`, `--world`, `--realtime`), `--rules`, `--timeout`,
+`--explain` and `--calibration`, and what a command makes of them."""
 
 from __future__ import annotations
 
@@ -54,6 +54,10 @@ Rules = Annotated[
 Timeout = Annotated[float, typer.Option("--timeout", help="Seconds to wait for the reply.")]
 Explain = Annotated[
     bool, typer.Option("--explain", help="Print what held back every goal not dispatched.")
+]
+CalibrationFile = Annotated[
+    Path | None,
+    typer.Option("--calibration", help="The robot's calibration file (`ronde calibrate --out`)."),
 ]
 
 

@@ -75,14 +75,19 @@ def sim(
 
 @app.command()
 @options.node_options
-def vehicle(node: options.NodeOptions) -> None:
+def vehicle(node: options.NodeOptions, calibration: options.CalibrationFile = None) -> None:
     """Run the standard vehicle controller (connects to the hub endpoint)."""
     from ronde.node import Node
     from ronde.vehicle.core import VehicleCore
     from ronde.vehicle.node import VehicleNode
 
+    found = None
+    if calibration is not None:
+        from ronde.calibration import load_calibration
+
+        found = load_calibration(calibration)
     with Node("vehicle", node.robot, node.bus()) as bus:
-        VehicleNode(bus, VehicleCore()).run()
+        VehicleNode(bus, VehicleCore(calibration=found)).run()
 
 
 @app.command()
@@ -185,39 +190,72 @@ def drive(
 
 @app.command()
 def calibrate(
-    runs: Annotated[int, typer.Option(min=3, max=2000, help="Runs of each manoeuvre.")] = 100,
-    imbalance: Annotated[
-        float, typer.Option(help="The simulated wheels' radius imbalance (fraction).")
-    ] = 0.0,
+    seed: options.Seed = 0,
+    distance: Annotated[
+        float, typer.Option(min=10.0, max=100_000.0, help="Metres driven straight.")
+    ] = 600.0,
+    turns: Annotated[
+        float, typer.Option(min=1.0, max=10_000.0, help="Full turns on the spot.")
+    ] = 20.0,
+    horizon: Annotated[
+        float,
+        typer.Option(
+            min=0.0, help="Metres between two position fixes that the noise rates must cover."
+        ),
+    ] = 30.0,
+    out_file: Annotated[
+        Path | None, typer.Option("--out", help="Write the calibration file (YAML) here.")
+    ] = None,
 ) -> None:
-    """The paper's calibration runs in the simulator: a straight metre and a full turn."""
-    from ronde.calibrate import calibrate as run
+    """The paper's calibration runs on a simulated robot: drive it straight and spin it on
+    the spot, print what its wheels do against what the simulation built, write the file
+    that `ronde vehicle --calibration` and `ronde run --calibration` take."""
+    from ronde.calibrate import HORIZON_ROTATION, SIM
+    from ronde.calibrate import calibrate as measure
+    from ronde.calibration import dump_calibration
     from ronde.robot import RobotConfig
-    from ronde.sim.core import SimConfig
+    from ronde.sim.drive import filter_form
 
-    if not abs(imbalance) < 0.1:
-        raise CommandError(f"--imbalance: {imbalance}, expected a fraction within (-0.1, 0.1)")
+    if out_file is not None and not out_file.parent.is_dir():
+        raise CommandError(f"--out: {out_file.parent} is not a folder")
     robot = RobotConfig()
-    sim = SimConfig(sonars_on=False, beacons_on=False, radius_imbalance=imbalance)
-    found = run(robot, sim, runs)
+    found = measure(robot, seed, distance=distance, turns=turns, horizon=horizon)
+    truth = found.truth
+    world = filter_form(SIM.slip, truth.wheel_base)
     deg2 = math.degrees(1.0) ** 2
-    table = Table(title=f"calibration over {runs} straight metres and {runs} full turns")
-    for column in ("parameter", "calibrated", "± 1 s.e.", "simulated world", "unit"):
+    table = Table(
+        title=f"robot {seed}: {found.distance:.0f} m straight, {turns:g} turns on the spot"
+    )
+    for column in ("parameter", "calibrated", "± 1 s.e.", "simulated robot", "unit"):
         table.add_column(column, justify="right")
     rows = [
-        ("K", found.K, robot.metres_per_count, 1e6, "um per count"),
-        ("wheel base", found.wheel_base, robot.wheel_base, 1.0, "m"),
-        ("heading drift", found.drift, imbalance / robot.wheel_base, math.degrees(1), "deg per m"),
-        ("k_s", found.k_s, sim.noise.k_s, 1e6, "mm^2 per m"),
-        ("K_drift", found.k_drift, sim.noise.k_drift, deg2, "deg^2 per m"),
-        ("K_rot", found.k_rot, sim.noise.k_rot, deg2 * 2 * math.pi, "deg^2 per turn"),
+        ("K", found.K, found.true_K, 1e6, "um per count"),
+        ("imbalance", found.imbalance, truth.imbalance, 100.0, "%"),
+        ("wheel base", found.wheel_base, truth.wheel_base, 1.0, "m"),
+        ("k_s", found.k_s, world.k_s, 1e6, "mm^2 per m"),
+        ("k_pivot", found.k_pivot, world.k_pivot, 1e6, "mm^2 per rad"),
+        ("K_drift", found.k_drift, world.k_drift, deg2, "deg^2 per m"),
+        ("K_rot", found.k_rot, world.k_rot, deg2 * 2 * math.pi, "deg^2 per turn"),
     ]
-    for name, estimate, world, scale, unit in rows:
+    for name, estimate, simulated, scale, unit in rows:
         table.add_row(
             name,
             f"{estimate.value * scale:.5g}",
             f"{estimate.error * scale:.2g}",
-            f"{world * scale:.5g}",
+            f"{simulated * scale:.5g}",
             unit,
         )
     out.print(table)
+    cover = 100 * horizon / found.distance
+    cover_rot = 100 * HORIZON_ROTATION / found.rotation
+    out.print(
+        f"noise rates for the filter: k_s and K_drift {cover:.1f} % and K_rot {cover_rot:.1f} %"
+        f" above those measured, covering what calibration leaves over {horizon:g} m and one"
+        " turn between two position fixes"
+    )
+    if out_file is not None:
+        try:
+            out_file.write_text(dump_calibration(found.calibration()))
+        except OSError as exc:
+            raise CommandError(f"--out: cannot write {out_file}: {exc.strerror or exc}") from None
+        out.print(f"wrote {out_file}")

@@ -120,6 +120,7 @@ def run(
     world: options.World = None,
     rules: options.Rules = None,
     explain: options.Explain = False,
+    calibration: options.CalibrationFile = None,
     robot: options.Robot = "r1",
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
@@ -144,7 +145,12 @@ def run(
         load_world(world, building)  # refused here, before a single process starts
     if rules:
         RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
-    robots = (RobotRun(robot, start, tasks, mission.resolve()),)
+    if calibration is not None:
+        from ronde.calibration import load_calibration
+
+        load_calibration(calibration)  # and a calibration file the vehicle would refuse
+        calibration = calibration.resolve()
+    robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
     spec = RunSpec(
         places=places.resolve(),
         network=building,

@@ -1,12 +1,16 @@
 """The sim core: the robot in its building, advanced one lockstep tick at a time.
 
-Each 4 ms physics step runs the motors, turns the wheels (true radii, the motors servo
-rotation at the nominal one), adds slip in the filter's own form (DESIGN §3), and lets
-pymunk move the body and find its collisions. Sonars fire one at a time every
-`sonar_period`; the beacon sensor reads once per tick. Randomness comes from one seed,
-split into one stream per source so that, say, turning the sonars off leaves the slip alone.
-A world script's events (sim.script) apply before the first step at or after their time;
-intruders use no randomness, so the same seed and script give the same world.
+The robot is one of its kind: its wheels' true radii and wheel base are drawn from its
+seed within the tolerances of `SimConfig.tolerances` (sim.drive), so every seed is another
+robot whose odometry needs calibrating. Each 4 ms physics step runs the motors, turns the
+wheels (the motors servo rotation at the nominal radius), lets each wheel slip on its own
+and pymunk move the body and find its collisions. Sonars fire one at a time every
+`sonar_period`; the beacon sensor reads once per tick. Randomness comes from the seed,
+split into one stream per source so that, say, turning the sonars off leaves the slip
+alone: the wheels from the seed alone, and slip, sonar and beacon noise from the seed and
+the trial, so that trials 0, 1, 2, ... of one seed are drives of the same robot. A world
+script's events (sim.script) apply before the first step at or after their time; intruders
+use no randomness, so the same seed, trial and script give the same world.
 """
 
 from __future__ import annotations
@@ -21,9 +25,17 @@ import numpy as np
 from ronde.angles import wrap
 from ronde.diagnostics import did_you_mean
 from ronde.places.model import PlaceNetwork
-from ronde.robot import OdometryNoise, RobotConfig
+from ronde.robot import RobotConfig
 from ronde.sim.beacons import BeaconSensor
-from ronde.sim.drive import EncoderCounter, WheelMotors, slip, wheel_motion
+from ronde.sim.drive import (
+    EncoderCounter,
+    WheelMotors,
+    Wheels,
+    WheelTolerances,
+    draw_wheels,
+    slip,
+    wheel_motion,
+)
 from ronde.sim.intruders import Intruders, Walk
 from ronde.sim.script import BoxEvent, DoorEvent, IntruderEvent, WorldEvent, WorldScript
 from ronde.sim.sonar import SonarRing
@@ -34,12 +46,13 @@ STEP_SLACK = 1e-9  # s: how far a period may be from a whole number of physics s
 
 
 class SimConfig(msgspec.Struct, frozen=True, kw_only=True):
-    """How the world is simulated: step lengths, the true wheels and slip, which sensors run."""
+    """How the world is simulated: step lengths, the robots' wheel tolerances and slip,
+    which sensors run."""
 
     physics_dt: float = 0.004
     tick: float = 0.080  # one lockstep tick = 20 physics steps
-    radius_imbalance: float = 0.0  # e: true radii r (1 - e/2) left, r (1 + e/2) right
-    noise: OdometryNoise = OdometryNoise()  # the world's true slip variance rates
+    tolerances: WheelTolerances = WheelTolerances()  # the true wheels are drawn within these
+    slip: float = 1.4e-5  # m^2 of ground-travel variance per m a wheel rolls: (3.7 mm)^2
     sonars_on: bool = True
     beacons_on: bool = True
     watchdog: float = 0.5  # s without an order before the motors stop
@@ -85,6 +98,8 @@ class SimCore:
     a "collision" event (x, y where the bumper touched, "with" what) is reported, one per
     obstacle kind per contact begun; while the contact lasts, wheel motion pressing into the
     obstacle is blocked (the wheels stall, the encoders stand still) and motion away is free.
+
+    `wheels` gives the true wheels instead of drawing them from the seed.
     """
 
     def __init__(
@@ -94,24 +109,31 @@ class SimCore:
         start: Pose,
         seed: int = 0,
         config: SimConfig = DEFAULT_CONFIG,
+        trial: int = 0,
+        wheels: Wheels | None = None,
     ) -> None:
         if not all(math.isfinite(v) for v in start):
             raise ValueError(f"start pose {start}: x, y and theta must be finite numbers")
-        if not abs(config.radius_imbalance) < 2:
-            raise ValueError(f"radius_imbalance {config.radius_imbalance}: must be within (-2, 2)")
+        if trial < 0:
+            raise ValueError(f"trial {trial}: must be 0 or more")
+        if not config.slip >= 0:
+            raise ValueError(f"slip {config.slip}: must be 0 or more")
         self.network = network
         self.robot = robot
         self.config = config
         self._steps_per_tick = whole_steps(config.tick, config.physics_dt, "tick")
         self._steps_per_sonar = whole_steps(robot.sonar_period, config.physics_dt, "sonar_period")
-        slip_seed, sonar_seed, beacon_seed = np.random.SeedSequence(seed).spawn(3)
+        if wheels is None:
+            robot_seed = np.random.SeedSequence(seed, spawn_key=(0,))
+            wheels = draw_wheels(robot, config.tolerances, np.random.default_rng(robot_seed))
+        self.wheels = wheels
+        trial_seed = np.random.SeedSequence(seed, spawn_key=(1, trial))
+        slip_seed, sonar_seed, beacon_seed = trial_seed.spawn(3)
         self._slip_rng = np.random.default_rng(slip_seed)
         self.world = World(network)
         self.body = self.world.add_robot(robot, start)
         self.motors = WheelMotors(robot.max_wheel_speed, robot.max_wheel_accel, config.watchdog)
         self.encoders = EncoderCounter(robot.encoder_counts * robot.gear_ratio / (2 * math.pi))
-        r, e = robot.wheel_radius, config.radius_imbalance
-        self.true_radii = (r * (1 - e / 2), r * (1 + e / 2))
         self.sonars = SonarRing(robot, np.random.default_rng(sonar_seed))
         self.beacons = BeaconSensor(robot, network.beacons, np.random.default_rng(beacon_seed))
         self.tick_count = 0
@@ -186,8 +208,8 @@ class SimCore:
         draws = self._slip_rng.standard_normal((self._steps_per_tick, 2)).tolist()
         world = self.world
         heard: set[str] = set()
-        for z_s, z_theta in draws:
-            self._step(z_s, z_theta)
+        for z_left, z_right in draws:
+            self._step(z_left, z_right)
             if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
                 segments, circles = world.segments(), world.circles()
                 ranges.append(self.sonars.fire(self.t, self.pose(), segments, world.clear, circles))
@@ -229,18 +251,22 @@ class SimCore:
                 self._events.append(self._intruders.enter(Walk(event), t))
         self._events += self._intruders.step(t, self.config.physics_dt)
 
-    def _step(self, z_s: float, z_theta: float) -> None:
-        """One physics step; z_s, z_theta are the step's standard normal slip draws."""
-        self._play()
-        dt, robot, body = self.config.physics_dt, self.robot, self.body
+    def _step(self, z_left: float, z_right: float) -> None:
+        """One physics step; z_left, z_right are the step's standard normal slip draws."""
+        if self._script or self._intruders.walking:
+            self._play()
+        dt, robot, body, wheels = self.config.physics_dt, self.robot, self.body, self.wheels
         left, right = self.motors.step(self.t, dt)
         turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad
-        r_left, r_right = self.true_radii
-        ds, dtheta = wheel_motion(turn_left * r_left, turn_right * r_right, robot.wheel_base)
-        if self.world.pushing(body, *self._velocity(ds, dtheta)):
+        rolled_left, rolled_right = turn_left * wheels.left_radius, turn_right * wheels.right_radius
+        rolled = wheel_motion(rolled_left, rolled_right, wheels.wheel_base)
+        if self.world.touching and self.world.pushing(body, *self._velocity(*rolled)):
             self.motors.stall()  # the wheels are blocked: no turn, no slip
-            turn_left = turn_right = ds = dtheta = 0.0
-        ds, dtheta = slip(ds, dtheta, self.config.noise, z_s, z_theta)
+            turn_left = turn_right = rolled_left = rolled_right = 0.0
+        rate = self.config.slip
+        ds, dtheta = wheel_motion(
+            slip(rolled_left, rate, z_left), slip(rolled_right, rate, z_right), wheels.wheel_base
+        )
         vx, vy, v_theta = self._velocity(ds, dtheta)
         self.encoders.turn(turn_left, turn_right)
         body.velocity = vx, vy

@@ -1,16 +1,23 @@
-"""The drive train: wheel motors with an acceleration limit and a watchdog, the wheels'
-kinematics and slip, and the quantizing encoders.
+"""The drive train: wheel motors with an acceleration limit and a watchdog, the robot's own
+wheels (true radii and wheel base, drawn per robot within its tolerances), their slip on
+the floor, and the quantizing encoders.
 
 Wheel orders are rim speeds (m/s) at the nominal wheel radius: each motor servoes its
 wheel's rotation, so a wheel whose true radius differs travels more or less than ordered,
-and its encoder, counting rotation, does not notice.
+and its encoder, counting rotation, does not notice. Each wheel slips on its own: its
+ground travel differs from its rolled travel by a random amount whose variance grows with
+the distance that wheel rolls. That is this robot's slip, not the odometric filter's model
+(DESIGN §3), whose rates calibration has to find (ronde.calibrate).
 """
 
 from __future__ import annotations
 
 import math
 
-from ronde.robot import OdometryNoise
+import msgspec
+import numpy as np
+
+from ronde.robot import OdometryNoise, RobotConfig
 
 WATCHDOG_SLACK = 1e-9  # s: float tolerance on the watchdog's deadline
 
@@ -70,14 +77,76 @@ def wheel_motion(left: float, right: float, wheel_base: float) -> tuple[float, f
     return (right + left) / 2, (right - left) / wheel_base
 
 
-def slip(
-    ds: float, dtheta: float, noise: OdometryNoise, z_s: float, z_theta: float
-) -> tuple[float, float]:
-    """The true motion: dS + N(0, k_s |dS|), dtheta + N(0, k_rot |dtheta| + k_drift |dS|)
-    (DESIGN §3), from two standard normal draws z_s, z_theta."""
-    var_s = noise.k_s * abs(ds)
-    var_theta = noise.k_rot * abs(dtheta) + noise.k_drift * abs(ds)
-    return ds + math.sqrt(var_s) * z_s, dtheta + math.sqrt(var_theta) * z_theta
+def slip(travel: float, rate: float, z: float) -> float:
+    """A wheel's ground travel when it rolls `travel` metres: travel + N(0, rate |travel|),
+    from one standard normal draw z."""
+    return travel + math.sqrt(rate * abs(travel)) * z
+
+
+class WheelTolerances(msgspec.Struct, frozen=True, kw_only=True):
+    """How far a robot's wheels may be from their nominal geometry (fractions): the size of
+    the radius imbalance (either sign), the mean radius error and the wheel-base error."""
+
+    imbalance: tuple[float, float] = (0.002, 0.005)  # |e| within, e = (r_right - r_left) / r
+    radius: float = 0.003  # |mean true radius / nominal - 1| up to this
+    wheel_base: float = 0.015  # |true wheel base / nominal - 1| up to this
+
+
+EXACT = WheelTolerances(imbalance=(0.0, 0.0), radius=0.0, wheel_base=0.0)
+
+
+class Wheels(msgspec.Struct, frozen=True, kw_only=True):
+    """A robot's true wheels: the radius of each (m) and the distance between their contact
+    points (m)."""
+
+    left_radius: float
+    right_radius: float
+    wheel_base: float
+
+    @classmethod
+    def nominal(cls, robot: RobotConfig, imbalance: float = 0.0) -> Wheels:
+        """The robot's nominal wheels, radii r (1 - e/2) left and r (1 + e/2) right."""
+        r = robot.wheel_radius
+        return cls(
+            left_radius=r * (1 - imbalance / 2),
+            right_radius=r * (1 + imbalance / 2),
+            wheel_base=robot.wheel_base,
+        )
+
+    @property
+    def imbalance(self) -> float:
+        """e = (r_right - r_left) / mean radius."""
+        return 2 * (self.right_radius - self.left_radius) / (self.right_radius + self.left_radius)
+
+
+def filter_form(slip_rate: float, wheel_base: float) -> OdometryNoise:
+    """Each wheel's slip (variance `slip_rate` per metre rolled) in the odometric filter's
+    form (DESIGN §3), exact on a straight run and turning on the spot: k_s = rate / 2,
+    k_pivot = rate w / 4, k_drift = 2 rate / w^2, k_rot = rate / w. On an arc it differs."""
+    w = wheel_base
+    return OdometryNoise(
+        k_s=slip_rate / 2,
+        k_pivot=slip_rate * w / 4,
+        k_drift=2 * slip_rate / w**2,
+        k_rot=slip_rate / w,
+    )
+
+
+def draw_wheels(
+    robot: RobotConfig, tolerances: WheelTolerances, rng: np.random.Generator
+) -> Wheels:
+    """One robot's true wheels, drawn uniformly within the tolerances: an imbalance e of
+    either sign and size within `imbalance`, a mean radius r (1 + s) and a wheel base
+    w (1 + b) with |s| and |b| within theirs."""
+    low, high = tolerances.imbalance
+    size, sign, s, b = rng.uniform(size=4).tolist()
+    e = (low + (high - low) * size) * (1.0 if sign < 0.5 else -1.0)
+    r = robot.wheel_radius * (1 + tolerances.radius * (2 * s - 1))
+    return Wheels(
+        left_radius=r * (1 - e / 2),
+        right_radius=r * (1 + e / 2),
+        wheel_base=robot.wheel_base * (1 + tolerances.wheel_base * (2 * b - 1)),
+    )
 
 
 class EncoderCounter:

@@ -225,6 +225,11 @@ class World:
         hit = self.space.segment_query_first(p, q, 0.0, SIGHT_FILTER)
         return hit is None or math.dist(hit.point, q) <= SIGHT_SKIN
 
+    @property
+    def touching(self) -> bool:
+        """Whether the bumper touched an obstacle during the last step."""
+        return bool(self._pressures)
+
     def pushing(self, body: pymunk.Body, vx: float, vy: float, omega: float) -> bool:
         """Would moving `body` at (vx, vy, omega) press a bumper contact into its obstacle?"""
         x, y = body.position

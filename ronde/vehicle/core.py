@@ -8,7 +8,7 @@ the wheel orders of the translator (§4.7-4.8).
 from __future__ import annotations
 
 import math
-from typing import assert_never
+from typing import TYPE_CHECKING, assert_never
 
 from ronde import wire
 from ronde.robot import OdometryNoise, RobotConfig
@@ -16,6 +16,9 @@ from ronde.vehicle import protocol
 from ronde.vehicle.odometry import Odometry
 from ronde.vehicle.profile import Profile
 from ronde.vehicle.translator import Translator
+
+if TYPE_CHECKING:
+    from ronde.calibration import Calibration
 
 MOVE_TOLERANCE = 0.002  # m: a move within this of d has arrived
 TURN_TOLERANCE = math.radians(0.2)  # rad: a turn within this of d has arrived
@@ -31,10 +34,15 @@ class VehicleCore:
         noise: OdometryNoise | None = None,
         cycle: float = 0.080,
         pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        calibration: Calibration | None = None,
     ) -> None:
-        """`noise` is the filter's odometric error model, the robot's own by default."""
-        self.translator = Translator(robot)
-        self.odometry = Odometry(robot.noise if noise is None else noise, pose)
+        """`calibration` gives the translator its geometry and the filter its noise rates,
+        instead of the robot's nominal ones; `noise`, when given, is the filter's odometric
+        error model whatever the calibration says."""
+        self.translator = Translator(robot, calibration)
+        if noise is None:
+            noise = robot.noise if calibration is None else calibration.noise
+        self.odometry = Odometry(noise, pose)
         self.last_move = protocol.MOVE_DEFAULTS
         self.last_turn = protocol.TURN_DEFAULTS
         self.move = Profile(cycle, MOVE_TOLERANCE, self.last_move.speed, self.last_move.accel)

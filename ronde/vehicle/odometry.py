@@ -1,9 +1,10 @@
 """Odometric pose and covariance (§4.4-4.5, DESIGN §3), with ResetPos and CorrectPos (§4.2).
 
 The pose X = (x, y, theta) is integrated from (dS, dtheta) each cycle; its covariance
-grows by the odometric error model of `ronde.robot.OdometryNoise`, the same form the
-simulator draws its wheel slip from. The covariance is kept as nested tuples of floats:
-the prediction is plain float arithmetic, several times faster than 3x3 numpy products.
+grows by the odometric error model of `ronde.robot.OdometryNoise`, whose rates calibration
+finds (ronde.calibrate); the simulated robot slips in its own way (sim.drive). The
+covariance is kept as nested tuples of floats: the prediction is plain float arithmetic,
+several times faster than 3x3 numpy products.
 """
 
 from __future__ import annotations
@@ -32,7 +33,8 @@ def predict_covariance(
     """C := Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw (§4.5), theta the heading before.
 
     Fx = [[1, 0, -dS sin th], [0, 1, dS cos th], [0, 0, 1]], Fu = [[cos th, 0], [sin th, 0],
-    [0, 1]], var_S = k_s |dS|, var_th = k_rot |dth|, Cw = diag(0, 0, k_drift |dS|).
+    [0, 1]], var_S = k_s |dS| + k_pivot |dth|, var_th = k_rot |dth|,
+    Cw = diag(0, 0, k_drift |dS|).
     C is symmetric; only its upper triangle is read. Returns nested tuples of floats
     (`np.array(...)` of them is the 3x3 matrix).
     """
@@ -43,7 +45,7 @@ def predict_covariance(
     sn = sin(theta)
     p = -dS * sn  # Fx[0][2]
     q = dS * cs  # Fx[1][2]
-    var_s = noise.k_s * abs(dS)
+    var_s = noise.k_s * abs(dS) + noise.k_pivot * abs(dth)
     xt = c + p * f
     yt = e + q * f
     xx = a + p * c + p * xt + var_s * cs * cs

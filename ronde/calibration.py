@@ -122,6 +122,7 @@ def _sound(source: Source, data: dict) -> None:
 
 
 def _at(data: dict, path: FieldPath) -> float | None:
+    """The value at `path` in the plain data, None where a key is missing."""
     for key in path:
         if not isinstance(data, dict) or key not in data:
             return None

@@ -83,6 +83,27 @@ def test_heading_is_the_integral_of_curvature(
     assert turn.heading(curve["s"]) == pytest.approx(curve["theta"], abs=1e-7)
 
 
+@pytest.mark.parametrize(("deflection", "sharpness", "max_curvature"), CASES)
+def test_sampled_points_follow_the_integrated_curve(
+    deflection: float, sharpness: float, max_curvature: float
+) -> None:
+    turn = clothoid_turn(deflection, sharpness, max_curvature)
+    curve = integrate(turn)
+    points = turn.points(40)
+    assert points.shape == (41, 2)
+    assert points[0].tolist() == [0.0, 0.0]
+    every = (len(curve["s"]) - 1) // 40  # the integrated samples at the same arc lengths
+    assert points[:, 0] == pytest.approx(curve["x"][::every], abs=1e-5)  # Simpson on 40 panels
+    assert points[:, 1] == pytest.approx(curve["y"][::every], abs=1e-5)
+    t = turn.tangent_length  # the end lies on the outgoing leg, T from the corner at (T, 0)
+    assert points[-1, 0] == pytest.approx(t + t * math.cos(deflection), abs=1e-5)
+    assert points[-1, 1] == pytest.approx(t * math.sin(deflection), abs=1e-5)
+
+
+def test_a_turn_of_nothing_samples_to_its_start() -> None:
+    assert clothoid_turn(0.0, 1.0, 1.0).points(4).tolist() == [[0.0, 0.0]] * 5
+
+
 def test_an_arc_appears_only_when_the_clothoids_would_be_too_sharp() -> None:
     free = clothoid_turn(math.pi / 2, 2.0, 10.0)
     assert free.arc_length == 0.0

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-SAMPLES = 4096  # Simpson intervals for the turn's end point
+SAMPLES = 2048  # Simpson panels (of two intervals each) for the turn's end point
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,18 @@ class ClothoidTurn:
         """rad/s^2 along the clothoids when driven at `speed` m/s: k v_s^2 (§4.9)."""
         return self.sharpness * speed**2
 
+    def points(self, panels: int) -> np.ndarray:
+        """Where the turn passes, started at the origin heading along +x: an array of
+        `panels` + 1 points at s = i L / panels, the integral of (cos, sin) of the heading
+        by Simpson's rule, each panel halved."""
+        s = np.linspace(0.0, self.length, 2 * panels + 1)
+        theta = self.heading(s)
+        h = self.length / (2 * panels)
+        steps = [
+            h / 3 * (f[:-2:2] + 4 * f[1:-1:2] + f[2::2]) for f in (np.cos(theta), np.sin(theta))
+        ]
+        return np.vstack([np.zeros(2), np.cumsum(np.column_stack(steps), axis=0)])
+
     def scaled(self, factor: float) -> ClothoidTurn:
         """The same turn drawn `factor` times as large (same deflection)."""
         return ClothoidTurn(
@@ -103,22 +115,8 @@ def clothoid_turn(deflection: float, sharpness: float, max_curvature: float) -> 
         arc = (magnitude - max_curvature**2 / sharpness) / max_curvature
     spiral = peak / sharpness
     unsigned = ClothoidTurn(magnitude, sharpness, peak, spiral, arc, 0.0)
-    x, y = _end_point(unsigned)
+    x, y = map(float, unsigned.points(SAMPLES)[-1])
     # The turn starts at the origin heading along +x; the corner is where the tangent at
     # its end meets the x axis.
     tangent = x - y * math.cos(magnitude) / math.sin(magnitude)
     return ClothoidTurn(deflection, sharpness, peak, spiral, arc, tangent)
-
-
-def _end_point(turn: ClothoidTurn) -> tuple[float, float]:
-    """Where the turn ends when it starts at the origin heading along +x (Simpson)."""
-    s = np.linspace(0.0, turn.length, SAMPLES + 1)
-    theta = turn.heading(s)
-    weights = np.ones(SAMPLES + 1)
-    weights[1:-1:2] = 4.0
-    weights[2:-1:2] = 2.0
-    h = turn.length / SAMPLES
-    return (
-        float(h / 3 * weights @ np.cos(theta)),
-        float(h / 3 * weights @ np.sin(theta)),
-    )

@@ -34,9 +34,9 @@ from ruamel.yaml.scalarstring import FoldedScalarString, LiteralScalarString
 from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean, read_input
 from ronde.missions.taskfile import Mission, parse_mission
-from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import WorldScript, world_from_data
+from ronde.supervisor.drivable import load_building
 from ronde.wire import ROBOT_NAME
 from ronde.yamlcheck import MAX_BYTES, FieldPath, Source, document, dotted, show
 
@@ -180,7 +180,7 @@ class _Reader:
             self.source.report(("places",), f"no such place network: {path}")
             return
         try:
-            self.network = load_network(path)
+            self.network = load_building(path)
         except InvalidInput as exc:
             self.source.diagnostics += exc.diagnostics
             return

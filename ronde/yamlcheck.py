@@ -208,14 +208,23 @@ class Source:
 
     def report(self, path: FieldPath, message: str, *, key: bool = False) -> None:
         """Add a diagnostic at the field `path` (its key if `key`), else its nearest parent."""
+        line, column = self._position(path, key)
+        self.diagnostics.append(
+            Diagnostic(self.file, line + 1, column + 1, dotted(path) or None, message)
+        )
+
+    def line(self, path: FieldPath) -> int:
+        """The 1-based line the field `path` is written on, else its nearest parent."""
+        return self._position(path, key=False)[0] + 1
+
+    def _position(self, path: FieldPath, key: bool) -> tuple[int, int]:
+        """The 0-based line and column of the field `path` (its key if `key`), else of its
+        nearest parent."""
         position = self.keys.get(path) if key else None
         if position is None:  # the root is always written, so some parent is found
             ends = range(len(path), -1, -1)
             position = self.values[next(path[:end] for end in ends if path[:end] in self.values)]
-        line, column = position
-        self.diagnostics.append(
-            Diagnostic(self.file, line + 1, column + 1, dotted(path) or None, message)
-        )
+        return position
 
     def plain(self, node: object, path: FieldPath) -> object:
         """Plain Python data from the round-trip tree, noting every key's and item's position."""

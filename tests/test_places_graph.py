@@ -61,7 +61,7 @@ def test_length_defaults_to_the_straight_line_and_time_is_length_over_speed():
     declared = graph.edges["office-1", "door-a"]
     assert declared["length"] == 4.5  # declared, longer than the 4.0 m straight line
     assert declared["time"] == pytest.approx(4.5 / 0.3)
-    assert (declared["procedure"], declared["route"]) == (Procedure.follow_wall, 1)
+    assert (declared["procedure"], declared["route"]) == (Procedure.clothoid, 1)
 
 
 def test_oneway_routes_give_one_edge():

@@ -59,14 +59,14 @@ def test_loads_every_field_of_a_full_network():
             Route(
                 from_="door-a",
                 to="office-1",
-                procedure=Procedure.follow_wall,
+                procedure=Procedure.clothoid,
                 speed=0.3,
                 length=4.5,
             ),
         ],
         regions={"east-wing": ["door-a", "office-1"]},
         walls=[[(-1.0, -1.0), (8.0, -1.0)], [(-1.0, 1.0), (5.5, 1.0), (5.5, 5.0)]],
-        doors={"d1": Door(segment=((5.5, 1.0), (6.5, 1.0)), open=False)},
+        doors={"d1": Door(segment=((5.5, 1.0), (6.5, 1.0)), open=True)},
         beacons={"b1": Beacon(x=7.5, y=4.5, sigma=0.05)},
     )
 
@@ -107,9 +107,9 @@ def test_keeps_the_users_units_and_types():
 def test_merge_keys_and_anchors_are_followed():
     network = load_network(PLACES / "anchors.yaml")
     assert [(r.from_, r.to, r.speed, r.procedure) for r in network.routes] == [
-        ("a", "b", 0.2, Procedure.follow_wall),
-        ("b", "c", 0.2, Procedure.follow_wall),
-        ("c", "a", 0.4, Procedure.follow_wall),
+        ("a", "b", 0.2, Procedure.clothoid),
+        ("b", "c", 0.2, Procedure.clothoid),
+        ("c", "a", 0.4, Procedure.clothoid),
     ]
 
 

@@ -40,7 +40,7 @@ def test_loads_every_field_of_a_scenario():
     assert scenario.expect_infeasible is False
     assert scenario.world == WorldScript(
         events=(
-            DoorEvent(at=10.0, door="d1", open=True),
+            DoorEvent(at=10.0, door="d1", open=False),
             BoxEvent(at=20.0, box=Box(x=3.0, y=-0.5, width=0.4, height=0.4)),
             IntruderEvent(
                 at=30.0,

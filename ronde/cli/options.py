@@ -122,9 +122,9 @@ def node_options(command: Callable[..., None]) -> Callable[..., None]:
 def network(places: Path | None) -> PlaceNetwork:
     """The place network of `--places`, else the bundled demo building."""
     from ronde.demo import DEMO_BUILDING
-    from ronde.places.load import load_network
+    from ronde.supervisor.drivable import load_building
 
-    return load_network(places or DEMO_BUILDING)
+    return load_building(places or DEMO_BUILDING)
 
 
 def start_place(network: PlaceNetwork, start: str | None) -> str:

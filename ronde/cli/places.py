@@ -34,10 +34,10 @@ def check(file: PlacesFile = None) -> None:
     from rich.table import Table
 
     from ronde.places.graph import build_graph, is_strongly_connected, total_route_length
-    from ronde.places.load import load_network
+    from ronde.supervisor.drivable import load_building
 
     path = _places_file(file)
-    network = load_network(path)
+    network = load_building(path)
     connected = is_strongly_connected(build_graph(network))
     summary = Table.grid(padding=(0, 2))
     summary.add_column(style="bold")
@@ -70,9 +70,9 @@ def show(
 ) -> None:
     """Draw the map of a place network to a PNG."""
     from ronde.places.draw import draw_network
-    from ronde.places.load import load_network
+    from ronde.supervisor.drivable import load_building
 
-    network = load_network(_places_file(file))
+    network = load_building(_places_file(file))
     try:
         draw_network(network, out)
     except OSError as exc:

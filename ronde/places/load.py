@@ -2,11 +2,14 @@
 diagnostic at once, each naming file, line, column and the dotted field: the passes of
 ronde.yamlcheck (bounds, positions, the model's types, positive radii, speeds, lengths and
 sigmas), then the network's own rules: routes and regions name known places, walls of two
-or more points, no route given twice, every place reachable both ways.
+or more points, no route given twice, every place reachable both ways; then its geometry
+(ronde.places.geometry: the robot fits where it is sent) and the checks a caller adds
+(ronde.supervisor.drivable's, through load_building), reported alike.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import msgspec
@@ -14,20 +17,23 @@ import networkx as nx
 from ruamel.yaml.comments import CommentedMap
 
 from ronde.diagnostics import InvalidInput, did_you_mean, read_input
+from ronde.places.geometry import Check, geometry_faults
 from ronde.places.graph import build_graph, unreachable_places
 from ronde.places.model import Beacon, Place, PlaceNetwork, Route
+from ronde.robot import RobotConfig
 from ronde.yamlcheck import MAX_BYTES, Source, document
 
 POSITIVE = {(Place, "radius"), (Route, "speed"), (Route, "length"), (Beacon, "sigma")}
 
 
-def load_network(path: Path) -> PlaceNetwork:
-    """Read and validate the place network in the YAML file at `path`."""
-    return parse_network(read_input(path, MAX_BYTES), str(path))
+def load_network(path: Path, checks: Sequence[Check] = ()) -> PlaceNetwork:
+    """Read and validate the place network in the YAML file at `path`, with `checks` too."""
+    return parse_network(read_input(path, MAX_BYTES), str(path), checks)
 
 
-def parse_network(text: str, file: str) -> PlaceNetwork:
-    """Validate the place network written in `text`; `file` names it in diagnostics."""
+def parse_network(text: str, file: str, checks: Sequence[Check] = ()) -> PlaceNetwork:
+    """Validate the place network written in `text`, its geometry and what `checks` find;
+    `file` names it in diagnostics."""
     root = document(
         text,
         file,
@@ -43,6 +49,10 @@ def parse_network(text: str, file: str) -> PlaceNetwork:
         raise InvalidInput(source.diagnostics)
     network = msgspec.convert(data, PlaceNetwork, strict=True)
     source.connected(network)
+    robot = RobotConfig()
+    for check in (geometry_faults, *checks):
+        for fault in check(network, robot, source.line):
+            source.report(fault.field, fault.message, key=True)
     if source.diagnostics:
         raise InvalidInput(source.diagnostics)
     return network

@@ -5,6 +5,6 @@ places:
   b: {x: 3, y: 4}
   c: {x: 0, y: 4}
 routes:
-  - &slow {from: a, to: b, speed: 0.2, procedure: follow-wall}
+  - &slow {from: a, to: b, speed: 0.2, procedure: clothoid}
   - {<<: *slow, from: b, to: c}
   - {<<: *slow, from: c, to: a, speed: 0.4}

@@ -12,7 +12,7 @@ robots:
     expect: {t2: failure}
 seeds: [3, 4]
 world:
-  - {at: 10, door: d1, open: true}
+  - {at: 10, door: d1, open: false}
   - {at: "00:00:20", box: {x: 3.0, y: -0.5, width: 0.4, height: 0.4}}
   - at: +30s
     intruder: {name: visitor, path: [[0, -0.5], [7, -0.5]], speed: 1.0, radius: 0.3}

@@ -5,7 +5,8 @@ diagnostic at once, each naming file, line, column and the dotted field.
 Reading runs in passes over the text:
 1. the event stream, with bounds: a document with too many aliases, aliases that expand to
    too many nodes, a recursive alias or nesting too deep is refused here, before any node is
-   built, so an alias bomb costs milliseconds; duplicate keys are found here too;
+   built, so an alias bomb costs milliseconds; duplicate keys are found here too, and a
+   syntax error is told in a user's words (`yamlsyntax`);
 2. the round-trip loader, which keeps the line and column of every key and item;
 3. `Source.check`: a model's types, walked field by field so that every wrong field is
    reported (msgspec stops at the first error and does not name dict keys in its paths),
@@ -38,6 +39,7 @@ from ruamel.yaml.reader import ReaderError
 from ruamel.yaml.scalarbool import ScalarBoolean
 
 from ronde.diagnostics import Diagnostic, InvalidInput, did_you_mean
+from ronde.yamlsyntax import user_words
 
 MAX_BYTES = 512 * 1024  # a real building is a few KiB; ruamel parses ~100 KiB/s
 MAX_ALIASES = 100
@@ -187,10 +189,12 @@ def _yaml_error(exc: YAMLError, text: str, file: str) -> InvalidInput:
             column,
         )
     if isinstance(exc, MarkedYAMLError) and exc.problem_mark is not None:
-        message = exc.problem or "invalid YAML"
-        if exc.context and exc.context_mark is not None:
-            message += f" ({exc.context} at line {exc.context_mark.line + 1})"
         mark = exc.problem_mark
+        message = user_words(exc.problem or "", text, mark.line + 1)
+        if message is None:
+            message = exc.problem or "invalid YAML"
+            if exc.context and exc.context_mark is not None:
+                message += f" ({exc.context} at line {exc.context_mark.line + 1})"
         return InvalidInput.single(file, message, mark.line + 1, mark.column + 1)
     return InvalidInput.single(file, f"invalid YAML: {exc}")
 

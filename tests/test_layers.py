@@ -17,6 +17,7 @@ LAYERS = [
         "angles",
         "checks",
         "yamlcheck",
+        "yamlsyntax",
         "robot",
         "bus",
         "node",

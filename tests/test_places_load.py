@@ -328,7 +328,39 @@ REFUSED = {
     ),
     "a tab": (
         "name: t\n\tplaces: {}\n",
-        ["b.yaml:2:1: found character '\\t' that cannot start any token"],
+        [
+            "b.yaml:2:1: a tab indents this line: YAML forbids tabs in indentation;"
+            " indent with spaces"
+        ],
+    ),
+    "a tab after a key": (
+        "name: t\nplaces:\t{}\n",
+        ["b.yaml:2:8: a tab: YAML forbids tabs here; use spaces"],
+    ),
+    "a key indented less than its block's": (
+        "name: t\nplaces:\n  hall: {x: 0, y: 0}\n office: {x: 1, y: 0}\n",
+        [
+            "b.yaml:4:2: bad indent: 'office' (1 space) breaks the block of 'places' (line 2),"
+            " whose keys are indented 2 spaces"
+        ],
+    ),
+    "a key indented deeper than the one above": (
+        "name: t\nplaces:\n  hall:\n    x: 0\n      y: 0\n",
+        [
+            "b.yaml:5:8: bad indent: 'y' (6 spaces) breaks the block of 'hall' (line 3): it is"
+            " deeper than 'x' on line 4 (4 spaces), whose value is on that line"
+        ],
+    ),
+    "an item indented less than its list's": (
+        "name: t\nplaces: {a: {x: 0, y: 0}}\nwalls:\n  - [[0, 0], [1, 0]]\n - [[0, 1], [1, 1]]\n",
+        [
+            "b.yaml:5:2: bad indent: this list item (1 space) breaks the block of 'walls'"
+            " (line 3), whose items are indented 2 spaces"
+        ],
+    ),
+    "an unquoted ': ' in a value": (
+        "name: lab: east\nplaces: {}\n",
+        ["b.yaml:1:10: a ': ' inside a value: quote the value (\"...\") if it holds one"],
     ),
     "undefined alias": (
         "name: *n\nplaces: {}\n",

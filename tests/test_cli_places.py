@@ -118,6 +118,26 @@ def test_show_draws_the_map(tmp_path: Path):
     assert out.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
 
 
+def test_show_writes_the_format_its_extension_names(tmp_path: Path):
+    for name, start in (("map.svg", b"<?xml"), ("map.PDF", b"%PDF")):
+        out = tmp_path / name
+        result = run_ronde("show", "--out", out)
+        assert result.returncode == 0, result.stderr
+        assert out.read_bytes().startswith(start)
+    assert b"<svg" in (tmp_path / "map.svg").read_bytes()
+
+
+def test_show_refuses_an_extension_it_cannot_write(tmp_path: Path):
+    for name in ("map.gif", "map"):
+        out = tmp_path / name
+        result = run_ronde("show", "--out", out)
+        assert result.returncode == 2
+        assert result.stderr == (
+            f"error: --out: cannot write {name!r}: give a file ending in .png, .svg or .pdf\n"
+        )
+        assert not out.exists()
+
+
 def test_show_refuses_a_bad_network(tmp_path: Path):
     out = tmp_path / "map.png"
     result = run_ronde("show", PLACES / "duplicate.yaml", "--out", out)

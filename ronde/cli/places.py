@@ -64,14 +64,19 @@ def schema() -> None:
 @app.command()
 def show(
     file: PlacesFile = None,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the PNG.")] = Path(
-        "map.png"
-    ),
+    out: Annotated[
+        Path,
+        typer.Option("--out", "-o", help="The picture to write: .png, .svg or .pdf."),
+    ] = Path("map.png"),
 ) -> None:
-    """Draw the map of a place network to a PNG."""
-    from ronde.places.draw import draw_network
+    """Draw the map of a place network, in the format the extension of --out names."""
+    from ronde.places.draw import FORMATS, draw_network
     from ronde.supervisor.drivable import load_building
 
+    if out.suffix.removeprefix(".").lower() not in FORMATS:
+        *others, last = (f".{format}" for format in FORMATS)
+        can = f"{', '.join(others)} or {last}"
+        raise CommandError(f"--out: cannot write {out.name!r}: give a file ending in {can}")
     network = load_building(_places_file(file))
     try:
         draw_network(network, out)

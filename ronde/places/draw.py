@@ -1,8 +1,9 @@
 """The map picture of a place network: walls, doors, places, routes, regions and beacons.
 
 `draw_map` draws onto an existing Axes so that pictures of a run can draw trajectories on top;
-`draw_network` saves the map alone as a PNG. Every artist carries a gid `kind:name` (e.g.
-`place:dock`, `route:corridor-1->dock`) so that a picture can be inspected by what it shows.
+`draw_network` saves the map alone, as PNG, SVG or PDF by the file's extension. Every artist
+carries a gid `kind:name` (e.g. `place:dock`, `route:corridor-1->dock`) so that a picture can
+be inspected by what it shows.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ ROUTE_STYLES = {
     Procedure.follow_wall: "-.",
 }
 DPI = 150
+FORMATS = ("png", "svg", "pdf")  # what `draw_network` writes, named by the file's extension
 AREA_ALPHA = 0.12  # how lightly a region or a place's radius is filled
 
 
@@ -43,12 +45,13 @@ def figure_size(network: PlaceNetwork) -> tuple[float, float]:
 
 
 def draw_network(network: PlaceNetwork, out: Path) -> None:
-    """Save the map of `network` as a PNG at `out`, creating its parent directories."""
+    """Save the map of `network` at `out` in the format its extension names (one of
+    FORMATS), creating its parent directories."""
     fig = Figure(figsize=figure_size(network), layout="constrained")
     FigureCanvasAgg(fig)  # off-screen: no display needed
     draw_map(fig.add_subplot(), network)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=DPI, format="png")
+    fig.savefig(out, dpi=DPI, format=out.suffix.removeprefix(".").lower())
 
 
 def draw_map(ax: Axes, network: PlaceNetwork) -> None:

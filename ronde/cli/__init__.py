@@ -55,10 +55,11 @@ def _exit_code(command: Callable[[], None]) -> int:
 def _run() -> None:
     from ronde.bus import BusError
     from ronde.cli import missions, perception, places, robot, run  # noqa: F401  (the commands)
+    from ronde.cli.options import with_optional_values
     from ronde.wire import WireError
 
     try:
-        app()
+        app(args=with_optional_values(sys.argv[1:]))
     except InvalidInput as exc:
         for diagnostic in exc.diagnostics:
             errors.print(f"[red]error[/red]: {escape(str(diagnostic))}")

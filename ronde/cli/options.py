@@ -1,14 +1,14 @@
 """The options ronde's commands share, each defined once: the node options every process
 takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command as one
 NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
-the simulated world (`--seed`, `--world`, `--realtime`), `--rules`, `--timeout`,
-`--explain` and `--calibration`, and what a command makes of them."""
+the simulated world (`--seed`, `--world`, `--realtime`, whose factor may be left out),
+`--rules`, `--timeout`, `--explain` and `--calibration`, and what a command makes of them."""
 
 from __future__ import annotations
 
 import functools
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -42,12 +42,11 @@ Realtime = Annotated[
     float | None,
     typer.Option(
         "--realtime",
-        flag_value=1.0,
-        is_flag=False,
         metavar="[FACTOR]",
         help="Pace on the wall clock (default factor 1); lockstep otherwise.",
     ),
 ]
+OPTIONAL_VALUES = {"--realtime": "1"}  # options whose value may be left out, and what it then is
 Rules = Annotated[
     list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
 ]
@@ -134,3 +133,27 @@ def start_place(network: PlaceNetwork, start: str | None) -> str:
         hint = did_you_mean(start, list(network.places))
         raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
     return start
+
+
+def with_optional_values(args: Sequence[str]) -> list[str]:
+    """The command line `args` with the value of an option of OPTIONAL_VALUES put in where it
+    was left out: the option is last, or followed by anything but a number (another option,
+    the mission file). Options after `--` are arguments, and left alone."""
+    filled: list[str] = []
+    for index, arg in enumerate(args):
+        if arg == "--":
+            return filled + list(args[index:])
+        filled.append(arg)
+        if arg in OPTIONAL_VALUES:
+            following = args[index + 1] if index + 1 < len(args) else None
+            if following is None or not _number(following):
+                filled.append(OPTIONAL_VALUES[arg])
+    return filled
+
+
+def _number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

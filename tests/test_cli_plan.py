@@ -29,7 +29,7 @@ def rows(stdout: str) -> list[list[str]]:
 
 
 def test_the_plan_of_a_feasible_mission() -> None:
-    done = ronde_plan(MISSIONS / "patrol.mission")
+    done = ronde_plan(MISSIONS / "patrol.mission", "--start", "corridor-1")
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
     lines = done.stdout.splitlines()
@@ -51,6 +51,14 @@ def test_the_plan_of_a_feasible_mission() -> None:
     assert lines[-1] == "total: 68.8 m in 00:10:00"
 
 
+def test_a_mission_on_the_demo_building_is_planned_from_its_dock(tmp_path: Path) -> None:
+    mission = tmp_path / "dock.mission"
+    mission.write_text("be at dock during +0s-+1s\n")  # from anywhere else: infeasible
+    done = ronde_plan(mission)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[0] == f"plan of {mission} in lifia-lab, from dock"
+
+
 def test_a_long_route_is_shown_by_its_ends() -> None:
     done = ronde_plan(MISSIONS / "patrol.mission", "--start", "corridor-4")
     assert done.returncode == 0, done.stderr
@@ -64,7 +72,7 @@ def test_a_long_route_is_shown_by_its_ends() -> None:
 
 def test_an_infeasible_mission_exits_2_with_every_reason() -> None:
     mission = MISSIONS / "late.mission"
-    done = ronde_plan(mission)
+    done = ronde_plan(mission, "--start", "corridor-1")
     assert done.returncode == 2
     assert done.stdout == ""
     assert done.stderr.splitlines() == [

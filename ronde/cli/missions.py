@@ -24,7 +24,7 @@ ROUTE_SHOWN = 3  # a route of more places is shown by its ends and its length
 def plan(
     mission: Annotated[Path, typer.Argument(help="Task file, one task per line.")],
     places: options.Places = None,
-    start: options.Start = None,
+    start: options.MissionStart = None,
 ) -> None:
     """Plan a mission: its subgoals, times of arrival, distance and duration; exit 2 with
     every reason when it cannot be done on time."""
@@ -34,7 +34,7 @@ def plan(
 
     building = options.network(places)
     tasks = load_mission(mission, building)
-    start = options.start_place(building, start)
+    start = options.mission_start(places, building, start)
     try:
         result = plan_mission(tasks, building, build_graph(building), start)
     except Infeasible as exc:

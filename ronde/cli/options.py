@@ -33,6 +33,12 @@ Places = Annotated[
     Path | None, typer.Option("--places", help="Place network YAML (default: the demo).")
 ]
 Start = Annotated[str | None, typer.Option("--start", help="Start place (default: the first).")]
+MissionStart = Annotated[
+    str | None,
+    typer.Option(
+        "--start", help="Start place (default: the dock on the demo building, else the first)."
+    ),
+]
 Seed = Annotated[int, typer.Option("--seed", min=0, help="Seed of the simulated world.")]
 World = Annotated[
     Path | None,
@@ -133,6 +139,14 @@ def start_place(network: PlaceNetwork, start: str | None) -> str:
         hint = did_you_mean(start, list(network.places))
         raise CommandError(f"--start: unknown place {start!r} in {network.name}{hint}")
     return start
+
+
+def mission_start(places: Path | None, network: PlaceNetwork, start: str | None) -> str:
+    """Where a mission flown or planned in the building of `--places` starts: the place of
+    `--start`, else the demo building's dock or the network's first place."""
+    from ronde.demo import DEMO_BUILDING, default_start
+
+    return start_place(network, start or default_start(places or DEMO_BUILDING, network.places))
 
 
 def with_optional_values(args: Sequence[str]) -> list[str]:

@@ -108,10 +108,7 @@ def run(
         Path | None, typer.Argument(help="Task file (default: the demo night round).")
     ] = None,
     places: options.Places = None,
-    start: Annotated[
-        str | None,
-        typer.Option(help="Start place (default: the dock on the demo, else the first place)."),
-    ] = None,
+    start: options.MissionStart = None,
     out_dir: Annotated[Path, typer.Option("--out", help="Where the run's files go.")] = Path(
         "out/run"
     ),
@@ -125,21 +122,18 @@ def run(
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
     exit 0 if and only if every task succeeded."""
-    from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_START, DEMO_WORLD
+    from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
     from ronde.missions.taskfile import load_mission
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
     from ronde.supervisor.rulebase import RuleBase
 
-    demo = mission is None
+    if mission is None and world is None:
+        world = DEMO_WORLD
     places = places or DEMO_BUILDING
     building = options.network(places)
     mission = mission or DEMO_MISSION
-    if demo and start is None:
-        start = DEMO_START
-    if demo and world is None:
-        world = DEMO_WORLD
-    start = options.start_place(building, start)
+    start = options.mission_start(places, building, start)
     tasks = load_mission(mission, building)
     if world is not None:
         load_world(world, building)  # refused here, before a single process starts

@@ -36,6 +36,7 @@ from ronde.recording import merge_recordings, read_recording
 NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
 POLL = 0.02  # s between two looks at the sims' clocks
+FILE_TIMES = 1.0  # s: how much earlier than the clock a file's time may be (it is coarser)
 FILED = {  # what the run reads back from the recordings
     wire.Clock,
     wire.Truth,
@@ -85,6 +86,15 @@ class RobotLog:
     plan: wire.MissionPlan | None = None  # as the supervisor announced it
     t: float = 0.0
     finished: bool = False
+
+
+class Interrupted(Exception):
+    """A run stopped by SIGINT or SIGTERM: the signal, the sim time it came at, the nodes
+    stopped (name: exit code) and the files the run wrote before it."""
+
+    def __init__(self, signum: int, t: float, exits: dict[str, int], left: list[Path]) -> None:
+        self.signum, self.t, self.exits, self.left = signum, t, exits, left
+        super().__init__(f"{signal.Signals(signum).name} at sim {t:.1f} s")
 
 
 @dataclass
@@ -240,7 +250,8 @@ def run(
     """Plan (to refuse an infeasible mission before a process starts, and to know how long
     to wait), start the nodes, follow them until every mission finished or the time is up;
     then read what each sim recorded into `run.mcap` and the robots' logs, the plan each
-    supervisor announced among them."""
+    supervisor announced among them. A SIGINT or SIGTERM stops the nodes and raises
+    Interrupted, saying what the run left."""
     plans = plan_robots(spec)
     end = max(
         [plan.duration for plan in plans.values()]
@@ -250,10 +261,17 @@ def run(
     spec.out.mkdir(parents=True, exist_ok=True)
     names = [robot.name for robot in spec.robots]
     records = {name: (spec.out / "logs" / f"{name}.mcap").resolve() for name in names}
-    started = time.monotonic()
+    started, written = time.monotonic(), time.time() - FILE_TIMES
     explained: dict[str, list[str]] = {}
-    terminated = threading.Event()  # a SIGTERM to the run: stop the nodes too, then exit
-    previous = signal.signal(signal.SIGTERM, lambda signum, frame: terminated.set())
+    terminated = threading.Event()  # a SIGINT or SIGTERM to the run: stop the nodes too
+    caught: list[int] = []
+
+    def on_signal(signum: int, frame: object) -> None:
+        caught.append(signum)
+        terminated.set()
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    t = 0.0
     try:
         with Launch(log_dir=spec.out / "logs") as launch:
             with open_session(hub_options(listen=(launch.hub,))) as session:
@@ -270,11 +288,14 @@ def run(
                         explained = {name: _status(session, name) for name in names}
                 finally:
                     progress.close()
+                    t = min(progress.t.values())
             exits = launch.stop()
     finally:
-        signal.signal(signal.SIGTERM, previous)
-    if terminated.is_set():
-        raise SystemExit(128 + signal.SIGTERM)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if caught:
+        left = [path for path in sorted(spec.out.rglob("*")) if _written_since(path, written)]
+        raise Interrupted(caught[0], t, exits, left)
     logs = {name: read_log(records[name]) for name in names}
     _gather(list(records.values()), spec.out / "run.mcap")
     return RunResult(spec, logs, time.monotonic() - started, exits, stopped_by, explained)
@@ -303,6 +324,11 @@ def _follow(
         if launch.failed():
             return "a node exited"
     return "terminated"
+
+
+def _written_since(path: Path, since: float) -> bool:
+    """Whether `path` is a file written to at or after the wall time `since`."""
+    return path.is_file() and path.stat().st_mtime >= since
 
 
 def _gather(records: list[Path], out: Path) -> None:

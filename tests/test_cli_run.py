@@ -3,6 +3,8 @@ says why goals never ran."""
 
 from __future__ import annotations
 
+import json
+import os
 import signal
 import subprocess
 import time
@@ -80,6 +82,18 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _nodes(run: subprocess.Popen[bytes]) -> list[int]:
+    """The run's four node processes, once they run ronde (forked, and past their exec)."""
+    nodes: list[int] = []
+    for _ in range(200):
+        nodes = [pid for pid in _children(run.pid) if b"ronde" in _command_line(pid)]
+        if len(nodes) == 4:
+            break
+        time.sleep(0.05)
+    assert len(nodes) == 4
+    return nodes
+
+
 def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> None:
     run = start_ronde(
         "run",
@@ -90,14 +104,53 @@ def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> No
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
-    nodes: list[int] = []
-    for _ in range(200):  # until its four nodes run ronde (forked, and past their exec)
-        nodes = [pid for pid in _children(run.pid) if b"ronde" in _command_line(pid)]
-        if len(nodes) == 4:
-            break
-        time.sleep(0.05)
-    assert len(nodes) == 4
+    nodes = _nodes(run)
     run.send_signal(signal.SIGTERM)
     assert run.wait(timeout=10) == 128 + signal.SIGTERM
     assert not [pid for pid in nodes if _alive(pid)]
-    assert b"Traceback" not in run.stderr.read()
+    stderr = run.stderr.read().decode()
+    assert "Traceback" not in stderr
+    assert "interrupted by SIGTERM" in stderr
+
+
+def test_ctrl_c_stops_the_run_and_says_what_it_left_and_where(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    run = start_ronde(
+        "run",
+        "--realtime",
+        "--out",
+        out,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+    )
+    nodes = _nodes(run)
+    for _ in range(600):  # until the sim has begun recording
+        if (out / "logs" / "r1.mcap").exists():
+            break
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGINT)  # what Ctrl-C does: the run and its nodes get SIGINT
+    assert run.wait(timeout=15) == 130
+    assert not [pid for pid in nodes if _alive(pid)]
+    stderr = " ".join(run.stderr.read().decode().split())
+    assert "Traceback" not in stderr
+    assert "interrupted by SIGINT at sim 00:00:" in stderr
+    assert (
+        "stopped the nodes r1-sim, r1-vehicle, r1-perception, r1-supervisor; no report,"
+        " picture or run.mcap written" in stderr
+    )
+    left = stderr.split(f"left in {out}: ")[1].split(", ")
+    assert "logs/r1.mcap" in left and "logs/r1-supervisor.log" in left
+    assert all((out / name).is_file() for name in left)
+    assert not (out / "report.json").exists()
+
+
+def test_a_mission_on_the_demo_building_starts_at_the_dock(tmp_path: Path) -> None:
+    mission = tmp_path / "dock.mission"
+    mission.write_text("be at dock during +0s-+1s\n")  # from anywhere else: infeasible
+    # --realtime without a factor, before another option and the mission: factor 1
+    done = run_ronde("run", "--realtime", "--out", tmp_path / "run", mission, timeout=120)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert report["robots"]["r1"]["start"] == "dock"
+    assert report["success"] is True

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import signal
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -18,7 +19,7 @@ from ronde.bus import BusOptions
 from ronde.cli import CommandError, app, errors, options
 
 if TYPE_CHECKING:
-    from ronde.run import RunSpec
+    from ronde.run import Interrupted, RunSpec
     from ronde.scoring import Verdict
 
 out = Console(highlight=False)
@@ -165,6 +166,7 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     every robot's verdicts."""
     from ronde.missions.planner import Infeasible
     from ronde.missions.times import format_time
+    from ronde.run import Interrupted
     from ronde.run import run as run_mission
     from ronde.wire import SupervisorEvent
 
@@ -197,10 +199,30 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
             for reason in exc.reasons:
                 errors.print(f"[red]infeasible[/red]: {escape(reason)}")
             raise typer.Exit(INFEASIBLE) from None
+        except Interrupted as exc:
+            _tell_interrupted(exc, spec.out)
+            raise typer.Exit(128 + exc.signum) from None
     warm.join()
     from ronde.report import write_report
 
     return write_report(result, out)
+
+
+def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
+    """Say on stderr what an interrupted run stopped and what it left, and where."""
+    from ronde.missions.times import format_time
+
+    name = signal.Signals(interrupted.signum).name
+    nodes = ", ".join(interrupted.exits) or "none"
+    errors.print(
+        f"[red]interrupted[/red] by {name} at sim {format_time(interrupted.t)}: stopped the"
+        f" nodes {escape(nodes)}; no report, picture or run.mcap written"
+    )
+    if not interrupted.left:
+        errors.print(f"left no files in {escape(str(out_dir))}")
+        return
+    left = ", ".join(str(path.relative_to(out_dir)) for path in interrupted.left)
+    errors.print(f"left in {escape(str(out_dir))}: {escape(left)}")
 
 
 @app.command()

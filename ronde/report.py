@@ -100,13 +100,19 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
     }
 
 
-def write_report(result: RunResult, console: Console) -> dict[str, list[Verdict]]:
-    """Write report.json and run.png into the run's folder, print and return the verdicts."""
+def save_report(result: RunResult) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
+    """Write report.json and run.png into the run's folder; the verdicts and the report."""
     judged = verdicts(result)
     report = summary(result, judged)
+    (result.spec.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    draw_run(result, judged, result.spec.out / "run.png")
+    return judged, report
+
+
+def write_report(result: RunResult, console: Console) -> dict[str, list[Verdict]]:
+    """Write report.json and run.png into the run's folder, print and return the verdicts."""
+    judged, report = save_report(result)
     out = result.spec.out
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
-    draw_run(result, judged, out / "run.png")
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
     for column in ("robot", "task", "verdict", "detail"):
         table.add_column(column)

@@ -31,7 +31,7 @@ LAYERS = [
     {"missions"},
     {"sim", "perception"},
     {"supervisor"},
-    {"run", "scoring", "picture", "report", "scenario", "calibrate", "driver"},
+    {"run", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
     {"cli", "__main__"},
 ]
 LAYER = {part: level for level, parts in enumerate(LAYERS) for part in parts}

@@ -53,3 +53,22 @@ def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> No
     )
     assert planned["subgoals"] == plans[0]["subgoals"]
     assert [s["kind"] for s in planned["subgoals"]] == ["route", "wait", "hold"]
+
+
+def test_a_mission_the_planner_refuses_against_expectation_is_a_mismatch_on_stdout(
+    tmp_path: Path,
+) -> None:
+    scenario = tmp_path / "late.scenario.yaml"
+    scenario.write_text(
+        "name: late\nrobots:\n  - name: r1\n    start: corridor-1\n"
+        "    mission: be at office-4 during 00:00:20-00:00:50\n"
+    )
+    done = run_ronde("scenario", scenario, "--out", tmp_path / "out")
+    assert done.returncode == 1, done.stdout + done.stderr
+    lines = " ".join(done.stdout.split())
+    assert (
+        "mismatch: seed 0: r1 t1 expected success, got infeasible"
+        " (t1: office-4 cannot be reached before 00:00:20" in lines
+    )
+    assert "infeasible" not in done.stderr
+    assert not (tmp_path / "out" / "seed-0" / "logs").exists()  # nothing flew

@@ -234,56 +234,22 @@ def scenario(
     explain: options.Explain = False,
 ) -> None:
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
-    import msgspec
-
-    from ronde.missions.planner import Infeasible
-    from ronde.run import RobotRun, RunSpec, plan_robots
+    from ronde.flight import judged, planned, scenario_runs
     from ronde.scenario import load_scenario
 
     found = load_scenario(file)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    robots = []
-    for robot in found.robots:
-        mission_file = out_dir / f"{robot.name}.mission"
-        mission_file.write_text(robot.mission_text)
-        robots.append(RobotRun(robot.name, robot.start, robot.mission, mission_file.resolve()))
-    world = None
-    if found.world.events:
-        world = (out_dir / "world.yaml").resolve()
-        world.write_bytes(msgspec.json.encode(list(found.world.events)))
     mismatches = []
-    for seed in found.seeds:
-        spec = RunSpec(
-            places=found.places.resolve(),
-            network=found.network,
-            robots=tuple(robots),
-            out=out_dir / f"seed-{seed}",
-            seed=seed,
-            world=world,
-            timeout=found.timeout,
-        )
+    for seed, spec in scenario_runs(found, out_dir).items():
         out.print(f"[bold]{escape(found.name)}[/bold], seed {seed}")
-        if found.expect_infeasible:
-            try:
-                plan_robots(spec)
-            except Infeasible as exc:
-                for reason in exc.reasons:
-                    out.print(f"refused as expected: {escape(reason)}")
-                continue
-            mismatches.append(f"seed {seed}: the planner accepted a mission expected infeasible")
-            continue
-        judged = fly(spec, explain)
-        for robot in found.robots:
-            for verdict in judged[robot.name]:
-                got = "success" if verdict.success else "failure"
-                expected = robot.expect.get(verdict.task)
-                if expected is not None and got != expected:
-                    mismatches.append(
-                        f"seed {seed}: {robot.name} {verdict.task} expected {expected}, got {got}"
-                        f" ({verdict.detail})"
-                    )
-    for line in mismatches:
-        errors.print(f"[red]mismatch[/red]: {escape(line)}")
+        outcomes = planned(found, spec)
+        if outcomes is None:
+            outcomes = judged(found, seed, fly(spec, explain))
+        for outcome in outcomes:
+            if outcome.as_expected and outcome.task is None:
+                out.print(f"refused as expected: {escape(outcome.detail)}")
+        mismatches += [outcome for outcome in outcomes if not outcome.as_expected]
+    for mismatch in mismatches:
+        out.print(f"[red]mismatch[/red]: {escape(str(mismatch))}", soft_wrap=True)
     if mismatches:
         raise typer.Exit(FAILED)
     out.print(f"{escape(found.name)}: every verdict as expected over {len(found.seeds)} seed(s)")

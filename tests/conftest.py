@@ -1,7 +1,8 @@
-"""Fixtures (among them the simulator's first robots, calibrated), and the `processes`
-marker kept true: a test not marked `processes` that starts Python or `ronde` as a process
-(in its own body or in a fixture it sets up) fails, so `pytest -m "not processes"` starts
-none."""
+"""Fixtures (among them the simulator's first robots, calibrated), the `processes` marker
+kept true, and the time a scenario test has: a test not marked `processes` that starts
+Python or `ronde` as a process (in its own body or in a fixture it sets up) fails, so
+`pytest -m "not processes"` starts none; the first test of a scenario's seed flies that
+seed's whole run."""
 
 from __future__ import annotations
 
@@ -14,11 +15,15 @@ import pytest
 
 from ronde.calibrate import Measurement, calibrate
 from ronde.launch import free_port
+from ronde.pytest_plugin import ScenarioItem
 from ronde.robot import RobotConfig
 
 from helpers import CALIBRATED
 
+pytest_plugins = ("pytester",)
+
 PROGRAMS = {sys.executable, str(Path(sys.executable).with_name("ronde"))}
+SCENARIO_TIMEOUT = 900  # s for a scenario's run on a loaded machine
 
 
 @pytest.fixture
@@ -37,6 +42,12 @@ def calibrations() -> dict[int, Measurement]:
         seed: calibrate(robot, seed, distance=240.0, turns=20.0, horizon=12.0)
         for seed in CALIBRATED
     }
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if isinstance(item, ScenarioItem):
+            item.add_marker(pytest.mark.timeout(SCENARIO_TIMEOUT))
 
 
 @pytest.hookimpl(wrapper=True)

@@ -52,7 +52,7 @@ def test_bad_places_start_seed_world_and_rules_exit_2(tmp_path: Path) -> None:
 
 
 def test_explain_says_why_goals_were_never_dispatched(tmp_path: Path) -> None:
-    scenario = SCENARIOS / "doors-locked.yaml"
+    scenario = SCENARIOS / "doors-locked.scenario.yaml"
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), "--explain", timeout=600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     lines = " ".join(done.stdout.split())  # the table wraps long lines

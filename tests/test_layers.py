@@ -32,7 +32,7 @@ LAYERS = [
     {"sim", "perception"},
     {"supervisor"},
     {"run", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
-    {"cli", "__main__"},
+    {"cli", "__main__", "testing", "pytest_plugin"},
 ]
 LAYER = {part: level for level, parts in enumerate(LAYERS) for part in parts}
 

@@ -81,7 +81,7 @@ def test_a_short_scenario_takes_the_demo_building_one_seed_and_no_world():
     assert parse_scenario("name: short\nworld:\n" + robots, str(FILE)).world == WorldScript()
 
 
-@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.scenario.yaml")), ids=lambda p: p.name)
 def test_every_scenario_to_run_loads_and_plans_as_it_expects(path: Path):
     scenario = load_scenario(path)
     graph = build_graph(scenario.network)

@@ -1,4 +1,6 @@
-"""The bundled scenarios, each flown by real processes: `ronde scenario FILE` exits 0."""
+"""`ronde scenario FILE` on the bundled scenarios, flown by real processes. The scenarios'
+verdicts are tests of their own: ronde's pytest plugin collects tests/scenarios/*.scenario.yaml,
+one test per task and seed."""
 
 from __future__ import annotations
 
@@ -12,19 +14,10 @@ from helpers import SCENARIOS, run_ronde
 
 pytestmark = pytest.mark.processes
 
-FLOWN = sorted(SCENARIOS.glob("*.yaml"))  # the folder's own: those of office/ are only read
-
 
 @pytest.mark.timeout(900)
-@pytest.mark.parametrize("scenario", FLOWN, ids=[s.stem for s in FLOWN])
-def test_scenario_verdicts_are_as_expected(scenario: Path, tmp_path: Path) -> None:
-    done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "every verdict as expected" in done.stdout
-
-
 def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> None:
-    scenario = SCENARIOS / "be-at.yaml"
+    scenario = SCENARIOS / "be-at.scenario.yaml"
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     run = tmp_path / "seed-0"

@@ -1,9 +1,12 @@
-"""The README's table from the paper to the code names files and functions that exist."""
+"""The README: its table from the paper to the code names files and functions that exist, and
+the scenario of a user's tests folder is collected as it says."""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).parent.parent
 SECTION = "### From the paper to the code"
@@ -42,3 +45,38 @@ def test_every_file_and_function_the_table_names_exists() -> None:
                 assert defines(source, token), f"{file} does not define {token}"
                 checked += 1
     assert checked >= 20
+
+
+MUSEUM = """\
+name: museum
+places:
+  entrance: {x: 1, y: 2}
+  gallery: {x: 5, y: 2}
+  east-hall: {x: 9, y: 2}
+  east-room: {x: 9, y: 6}
+routes:
+  - {from: entrance, to: gallery}
+  - {from: gallery, to: east-hall}
+  - {from: east-hall, to: east-room}
+regions:
+  east-wing: [east-hall, east-room]
+doors:
+  east-door: {segment: [[7, 1], [7, 3]], open: true}
+"""
+
+
+def test_the_scenario_of_a_users_tests_folder_is_collected_as_the_readme_says(
+    pytester: pytest.Pytester,
+) -> None:
+    text = (ROOT / "README.md").read_text()
+    example = text.split("with `tests/night-round.scenario.yaml`:\n\n```yaml\n")[1]
+    pytester.makefile(".yaml", museum=MUSEUM)
+    pytester.mkdir("tests")
+    scenario = pytester.path / "tests" / "night-round.scenario.yaml"
+    scenario.write_text(example.split("```")[0])
+    done = pytester.runpytest("--collect-only", "-q")
+    assert [line for line in done.outlines if "::" in line] == [
+        f"tests/night-round.scenario.yaml::r1-{task}[seed{seed}]"
+        for seed in (0, 1)
+        for task in ("t1", "t2")
+    ]

@@ -56,15 +56,15 @@ class Fly:
         from ronde.demo import DEMO_BUILDING, default_start
         from ronde.diagnostics import InvalidInput
         from ronde.missions.taskfile import load_mission, parse_mission
-        from ronde.places.load import load_network
         from ronde.run import RobotRun, RunSpec
         from ronde.sim.script import load_world, parse_world
+        from ronde.supervisor.drivable import load_building
         from ronde.supervisor.rulebase import RuleBase
 
         out = self.folder / f"flight-{next(self.flights)}"
         out.mkdir(parents=True, exist_ok=True)
         building = (places or DEMO_BUILDING).resolve()
-        network = load_network(building)
+        network = load_building(building)  # its geometry checked, as every command does
         if isinstance(mission, Path):
             mission_file = mission.resolve()
             tasks = load_mission(mission_file, network)

@@ -2,37 +2,52 @@
 
 The sim writes it (`ronde sim --record FILE`): it publishes most of the traffic itself and
 hears the rest, so the recording costs no extra delivery on the bus. A channel's schema is
-its message type's JSON Schema; the log time of a message is the sim time when the sim
-sent or heard it. What another program sent that is not a message of its key's type goes
-on a second, raw channel of that key (so a JSON reader of the recording never meets it),
-unless it is larger than any message may be: that is not recorded.
+its message type's JSON Schema. The log time of a message is a real date: the wall-clock
+time the recording started (its `ronde-time` metadata) plus the sim time when the sim sent
+or heard it; every payload carries the sim time itself (`t`), and reading a recording back
+gives the time since its start. What another program sent that is not a message of its
+key's type goes on a second, raw channel of that key (so a JSON reader of the recording
+never meets it), unless it is larger than any message may be: that is not recorded. Files
+the recording is given (a run's description) are attachments.
+
+A recording is readable up to its last flushed chunk: a recorder killed before it finished
+the file loses what it had not flushed, and the reader stops at the cut.
 """
 
 from __future__ import annotations
 
 import heapq
+import struct
+import time
 from collections.abc import Iterable, Iterator
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import BinaryIO
 
 import msgspec
-from mcap.records import Channel, Message
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, McapRecord, Message, Metadata
 from mcap.stream_reader import StreamReader
-from mcap.writer import Writer
+from mcap.writer import MCAP0_MAGIC, Writer
 
 from ronde import wire
 
 JSON = "json"
 RAW = "application/octet-stream"  # the encoding of what was heard but is no message
+TIME = "ronde-time"  # the metadata that says when the recording started
 
 
 class Recording:
-    """An MCAP file being written, one channel per key."""
+    """An MCAP file being written, one channel per key; its log times count from `start`
+    (wall-clock ns since the epoch; by default, now)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, start: int | None = None) -> None:
         self._file: BinaryIO = path.open("wb")
         self._writer = Writer(self._file)
         self._writer.start(profile="", library="ronde")
+        self.start = time.time_ns() if start is None else start
+        date = datetime.fromtimestamp(self.start / 1e9, UTC).isoformat()
+        self._writer.add_metadata(TIME, {"start_ns": str(self.start), "start": date})
         self._channels: dict[tuple[str, str], int] = {}  # (key, encoding) -> channel
         self._schemas: dict[type, int] = {}
         self._sequence = 0
@@ -57,10 +72,19 @@ class Recording:
         if len(payload) > wire.MAX_PAYLOAD:
             return
         encoding = JSON if checked or _is_message(key, payload) else RAW
-        stamp = int(max(t, 0.0) * 1e9)
+        stamp = self.start + int(max(t, 0.0) * 1e9)
         self._sequence += 1
         channel = self._channel(key, encoding)
         self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
+
+    def attach(self, name: str, data: bytes, media_type: str) -> None:
+        """Carry the file `name` in the recording."""
+        self._writer.add_attachment(self.start, self.start, name, media_type, data)
+
+    def flush(self) -> None:
+        """Write out what was recorded so far, as a chunk a reader finds if the file is
+        never finished."""
+        self._writer.flush()
 
     def close(self) -> None:
         self._writer.finish()
@@ -86,21 +110,69 @@ def _is_message(key: str, payload: bytes) -> bool:
     return True
 
 
-def read_recording(path: Path) -> Iterator[tuple[str, bytes, int]]:
-    """(key, payload, log time in ns) of every message, in the order they were written;
-    read as a stream, one chunk at a time (the indexed reader holds much more)."""
-    topics: dict[int, str] = {}
+class RecordingError(ValueError):
+    """A file that is no recording: missing, unreadable, or not MCAP."""
+
+
+def check_recording(path: Path) -> None:
+    """Refuse, naming the file, what cannot be read as an MCAP recording."""
+    try:
+        with path.open("rb") as stream:
+            magic = stream.read(len(MCAP0_MAGIC))
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if magic != MCAP0_MAGIC:
+        raise RecordingError(f"{path}: not an MCAP file")
+
+
+def _records(path: Path, emit_chunks: bool = False) -> Iterator[McapRecord]:
+    """The records of an MCAP file in the order they were written, read as a stream, one
+    chunk at a time (the indexed reader holds much more); a file cut short (its recorder
+    killed) ends at its last whole record."""
     with path.open("rb") as stream:
-        for record in StreamReader(stream).records:
-            if isinstance(record, Channel):
-                topics[record.id] = record.topic
-            elif isinstance(record, Message):
-                yield topics[record.channel_id], record.data, record.log_time
+        try:
+            yield from StreamReader(stream, emit_chunks=emit_chunks).records
+        except (McapError, struct.error):
+            return
+
+
+def read_recording(path: Path) -> Iterator[tuple[str, bytes, int]]:
+    """(key, payload, ns since the recording's start) of every message, in the order they
+    were written: for a sim's recording, the sim time."""
+    topics: dict[int, str] = {}
+    start = 0
+    for record in _records(path):
+        if isinstance(record, Channel):
+            topics[record.id] = record.topic
+        elif isinstance(record, Message):
+            yield topics[record.channel_id], record.data, record.log_time - start
+        elif isinstance(record, Metadata) and record.name == TIME:
+            start = int(record.metadata.get("start_ns", "0"))
+
+
+def recording_start(path: Path) -> int | None:
+    """When the recording started (wall-clock ns since the epoch), if it says."""
+    for record in _records(path, emit_chunks=True):
+        if isinstance(record, Metadata) and record.name == TIME:
+            return int(record.metadata.get("start_ns", "0"))
+    return None
+
+
+def read_attachments(path: Path) -> list[Attachment]:
+    """The files the recording carries, in the order they were attached."""
+    return [record for record in _records(path, emit_chunks=True) if isinstance(record, Attachment)]
 
 
 def merge_recordings(paths: Iterable[Path], out: Path) -> None:
-    """One MCAP of several robots' recordings, in sim-time order."""
+    """One MCAP of several robots' recordings, in sim-time order, with each distinct file
+    they carry, its time counted from the first recording's start."""
+    paths = list(paths)
     streams = [read_recording(path) for path in paths]
-    with Recording(out) as merged:
+    with Recording(out, recording_start(paths[0])) as merged:
+        carried = set()
+        for attachment in (found for path in paths for found in read_attachments(path)):
+            if (attachment.name, attachment.data) not in carried:
+                carried.add((attachment.name, attachment.data))
+                merged.attach(attachment.name, attachment.data, attachment.media_type)
         for key, payload, stamp in heapq.merge(*streams, key=lambda m: m[2]):
             merged.add(key, payload, stamp / 1e9)

@@ -1,8 +1,10 @@
-"""Recordings: what a sim hears and says, in MCAP, read back and merged in sim-time order."""
+"""Recordings: what a sim hears and says, in MCAP, stamped as a real date, read back (a file
+cut short, up to its last flush) and merged in sim-time order."""
 
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -16,8 +18,17 @@ from ronde.missions.taskfile import parse_mission
 from ronde.node import Node
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network
-from ronde.recording import RAW, Recording, merge_recordings, read_recording
-from ronde.run import read_log
+from ronde.recording import (
+    RAW,
+    TIME,
+    Recording,
+    RecordingError,
+    check_recording,
+    merge_recordings,
+    read_attachments,
+    read_recording,
+)
+from ronde.run import read_logs
 from ronde.supervisor.node import plan_message
 
 from helpers import drive, robot_processes
@@ -34,6 +45,63 @@ def test_a_recording_reads_back_key_payload_and_sim_time(tmp_path: Path) -> None
         ("ronde/r1/vehicle/cmd-log", b"not json at all", 80_000_000),
         ("ronde/r1/sim/clock", b'{"t": 0.16, "tick": 2}', 160_000_000),
     ]
+
+
+def test_log_times_are_the_recordings_wall_clock_start_plus_the_sim_time(tmp_path: Path) -> None:
+    path = tmp_path / "r1.mcap"
+    before = time.time_ns()
+    with Recording(path) as recording:
+        recording.add("ronde/r1/sim/clock", b'{"t": 0.08, "tick": 1}', 0.08)
+    with path.open("rb") as stream:
+        reader = make_reader(stream)
+        [(_, _, message)] = list(reader.iter_messages())
+        [metadata] = list(reader.iter_metadata())
+    assert metadata.name == TIME
+    start = int(metadata.metadata["start_ns"])
+    assert before <= start <= time.time_ns()
+    assert metadata.metadata["start"].startswith(time.strftime("%Y-", time.gmtime(start / 1e9)))
+    assert message.log_time == message.publish_time == start + 80_000_000
+
+
+def test_a_recording_carries_files_and_merging_keeps_them_and_the_first_start(
+    tmp_path: Path,
+) -> None:
+    for robot, start in (("r1", 5_000_000_000), ("r2", 6_000_000_000)):
+        with Recording(tmp_path / f"{robot}.mcap", start=start) as recording:
+            recording.attach("/runs/a/run.json", b'{"seed": 0}', "application/json")
+            recording.add(f"ronde/{robot}/sim/clock", b'{"t": 1.0}', 1.0)
+    merge_recordings([tmp_path / "r1.mcap", tmp_path / "r2.mcap"], tmp_path / "run.mcap")
+    [carried] = read_attachments(tmp_path / "run.mcap")
+    assert (carried.name, carried.data, carried.media_type) == (
+        "/runs/a/run.json",
+        b'{"seed": 0}',
+        "application/json",
+    )
+    with (tmp_path / "run.mcap").open("rb") as stream:
+        stamps = [m.log_time for _, _, m in make_reader(stream).iter_messages()]
+    assert stamps == [6_000_000_000, 6_000_000_000]
+
+
+def test_a_recording_never_finished_reads_up_to_its_last_flush(tmp_path: Path) -> None:
+    path = tmp_path / "r1.mcap"
+    recording = Recording(path)
+    for tick in range(1, 4):
+        recording.add("ronde/r1/sim/clock", json.dumps({"t": tick * 0.08}).encode(), tick * 0.08)
+    recording.flush()
+    recording.add("ronde/r1/sim/clock", b'{"t": 0.32}', 0.32)  # in a chunk not yet written
+    assert [stamp for _, _, stamp in read_recording(path)] == [80_000_000, 160_000_000, 240_000_000]
+    with path.open("ab") as cut:
+        cut.write(b"\x06\x00\x10")  # a record's first bytes, as a kill mid-write leaves them
+    assert len(list(read_recording(path))) == 3
+    recording.close()
+
+
+def test_what_is_no_recording_is_refused_by_name(tmp_path: Path) -> None:
+    (tmp_path / "notes.txt").write_text("not a recording")
+    with pytest.raises(RecordingError, match=r"notes\.txt: not an MCAP file"):
+        check_recording(tmp_path / "notes.txt")
+    with pytest.raises(RecordingError, match=r"gone\.mcap: cannot read: No such file"):
+        check_recording(tmp_path / "gone.mcap")
 
 
 def test_what_is_no_message_goes_on_a_raw_channel_and_a_flood_is_not_recorded(
@@ -86,7 +154,7 @@ def test_the_plan_a_supervisor_announces_is_read_back_from_its_robots_recording(
     path = tmp_path / "r1.mcap"
     with Recording(path) as recording:
         recording.add("ronde/r1/supervisor/plan", wire.encode(announced), 0.0, checked=True)
-    found = read_log(path).plan
+    found = read_logs(path, ["r1"])["r1"].plan
     assert found == announced
     assert found is not None and (found.distance, found.duration) == (plan.distance, plan.duration)
     assert [(s.kind, tuple(s.places), s.end) for s in found.subgoals] == [

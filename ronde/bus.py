@@ -110,8 +110,20 @@ def open_session(options: BusOptions) -> Iterator[zenoh.Session]:
     except BusError:
         raise
     except Exception as exc:
-        raise BusError(f"cannot open zenoh session: {exc}") from None
+        raise BusError(_unopened(options, str(exc))) from None
     try:
         yield session
     finally:
         session.close()
+
+
+def _unopened(options: BusOptions, error: str) -> str:
+    """Why a session did not open, in the user's terms: an endpoint to listen on that
+    something else holds is named, with the option that picks another."""
+    if "Address already in use" in error:
+        taken = [endpoint for endpoint in options.listen if endpoint in error]
+        return (
+            f"cannot listen on {', '.join(taken or options.listen)}: the address is in use "
+            "(by another ronde run, sim or replay?); choose another with --listen ENDPOINT"
+        )
+    return f"cannot open zenoh session: {error}"

@@ -17,12 +17,19 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
+def hub_endpoint(listen: str | None = None) -> str:
+    """The endpoint a hub listens on: `listen`, with port 0 (or no `listen`) made a TCP port
+    on 127.0.0.1 that nothing listens on right now, so that others can connect to it."""
+    if listen is None or listen == "tcp/127.0.0.1:0":
+        return f"tcp/127.0.0.1:{free_port()}"
+    return listen
+
+
 class Launch:
     """Node processes sharing a hub endpoint; on exit each gets SIGTERM, then SIGKILL."""
 
-    def __init__(self, port: int | None = None, log_dir: Path | None = None) -> None:
-        self.port = port or free_port()
-        self.hub = f"tcp/127.0.0.1:{self.port}"
+    def __init__(self, hub: str | None = None, log_dir: Path | None = None) -> None:
+        self.hub = hub_endpoint(hub)
         self.log_dir = log_dir
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
 

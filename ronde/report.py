@@ -93,7 +93,7 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
         "stopped_by": result.stopped_by,
         "sim_s": sim,
         "wall_s": result.wall,
-        "real_time_factor": sim / result.wall if result.wall > 0 else 0.0,
+        "real_time_factor": sim / result.wall if result.wall else None,
         "exits": result.exits,
         "success": all(r["success"] for r in robots.values()),
         "robots": robots,
@@ -131,9 +131,15 @@ def write_report(result: RunResult, console: Console) -> dict[str, list[Verdict]
         )
         for line in robot["explain"]:
             console.print(escape(f"{name}: {line}"))
-    console.print(
-        f"{report['sim_s']:.0f} sim s in {report['wall_s']:.1f} wall s "
-        f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
-        f"in {escape(str(out))}"
-    )
+    if report["wall_s"] is None:
+        console.print(
+            f"{report['sim_s']:.0f} sim s, judged from the recording; wrote report.json and "
+            f"run.png in {escape(str(out))}"
+        )
+    else:
+        console.print(
+            f"{report['sim_s']:.0f} sim s in {report['wall_s']:.1f} wall s "
+            f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
+            f"in {escape(str(out))}"
+        )
     return judged

@@ -32,6 +32,7 @@ from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
 from ronde.recording import merge_recordings, read_recording
+from ronde.runfile import NAME, describe
 
 NODES = ("vehicle", "perception", "supervisor")
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
@@ -71,6 +72,7 @@ class RunSpec:
     rules: tuple[Path, ...] = ()
     world: Path | None = None
     timeout: float | None = None  # sim s; default: the longest plan plus GRACE
+    listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
 
 
 @dataclass
@@ -101,7 +103,7 @@ class Interrupted(Exception):
 class RunResult:
     spec: RunSpec
     logs: dict[str, RobotLog]
-    wall: float
+    wall: float | None  # None: not measured (a run judged again from its recording)
     exits: dict[str, int]
     stopped_by: str
     explain: dict[str, list[str]] = field(default_factory=dict)
@@ -144,19 +146,20 @@ def _file_message(log: RobotLog, message: msgspec.Struct) -> None:
             log.plan = message
 
 
-def read_log(path: Path) -> RobotLog:
-    """What a robot's recording says about it; an unreadable sample is skipped."""
-    log = RobotLog()
+def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:
+    """What a recording says about each robot; an unreadable sample is skipped."""
+    logs = {name: RobotLog() for name in robots}
     if not path.exists():
-        return log
+        return logs
     for key, payload, _ in read_recording(path):
         kind = wire.topic_type(key)
-        if kind in FILED:
+        log = logs.get(key.split("/")[1])
+        if kind in FILED and log is not None:
             try:
                 _file_message(log, wire.decode(payload, kind))
             except wire.WireError:
                 continue
-    return log
+    return logs
 
 
 class Progress:
@@ -211,6 +214,7 @@ def _node_args(spec: RunSpec, robot: RobotRun, index: int, record: Path) -> dict
     common = ["--robot", robot.name]
     sim = ["sim", "--places", str(spec.places), "--start", robot.start]
     sim += ["--seed", str(spec.seed + index), "--record", str(record), *common]
+    sim += ["--attach", str((spec.out / NAME).resolve())]
     for node in NODES:
         sim += ["--expect", node]
     if spec.realtime is not None:
@@ -261,6 +265,8 @@ def run(
     spec.out.mkdir(parents=True, exist_ok=True)
     names = [robot.name for robot in spec.robots]
     records = {name: (spec.out / "logs" / f"{name}.mcap").resolve() for name in names}
+    description = wire.encode(describe(spec))
+    (spec.out / NAME).write_bytes(description)
     started, written = time.monotonic(), time.time() - FILE_TIMES
     explained: dict[str, list[str]] = {}
     terminated = threading.Event()  # a SIGINT or SIGTERM to the run: stop the nodes too
@@ -273,8 +279,12 @@ def run(
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     t = 0.0
     try:
-        with Launch(log_dir=spec.out / "logs") as launch:
+        with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
             with open_session(hub_options(listen=(launch.hub,))) as session:
+                for name in names:  # for a recorder that joins
+                    session.declare_queryable(
+                        wire.Keys(name).run, lambda query: query.reply(query.key_expr, description)
+                    )
                 progress = Progress(session, names)
                 try:
                     for index, robot in enumerate(spec.robots):
@@ -296,8 +306,8 @@ def run(
     if caught:
         left = [path for path in sorted(spec.out.rglob("*")) if _written_since(path, written)]
         raise Interrupted(caught[0], t, exits, left)
-    logs = {name: read_log(records[name]) for name in names}
     _gather(list(records.values()), spec.out / "run.mcap")
+    logs = read_logs(spec.out / "run.mcap", names)
     return RunResult(spec, logs, time.monotonic() - started, exits, stopped_by, explained)
 
 

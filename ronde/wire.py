@@ -48,6 +48,7 @@ class Keys:
         self.alarms = f"{base}/supervisor/alarms"
         self.mission = f"{base}/supervisor/mission"
         self.plan = f"{base}/supervisor/plan"
+        self.run = f"{base}/run/description"
         self.all = f"{base}/**"
 
     def ack(self, node: str) -> str:
@@ -231,6 +232,31 @@ class Alarm(Message, kw_only=True):
     y: float
 
 
+class RunInput(msgspec.Struct, kw_only=True):
+    """One input file of a run: its path as the run was given it, and its text."""
+
+    file: str
+    text: str
+
+
+class RunRobot(msgspec.Struct, kw_only=True):
+    name: str
+    start: str
+    mission: RunInput
+
+
+class RunDescription(Message, kw_only=True):
+    """What a run flies, with the text of every input: the building, the seed, the world
+    script and each robot's start place and mission. A run answers it on `run/description`
+    (a queryable) and its recording carries it as the attachment `run.json`, so that a
+    recording alone can be judged again."""
+
+    places: RunInput
+    seed: int
+    world: RunInput | None = None
+    robots: list[RunRobot]
+
+
 TOPIC_TYPES: dict[str, type[Message]] = {
     "sim/clock": Clock,
     "sim/encoders": Encoders,
@@ -269,10 +295,11 @@ def encode(message: msgspec.Struct) -> bytes:
     return _encoder.encode(message)
 
 
-def decode(payload: bytes, kind: type[M]) -> M:
-    """Decode and check a message; raise WireError naming the field that is wrong."""
-    if len(payload) > MAX_PAYLOAD:
-        raise WireError(f"{kind.__name__}: payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
+def decode(payload: bytes, kind: type[M], limit: int = MAX_PAYLOAD) -> M:
+    """Decode and check a message of at most `limit` bytes; raise WireError naming the field
+    that is wrong."""
+    if len(payload) > limit:
+        raise WireError(f"{kind.__name__}: payload of {len(payload)} bytes exceeds {limit}")
     decoder = _decoders.get(kind)
     if decoder is None:
         decoder = _decoders[kind] = msgspec.json.Decoder(kind)

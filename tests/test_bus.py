@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import socket
 import threading
 from pathlib import Path
 
@@ -65,6 +66,19 @@ def test_missing_config_file_is_named(tmp_path: Path) -> None:
 def test_bad_endpoint_is_a_bus_error() -> None:
     with pytest.raises(BusError), open_session(BusOptions(listen=("carrier-pigeon/x",))):
         pass
+
+
+def test_an_endpoint_something_else_holds_is_named_with_the_option_that_moves(hub: str) -> None:
+    port = int(hub.rsplit(":", 1)[1])
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", port))
+        holder.listen()
+        with pytest.raises(BusError) as refused, open_session(hub_options((hub,))):
+            pass
+    assert str(refused.value) == (
+        f"cannot listen on {hub}: the address is in use (by another ronde run, sim or "
+        "replay?); choose another with --listen ENDPOINT"
+    )
 
 
 def test_two_peers_exchange_on_loopback(hub: str) -> None:

@@ -101,6 +101,8 @@ def test_a_sigterm_to_the_run_stops_its_node_processes_too(tmp_path: Path) -> No
         "1",
         "--out",
         tmp_path,
+        "--listen",
+        "tcp/127.0.0.1:0",
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )

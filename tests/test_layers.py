@@ -24,14 +24,15 @@ LAYERS = [
         "calibration",
         "consistency",
     },
-    {"recording", "launch", "demo"},
+    {"recording", "recorder", "tap", "launch", "demo"},
     {"places"},
     {"vehicle"},
     {"motion"},
     {"missions"},
     {"sim", "perception"},
     {"supervisor"},
-    {"run", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
+    {"run", "runfile", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
+    {"rebuild", "replay", "watch"},
     {"cli", "__main__", "testing", "pytest_plugin"},
 ]
 LAYER = {part: level for level, parts in enumerate(LAYERS) for part in parts}

@@ -2,7 +2,8 @@
 takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command as one
 NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
 the simulated world (`--seed`, `--world`, `--realtime`, whose factor may be left out),
-`--rules`, `--timeout`, `--explain` and `--calibration`, and what a command makes of them."""
+`--rules`, `--timeout`, `--explain`, `--calibration`, a run's `--listen`, the KEYEXPR a
+listener hears, and what a command makes of them."""
 
 from __future__ import annotations
 
@@ -57,6 +58,20 @@ Rules = Annotated[
     list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
 ]
 Timeout = Annotated[float, typer.Option("--timeout", help="Seconds to wait for the reply.")]
+RunListen = Annotated[
+    str | None,
+    typer.Option(
+        "--listen",
+        help="Zenoh endpoint the run listens on, where its nodes, `ronde watch` and `ronde "
+        "record` connect (tcp/127.0.0.1:0: any free port).",
+    ),
+]
+KeyExpr = Annotated[
+    str | None,
+    typer.Argument(
+        help="Zenoh key expression to hear (default: all of ronde's, ronde/**).",
+    ),
+]
 Explain = Annotated[
     bool, typer.Option("--explain", help="Print what held back every goal not dispatched.")
 ]
@@ -122,6 +137,20 @@ def node_options(command: Callable[..., None]) -> Callable[..., None]:
 
     with_node_options.__signature__ = own.replace(parameters=[*parameters, *_NODE_OPTIONS])
     return with_node_options
+
+
+def key_expressions(keyexpr: str | None, default: list[str]) -> list[str]:
+    """The key expressions of KEYEXPR (else `default`); a CommandError for one zenoh refuses."""
+    import zenoh
+
+    scopes = [keyexpr] if keyexpr is not None else default
+    for scope in scopes:
+        try:
+            zenoh.KeyExpr(scope)
+        except Exception as exc:
+            why = str(exc).split(" at /")[0]  # zenoh's own source position: not the user's
+            raise CommandError(f"key expression {scope!r}: {why}") from None
+    return scopes
 
 
 def network(places: Path | None) -> PlaceNetwork:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import mimetypes
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -41,6 +42,9 @@ def sim(
     record: Annotated[
         Path | None, typer.Option(help="Record the robot's bus traffic into this MCAP file.")
     ] = None,
+    attach: Annotated[
+        list[Path] | None, typer.Option(help="A file the recording carries (a run's run.json).")
+    ] = None,
 ) -> None:
     """Run the simulated robot and its building (listens on the hub endpoint)."""
     from ronde.node import Node
@@ -62,6 +66,9 @@ def sim(
     if world is not None:
         core.schedule(load_world(world, building))
     expected = {"vehicle"} if expect is None else {e for e in expect if e}
+    if attach and record is None:
+        raise CommandError("--attach: give --record too: files are attached to a recording")
+    attached = [(path, _read(path)) for path in attach or ()]
     with contextlib.ExitStack() as stack:
         recording = None
         if record is not None:
@@ -69,8 +76,18 @@ def sim(
                 recording = stack.enter_context(Recording(record))
             except OSError as exc:
                 raise CommandError(f"--record: cannot write {record}: {exc}") from None
+            for path, data in attached:
+                media_type = mimetypes.guess_type(path)[0] or "application/octet-stream"
+                recording.attach(str(path), data, media_type)
         bus = stack.enter_context(Node("sim", node.robot, node.bus(hub=True)))
         SimNode(bus, core, expected, realtime, duration, recording=recording).run()
+
+
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise CommandError(f"--attach: cannot read {path}: {exc.strerror or exc}") from None
 
 
 @app.command()

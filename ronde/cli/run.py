@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
 
-from ronde.bus import BusOptions
+from ronde.bus import HUB_ENDPOINT, BusOptions
 from ronde.cli import CommandError, app, errors, options
 
 if TYPE_CHECKING:
@@ -120,10 +120,12 @@ def run(
     explain: options.Explain = False,
     calibration: options.CalibrationFile = None,
     robot: options.Robot = "r1",
+    listen: options.RunListen = HUB_ENDPOINT,
 ) -> None:
     """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
     exit 0 if and only if every task succeeded."""
     from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
+    from ronde.launch import hub_endpoint
     from ronde.missions.taskfile import load_mission
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
@@ -155,6 +157,7 @@ def run(
         realtime=realtime,
         rules=tuple(r.resolve() for r in rules or ()),
         world=world.resolve() if world else None,
+        listen=hub_endpoint(listen),
     )
     judged = fly(spec, explain)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
@@ -175,6 +178,9 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     warm = threading.Thread(target=importlib.import_module, args=("ronde.report",))
     warm.start()
 
+    watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
+    hub = escape(str(spec.listen))
+    out.print(f"listening on {hub}: [bold]{escape(watch)}[/bold] shows the events")
     with Progress(
         TextColumn("[bold]sim[/bold] {task.fields[t]}"),
         BarColumn(),
@@ -232,14 +238,20 @@ def scenario(
         "out/scenario"
     ),
     explain: options.Explain = False,
+    listen: options.RunListen = None,
 ) -> None:
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
+    from dataclasses import replace
+
     from ronde.flight import judged, planned, scenario_runs
+    from ronde.launch import hub_endpoint
     from ronde.scenario import load_scenario
 
     found = load_scenario(file)
     mismatches = []
+    hub = hub_endpoint(listen)
     for seed, spec in scenario_runs(found, out_dir).items():
+        spec = replace(spec, listen=hub)
         out.print(f"[bold]{escape(found.name)}[/bold], seed {seed}")
         outcomes = planned(found, spec)
         if outcomes is None:

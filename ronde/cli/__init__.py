@@ -54,7 +54,7 @@ def _exit_code(command: Callable[[], None]) -> int:
 
 def _run() -> None:
     from ronde.bus import BusError
-    from ronde.cli import missions, perception, places, robot, run  # noqa: F401  (the commands)
+    from ronde.cli import missions, perception, places, robot, run, traffic  # noqa: F401
     from ronde.cli.options import with_optional_values
     from ronde.wire import WireError
 

@@ -1,0 +1,69 @@
+"""`ronde replay`: a recording published back onto zenoh with its timing, so that `ronde
+watch`, a recorder or a viewer hear the run again. Each message goes out on its key, raw
+as it was recorded, when its log time comes (divided by the rate; with no rate, as fast as
+the network takes them). The replay waits until something subscribes to ronde's keys
+before the first message, so that a watcher started after it misses nothing."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import zenoh
+
+from ronde import wire
+from ronde.recording import read_recording
+
+LINGER = 0.5  # s given to the last messages to leave before the session closes
+
+
+class Replay:
+    """A recording and the session it is published on."""
+
+    def __init__(self, session: zenoh.Session, path: Path) -> None:
+        self.session = session
+        self.path = path
+        self._publishers: dict[str, zenoh.Publisher] = {}
+
+    def wait_for_listener(self, stopping: threading.Event) -> bool:
+        """Wait until a subscriber hears some of ronde's keys; False if stopped first."""
+        probe = self.session.declare_publisher(f"{wire.ROOT}/**")
+        try:
+            while not probe.matching_status.matching:
+                if stopping.wait(0.05):
+                    return False
+            return True
+        finally:
+            probe.undeclare()
+
+    def _publisher(self, key: str) -> zenoh.Publisher:
+        publisher = self._publishers.get(key)
+        if publisher is None:
+            publisher = self._publishers[key] = self.session.declare_publisher(
+                key, congestion_control=zenoh.CongestionControl.BLOCK
+            )
+        return publisher
+
+    def run(self, rate: float | None, stopping: threading.Event) -> int:
+        """Publish every message at its time (log time / rate; none: at once); how many
+        were sent before the end or a stop."""
+        sent = 0
+        first: int | None = None
+        began = time.monotonic()
+        for key, payload, stamp in read_recording(self.path):
+            first = stamp if first is None else first
+            if rate is not None:
+                delay = began + (stamp - first) / 1e9 / rate - time.monotonic()
+                if delay > 0 and stopping.wait(delay):
+                    break
+            elif stopping.is_set():
+                break
+            self._publisher(key).put(payload)
+            sent += 1
+        stopping.wait(LINGER)
+        return sent
+
+    def close(self) -> None:
+        for publisher in self._publishers.values():
+            publisher.undeclare()

@@ -7,7 +7,9 @@ process follows the sims' clocks and the supervisors' events, stops when every m
 finished or the time is up, and then reads the recordings back: they become `run.mcap`
 (one JSON channel per key) and the logs the verdicts and pictures are made from. The plan a
 report gives is the one each supervisor announced on `supervisor/plan`; the run plans only
-to refuse an infeasible mission before a process starts and to know how long to wait.
+to refuse an infeasible mission before a process starts and to know how long to wait. What
+the run flies is described in its `run.json` (ronde.runfile), which the sims attach to the
+recordings and the run answers on each robot's `run/description`.
 """
 
 from __future__ import annotations

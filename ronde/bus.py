@@ -19,6 +19,7 @@ import zenoh
 DEFAULT_PORT = 7447
 HUB_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
 ANY_LOOPBACK = "tcp/127.0.0.1:0"
+RETRY = 1.0  # s: the longest a session waits between two tries to connect to an endpoint
 
 
 class BusError(Exception):
@@ -92,7 +93,7 @@ def zenoh_config(options: BusOptions) -> zenoh.Config:
         {
             "mode": "peer",
             "scouting": {"multicast": {"enabled": options.multicast}},
-            "connect": {"retry": {"period_init_ms": 100, "period_max_ms": 1000}},
+            "connect": {"retry": {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}},
         },
     )
     if options.config_file is not None:

@@ -2,7 +2,8 @@
 watch`, a recorder or a viewer hear the run again. Each message goes out on its key, raw
 as it was recorded, when its log time comes (divided by the rate; with no rate, as fast as
 the network takes them). The replay waits until something subscribes to ronde's keys
-before the first message, so that a watcher started after it misses nothing."""
+before the first message, and until every session that was trying to connect has had its
+next try, so that the watchers started before it miss nothing."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ from pathlib import Path
 import zenoh
 
 from ronde import wire
+from ronde.bus import RETRY
 from ronde.recording import read_recording
 
 LINGER = 0.5  # s given to the last messages to leave before the session closes
+JOINING = RETRY + 0.5  # s after it listens: those trying to connect have joined, subscribed
 
 
 class Replay:
@@ -24,18 +27,20 @@ class Replay:
     def __init__(self, session: zenoh.Session, path: Path) -> None:
         self.session = session
         self.path = path
+        self.opened = time.monotonic()  # about when the session began to listen
         self._publishers: dict[str, zenoh.Publisher] = {}
 
     def wait_for_listener(self, stopping: threading.Event) -> bool:
-        """Wait until a subscriber hears some of ronde's keys; False if stopped first."""
+        """Wait until a subscriber hears some of ronde's keys, and JOINING s have passed
+        since the session opened; False if stopped first."""
         probe = self.session.declare_publisher(f"{wire.ROOT}/**")
         try:
             while not probe.matching_status.matching:
                 if stopping.wait(0.05):
                     return False
-            return True
         finally:
             probe.undeclare()
+        return not stopping.wait(max(self.opened + JOINING - time.monotonic(), 0.0))
 
     def _publisher(self, key: str) -> zenoh.Publisher:
         publisher = self._publishers.get(key)

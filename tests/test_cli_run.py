@@ -122,6 +122,8 @@ def test_ctrl_c_stops_the_run_and_says_what_it_left_and_where(tmp_path: Path) ->
         "--realtime",
         "--out",
         out,
+        "--listen",
+        "tcp/127.0.0.1:0",
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         start_new_session=True,  # its own process group, as a terminal's foreground job
@@ -151,7 +153,8 @@ def test_a_mission_on_the_demo_building_starts_at_the_dock(tmp_path: Path) -> No
     mission = tmp_path / "dock.mission"
     mission.write_text("be at dock during +0s-+1s\n")  # from anywhere else: infeasible
     # --realtime without a factor, before another option and the mission: factor 1
-    done = run_ronde("run", "--realtime", "--out", tmp_path / "run", mission, timeout=120)
+    hub = ["--listen", "tcp/127.0.0.1:0"]
+    done = run_ronde("run", "--realtime", "--out", tmp_path / "run", *hub, mission, timeout=120)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     report = json.loads((tmp_path / "run" / "report.json").read_text())
     assert report["robots"]["r1"]["start"] == "dock"

@@ -1,5 +1,7 @@
 """The wire contract is enough: examples/zenoh_client.py, which does not import ronde,
-drives the simulated robot and has its malformed commands refused."""
+drives the simulated robot and has its malformed commands refused. The vehicle is
+calibrated for the robot it drives (each seed's wheels have their own errors), so the
+turn it is told is the turn the robot makes."""
 
 from __future__ import annotations
 
@@ -7,18 +9,21 @@ import json
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-from helpers import ARENA, EXAMPLES, start_ronde
+from helpers import ARENA, EXAMPLES, run_ronde, start_ronde
 
 pytestmark = pytest.mark.processes
 
 
-def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str) -> None:
+def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str, tmp_path: Path) -> None:
+    calibration = tmp_path / "calibration.yaml"
+    assert run_ronde("calibrate", "--seed", "11", "--out", calibration).returncode == 0
     nodes = [
         start_ronde("sim", "--places", ARENA, "--start", "centre", "--seed", "11", "--listen", hub),
-        start_ronde("vehicle", "--connect", hub),
+        start_ronde("vehicle", "--calibration", calibration, "--connect", hub),
     ]
     try:
         client = subprocess.run(

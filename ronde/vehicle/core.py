@@ -55,6 +55,7 @@ class VehicleCore:
         self.t = 0.0
         self.v_s = 0.0
         self.v_theta = 0.0
+        self.increment: tuple[float, float] | None = None  # (dS, dtheta) of the last cycle
         self._counts: tuple[int, int] | None = None
 
     @property
@@ -76,19 +77,29 @@ class VehicleCore:
     def command(self, text: str | bytes) -> wire.Reply:
         """Interpret one command string (§4.2); a bad one changes nothing and says why."""
         try:
-            return self._apply(protocol.parse(text))
+            command = protocol.parse(text)
+        except ValueError as exc:
+            return wire.Reply(ok=False, error=str(exc))
+        return self.apply(command)
+
+    def apply(self, command: protocol.Command) -> wire.Reply:
+        """Carry out one parsed command; one refused changes nothing and says why."""
+        try:
+            return self._apply(command)
         except ValueError as exc:
             return wire.Reply(ok=False, error=str(exc))
 
     def step(self, encoders: wire.Encoders) -> tuple[wire.Motors, wire.Pose]:
         """One cycle from cumulative encoder counts: the wheel orders and the new estimate.
 
-        The first call only latches the counts. ValueError if time does not advance.
+        The first call only latches the counts (`increment` None). ValueError if time does
+        not advance.
         """
         counts = (encoders.left, encoders.right)
         if self._counts is None:
             self._counts = counts
             self.t = encoders.t
+            self.increment = None
             return wire.Motors(t=encoders.t, left=0.0, right=0.0), self.pose
         dt = encoders.t - self.t
         if not dt > 0:
@@ -98,6 +109,7 @@ class VehicleCore:
         )
         self._counts = counts
         self.t = encoders.t
+        self.increment = (dS, dth)
         self.odometry.predict(dS, dth)  # §4.4-4.5
         self.v_s, self.v_theta = dS / dt, dth / dt  # §4.4: S' = dS / dT
         order_s = self.move.step(dS, self.v_s)

@@ -19,6 +19,7 @@ from ronde.angles import wrap
 from ronde.robot import OdometryNoise
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+State = tuple[float, float, float, Matrix3]  # x, y, theta, C
 
 SYMMETRY_TOLERANCE = 1e-9  # relative to the largest entry
 
@@ -94,6 +95,15 @@ class Odometry:
     def covariance(self) -> np.ndarray:
         """A copy of C as a 3x3 array."""
         return np.array(self._cov)
+
+    @property
+    def state(self) -> State:
+        """(x, y, theta, C), immutable: what `restore` takes back."""
+        return self.x, self.y, self.theta, self._cov
+
+    def restore(self, state: State) -> None:
+        """Go back to a state `state` gave."""
+        self.x, self.y, self.theta, self._cov = state
 
     def predict(self, dS: float, dth: float) -> None:
         """Integrate one cycle's displacement (§4.4) and grow the covariance (§4.5)."""

@@ -1,106 +1,163 @@
-"""Real-time factor of the whole `ronde run` on the demo, beside the sim alone; peak memory
-of every process of the run.
+"""Real-time factor of whole runs, measured from outside: the demo beside the sim alone in
+the same bench run, and three and ten robots each flying the night round in its own copy
+of the demo building; with the start-up and exit latencies, the lockstep deliveries per
+simulated second, each process's CPU per tick and its peak memory.
 
-Run: .venv/bin/python bench/bench_run.py
-The factor is simulated seconds over wall seconds from the command's start to its exit,
-process start-up included. Targets: >= 200x (below 100x is a defect); <= 150 MB a process.
-A one-second mission, timed the same way, gives the fixed cost of a run (starting the
-processes, their imports, reading the recording back, the picture); the rest is per tick.
+Run: .venv/bin/python bench/bench_run.py [--repeat N]
+A factor is simulated seconds over wall seconds from the command's start to its exit,
+process start-up included. The first tick is timed from the command's start, the exit from
+the moment the run saw its sim end. Targets: the demo >= 200x and >= 0.4 of the sim alone
+(below 150x a defect); three robots >= 80x; ten robots >= 25x; <= 150 MB a process; first
+tick within 0.5 s; exit within 0.3 s.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 from bench_sim import bench_core
 
-from ronde.demo import DEMO_BUILDING
+from ronde.demo import DEMO_MISSION, DEMO_WORLD
+from ronde.recording import read_recording
 from ronde.sim.core import DEFAULT_CONFIG
 
-MEMORY_TARGET_MB = 150.0
 TICK = DEFAULT_CONFIG.tick
+TARGETS = {1: 200.0, 3: 80.0, 10: 25.0}
+STARTS = ("dock", "corridor-1", "corridor-2", "corridor-3", "corridor-4")
 
 
-def _children(pid: int) -> list[int]:
-    found, todo = [], [pid]
-    while todo:
-        parent = todo.pop()
-        try:
-            kids = Path(f"/proc/{parent}/task/{parent}/children").read_text().split()
-        except OSError:
-            continue
-        found += [int(k) for k in kids]
-        todo += [int(k) for k in kids]
-    return found
+@dataclass
+class Flight:
+    """One command, timed from outside."""
+
+    wall: float
+    code: int
+    report: dict
+    run_cpu: float  # the run process's own CPU seconds (its nodes' taken off)
+    run_peak_mb: float
+    first_tick: float  # s from the command's start
+    exit: float  # s from the run seeing its sim end to the command's exit
+    deliveries: Counter[str]
 
 
-def _sample(pid: int) -> tuple[str, float] | None:
-    """The process's name (its ronde command) and its peak resident memory in MB."""
-    try:
-        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
-        status = Path(f"/proc/{pid}/status").read_text().splitlines()
-    except OSError:
-        return None
-    words = [a.decode() for a in argv if a]
-    if not words:  # a process that is exiting
-        return None
-    name = " ".join(words[words.index("ronde") + 1 :][:1]) if "ronde" in words else words[-1]
-    robot = words[words.index("--robot") + 1] if "--robot" in words else ""
-    peak = next((int(line.split()[1]) / 1024 for line in status if line.startswith("VmHWM")), 0.0)
-    return f"{robot} {name}".strip(), peak
+def _deliveries(recording: Path) -> Counter[str]:
+    """Messages that crossed between processes, by kind: the sim's batches, the members'
+    acknowledgements, and the events, alarms and percepts they also publish (each heard by
+    the sim and the run)."""
+    counted: Counter[str] = Counter()
+    for key, _, _ in read_recording(recording):
+        topic = key.split("/", 2)[2]
+        if topic.startswith("sim/batch/"):
+            counted["batches"] += 1
+        elif topic.startswith("sim/ack/"):
+            counted["acks"] += 1
+        elif topic in ("perception/events", "supervisor/events", "supervisor/alarms"):
+            counted["events"] += 2
+    return counted
 
 
-def _fly(*args: str) -> tuple[float, int, dict, dict[str, float]]:
-    """`ronde run ARGS`: wall seconds from start to exit, exit code, its report, and the
-    peak memory of every process."""
+def _fly(args: list[str], report: str) -> Flight:
+    """`ronde ARGS --out DIR`, its report at DIR/REPORT."""
     with tempfile.TemporaryDirectory() as out:
-        command = [sys.executable, "-m", "ronde", "run", *args, "--out", out]
-        start = time.monotonic()
+        command = [sys.executable, "-m", "ronde", *args, "--out", out]
+        start = time.time()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        peaks = {"run": 0.0}
-        while process.poll() is None:
-            for pid in [process.pid, *_children(process.pid)]:
-                sample = _sample(pid)
-                if sample is not None:
-                    name = "run" if pid == process.pid else sample[0]
-                    peaks[name] = max(peaks.get(name, 0.0), sample[1])
-            time.sleep(0.2)
-        wall = time.monotonic() - start
-        report = json.loads((Path(out) / "report.json").read_text())
-    return wall, process.returncode, report, peaks
+        _, status, usage = os.wait4(process.pid, 0)
+        end = time.time()
+        process.returncode = os.waitstatus_to_exitcode(status)
+        found = json.loads((Path(out) / report).read_text())
+        nodes = sum(node["cpu_s"] for node in found["nodes"].values())
+        clock = found["clock"]
+        recording = Path(out) / report.replace("report.json", "run.mcap")
+        return Flight(
+            wall=end - start,
+            code=process.returncode,
+            report=found,
+            run_cpu=usage.ru_utime + usage.ru_stime - nodes,
+            run_peak_mb=usage.ru_maxrss / 1024,
+            first_tick=clock["first_tick"] - start,
+            exit=end - clock["ended"],
+            deliveries=_deliveries(recording),
+        )
+
+
+def _scenario(robots: int, folder: Path) -> Path:
+    """A scenario of `robots` robots each flying the demo night round in its own world."""
+    mission = "".join(f"        {line}\n" for line in DEMO_MISSION.read_text().splitlines())
+    world = "".join(f"  {line}\n" for line in DEMO_WORLD.read_text().splitlines())
+    lines = [f"name: {robots} robots on the night round", "places: demo", "robots:"]
+    for index in range(robots):
+        lines += [f"  - name: r{index + 1}", f"    start: {STARTS[index % len(STARTS)]}"]
+        lines += ["    mission: |", mission.rstrip("\n")]
+    lines += ["world:", world.rstrip("\n")]
+    path = folder / f"robots-{robots}.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _show(name: str, flights: list[Flight], target: float) -> None:
+    best = max(flights, key=lambda f: f.report["sim_s"] / f.wall)
+    factors = sorted(f.report["sim_s"] / f.wall for f in flights)
+    ticks = best.report["sim_s"] / TICK
+    print(
+        f"{name}: {best.report['sim_s']:.0f} sim s in {best.wall:.2f} wall s, exit {best.code}, "
+        f"stopped by {best.report['stopped_by']}"
+    )
+    spread = (
+        f" (of {len(flights)}: {factors[0]:.0f}-{factors[-1]:.0f}x)" if len(flights) > 1 else ""
+    )
+    print(
+        f"  real-time factor, process start included: {factors[-1]:6.0f} x{spread}"
+        f"  (target >= {target:g}x)"
+    )
+    print(
+        f"  first tick {statistics.median(f.first_tick for f in flights):.2f} s after the start; "
+        f"exit {statistics.median(f.exit for f in flights):.2f} s after the sim's end (medians)"
+    )
+    per_second = {kind: n / best.report["sim_s"] for kind, n in best.deliveries.items()}
+    print(
+        f"  deliveries per simulated second: {sum(per_second.values()):.1f} "
+        f"({', '.join(f'{kind} {n:.1f}' for kind, n in sorted(per_second.items()))})"
+    )
+    print("  per process: CPU per tick, peak memory (VmHWM)")
+    rows = {"run": {"cpu_s": best.run_cpu, "peak_mb": best.run_peak_mb}, **best.report["nodes"]}
+    for node, used in rows.items():
+        over = "" if used["peak_mb"] <= 150 else "  OVER 150 MB"
+        print(
+            f"    {node:16s} {used['cpu_s'] / ticks * 1e6:7.1f} us  {used['peak_mb']:6.1f} MB{over}"
+        )
 
 
 def main() -> None:
-    wall, code, report, peaks = _fly()
-    with tempfile.TemporaryDirectory() as folder:
-        second = Path(folder) / "second.mission"
-        second.write_text("be at dock during 00:00:00-00:00:01\n")
-        fixed, _, _, _ = _fly(str(second), "--places", str(DEMO_BUILDING), "--start", "dock")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each (the best is shown)")
+    repeat = parser.parse_args().repeat
+    demo = [_fly(["run"], "report.json") for _ in range(repeat)]
     sim_alone = bench_core(sonars=True)
-    factor = report["sim_s"] / wall
+    _show("ronde run on the demo", demo, TARGETS[1])
+    best = max(f.report["sim_s"] / f.wall for f in demo)
     print(
-        f"ronde run on the demo: {report['sim_s']:.0f} sim s in {wall:.1f} wall s, exit "
-        f"{code}, stopped by {report['stopped_by']}"
+        f"  sim alone, same machine, same bench run: {sim_alone:6.0f} x; the run reaches "
+        f"{best / sim_alone:.2f} of it (target >= 0.4)"
     )
-    print(f"  real-time factor of the whole run: {factor:6.0f} x (target >= 200x, < 100x a defect)")
-    print(
-        f"  sim alone, same machine, same run: {sim_alone:6.0f} x "
-        f"(the run reaches {factor / sim_alone:.2f} of it)"
-    )
-    ticks = report["sim_s"] / TICK
-    print(
-        f"  fixed cost (a 1 s mission, start to exit): {fixed:.1f} s, so at most "
-        f"{report['sim_s'] / fixed:.0f} x for the demo; the rest is "
-        f"{(wall - fixed) / ticks * 1e3:.2f} ms a tick over {ticks:.0f} ticks"
-    )
-    print(f"peak memory per process (VmHWM, target <= {MEMORY_TARGET_MB:g} MB)")
-    for name, mb in sorted(peaks.items()):
-        print(f"  {name:20s} {mb:6.1f} MB{'' if mb <= MEMORY_TARGET_MB else '  OVER'}")
+    with tempfile.TemporaryDirectory() as folder:
+        for robots in (3, 10):
+            scenario = _scenario(robots, Path(folder))
+            runs = [
+                _fly(["scenario", str(scenario)], "seed-0/report.json")
+                for _ in range(repeat if robots < 10 else 1)
+            ]
+            _show(f"{robots} robots by scenario", runs, TARGETS[robots])
 
 
 if __name__ == "__main__":

@@ -97,7 +97,8 @@ def main(endpoint: str) -> dict[str, Any]:
         session.declare_subscriber(f"{ROBOT}/vehicle/pose", on_pose),
     ]
     try:
-        for _ in range(100):  # until the vehicle answers and both topics have spoken
+        deadline = time.monotonic() + 30  # zenoh retries a first failed connection slowly
+        while time.monotonic() < deadline:  # until the vehicle answers and both topics spoke
             if send(session, "GetEstSpeed") and state["pose"] and state["truth"]:
                 break
             time.sleep(0.1)

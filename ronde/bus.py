@@ -2,6 +2,11 @@
 
 Defaults, then the user's JSON5 zenoh config file (`--zenoh-config`), then explicit
 `--listen` / `--connect` endpoints: each later source overrides the earlier one leaf by leaf.
+Peers learn of one another by gossip and link up. A run's members (perception and
+supervisor, `member_options`) listen on no endpoint of their own, so they link to the sim,
+the run and any watcher but not to one another: ten robots do not make every process
+connect to every other. The nodes of a run look for their endpoints every few
+milliseconds while those come up.
 """
 
 from __future__ import annotations
@@ -26,6 +31,13 @@ class BusError(Exception):
     """A zenoh configuration or endpoint the user gave that cannot be used."""
 
 
+class Opened:
+    """Whether this process has opened a zenoh session: from then on zenoh's runtime
+    threads hold locks a forked child would inherit held (ronde.launch forks before)."""
+
+    session = False
+
+
 @dataclass(frozen=True)
 class BusOptions:
     """Where a node's session listens and connects, and the user's zenoh config file."""
@@ -34,6 +46,8 @@ class BusOptions:
     connect: tuple[str, ...] = ()
     config_file: Path | None = None
     multicast: bool = False
+    listening: bool = True  # False: no endpoint of its own, it only links to others'
+    eager: bool = False  # its endpoints are starting as it does: look for them often
 
 
 def hub_options(
@@ -52,6 +66,19 @@ def peer_options(
         connect=connect or (HUB_ENDPOINT,),
         config_file=config_file,
     )
+
+
+def run_options(listen: tuple[str, ...], connect: tuple[str, ...]) -> BusOptions:
+    """Options for the run process and its sim: listening on `listen`, linked to
+    `connect` as soon as it is up."""
+    return BusOptions(listen=listen, connect=connect, eager=True)
+
+
+def member_options(connect: tuple[str, ...]) -> BusOptions:
+    """Options for a run's member (perception, supervisor): linked to `connect` (the sim
+    and the run) as soon as they are up, listening on no endpoint of its own, so that the
+    members do not link to one another (peers learn of one another by gossip)."""
+    return BusOptions(connect=connect, listening=False, eager=True)
 
 
 def _insert(config: zenoh.Config, tree: dict[str, Any], prefix: str = "") -> None:
@@ -88,24 +115,31 @@ def _read_config_file(path: Path) -> dict[str, Any]:
 def zenoh_config(options: BusOptions) -> zenoh.Config:
     """The zenoh Config for these options (DESIGN §1: peer, loopback, no multicast)."""
     config = zenoh.Config()
+    retry = {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}
+    if options.eager:  # its endpoints are starting too: look often
+        retry = {"period_init_ms": 5, "period_max_ms": 20, "period_increase_factor": 2}
     _insert(
         config,
         {
             "mode": "peer",
             "scouting": {"multicast": {"enabled": options.multicast}},
-            "connect": {"retry": {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}},
+            "connect": {"retry": retry},
         },
     )
     if options.config_file is not None:
         _insert(config, _read_config_file(options.config_file))
     endpoints = {"listen": options.listen, "connect": options.connect}
-    _insert(config, {k: {"endpoints": list(v)} for k, v in endpoints.items() if v})
+    chosen = {k: list(v) for k, v in endpoints.items() if v}
+    if not options.listening:
+        chosen["listen"] = []
+    _insert(config, {k: {"endpoints": v} for k, v in chosen.items()})
     return config
 
 
 @contextmanager
 def open_session(options: BusOptions) -> Iterator[zenoh.Session]:
     """An open zenoh session, always closed on exit (an open one hangs Python's exit)."""
+    Opened.session = True
     try:
         session = zenoh.open(zenoh_config(options))
     except BusError:

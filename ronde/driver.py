@@ -1,15 +1,17 @@
 """A lockstep member that drives the vehicle through a script of text commands.
 
-Joining the sim's lockstep makes a scripted drive reproducible: each command is sent, and
-its reply received, between two ticks, so the same seed gives the same run bit for bit.
-A step is one command, or several joined by `&` sent in the same tick (`m 2 & t 90`);
-`after S` as the next step sends the one after it S sim seconds later, finished or not
+Joining the sim's lockstep makes a scripted drive reproducible: the driver gets a batch
+every tick (the vehicle's estimate, the truth, the sim's events), its commands go in its
+acknowledgement and take effect before the vehicle's next cycle, and their replies come
+in the next batch, so the same seed gives the same run bit for bit. A step is one
+command, or several joined by `&` sent in the same tick (`m 2 & t 90`); `after S` as the
+next step sends the one after it S sim seconds later, finished or not
 (`m 4; after 3; stop`).
 """
 
 from __future__ import annotations
 
-import queue
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +20,6 @@ import msgspec
 from ronde import wire
 from ronde.bus import BusOptions
 from ronde.node import Node
-from ronde.vehicle.client import VehicleClient
 
 
 class DriveError(Exception):
@@ -45,11 +46,6 @@ class Drive:
     poses: list[wire.Pose] = field(default_factory=list)
     truths: list[wire.Truth] = field(default_factory=list)
     collisions: list[wire.SimEvent] = field(default_factory=list)
-
-    def on_sim_event(self, payload: bytes) -> None:
-        event = wire.decode(payload, wire.SimEvent)
-        if event.kind == "collision":
-            self.collisions.append(event)
 
 
 def _seconds(step: str) -> float:
@@ -86,101 +82,79 @@ class ScriptDriver:
         """Drive `script`; a step taking more than `step_timeout` sim s is a DriveError."""
         drive = Drive()
         with Node(self.name, self.robot, self.options) as node:
-            clocks: queue.SimpleQueue[wire.Clock] = queue.SimpleQueue()
-            keys = node.keys
-            node.subscribe(
-                keys.sim,  # one subscriber: a tick's truth comes before its clock
-                {
-                    keys.clock: lambda p: clocks.put(wire.decode(p, wire.Clock)),
-                    keys.truth: lambda p: drive.truths.append(wire.decode(p, wire.Truth)),
-                    keys.sim_events: drive.on_sim_event,
-                },
-            )
-            node.subscribe(
-                keys.pose, {keys.pose: lambda p: drive.poses.append(wire.decode(p, wire.Pose))}
-            )
-            if not node.join_lockstep():
+            if not node.join_lockstep(wants=("pose", "truth", "events")):
                 raise DriveError("stopped before the sim answered")
             try:
-                self._drive(node, clocks, script, drive, step_timeout, wall_timeout)
+                self._drive(node, script, drive, step_timeout, wall_timeout)
             finally:
                 node.leave_lockstep()
         return drive
 
-    def _next_tick(
-        self, node: Node, clocks: queue.SimpleQueue[wire.Clock], drive: Drive, timeout: float
-    ) -> wire.Clock:
-        """The newest clock tick, once the vehicle's pose and the truth of that tick are in.
-        Older ones queued are skipped: a sim that ran before the driver's join took effect
-        did not wait for it, and acting on its stale ticks would judge a step by poses from
-        before its command."""
-        while True:
-            node.drain()
-            try:
-                clock = clocks.get_nowait()
-                while not clocks.empty():
-                    clock = clocks.get_nowait()
-                break
-            except queue.Empty:
-                if not node.run_once(timeout):
-                    raise DriveError(f"no clock tick from the sim within {timeout:g} s") from None
-        while not (drive.poses and drive.poses[-1].t >= clock.t - 1e-9):
-            if not node.run_once(timeout):
-                raise DriveError(f"no pose from the vehicle within {timeout:g} s")
-        drive.pose = drive.poses[-1]
-        drive.truth = drive.truths[-1] if drive.truths else None
-        return clock
+    def _next(self, node: Node, drive: Drive, timeout: float) -> wire.Batch:
+        """The next batch, its pose, truth and events taken into the drive."""
+        deadline = time.monotonic() + timeout
+        while not node.batches:
+            if node.stopping.is_set():
+                raise DriveError("stopped")
+            if time.monotonic() > deadline:
+                raise DriveError(f"no batch from the sim within {timeout:g} s")
+            node.run_once(0.05)
+        batch = node.batches.popleft()
+        if not batch.poses or batch.truth is None:
+            raise DriveError(f"the sim's batch of tick {batch.tick} has no pose or truth")
+        drive.poses += batch.poses
+        drive.truths.append(batch.truth)
+        drive.collisions += [e for e in batch.events if e.kind == "collision"]
+        drive.pose, drive.truth = batch.poses[-1], batch.truth
+        return batch
 
     def _drive(
         self,
         node: Node,
-        clocks: queue.SimpleQueue[wire.Clock],
         script: list[str],
         drive: Drive,
         step_timeout: float,
         wall_timeout: float,
     ) -> None:
-        vehicle = VehicleClient(node)
         pending = list(script)
         current: StepResult | None = None
         settle = 0
         while not node.stopping.is_set():
-            clock = self._next_tick(node, clocks, drive, wall_timeout)
-            if clock.tick == 0:  # the sim gathering its members: nothing moves yet
-                node.ack(0)
-                continue
-            pose = drive.poses[-1]
-            if current is not None:
+            batch = self._next(node, drive, wall_timeout)
+            if current is not None and batch.replies:
+                current.replies = [msgspec.to_builtins(r) for r in batch.replies]
+                for reply in batch.replies:
+                    if not reply.ok:
+                        raise DriveError(f"{current.command!r}: {reply.error}")
+            pose, commands = drive.poses[-1], []
+            if current is not None and current.replies:
                 settle = settle + 1 if _idle(pose) else 0
                 finished = (
-                    settle >= 3 if current.deadline is None else clock.t >= current.deadline - 1e-9
+                    settle >= 3 if current.deadline is None else batch.t >= current.deadline - 1e-9
                 )
                 if finished:
-                    current.done_at = clock.t
+                    current.done_at = batch.t
                     current = None
-                elif clock.t - current.sent_at > step_timeout:
-                    hit = [e for e in drive.collisions if e.t >= current.sent_at - 1e-9]
-                    why = ""
-                    if hit:
-                        where = hit[0].detail
-                        why = f": the robot hit {where.get('with')} at ({where.get('x'):.2f}, "
-                        why += f"{where.get('y'):.2f}) and stalled"
-                    raise DriveError(
-                        f"{current.command!r} did not finish in {step_timeout:g} sim s{why}"
-                    )
+                elif batch.t - current.sent_at > step_timeout:
+                    raise DriveError(self._stalled(current, drive, step_timeout))
             if current is None:
                 if not pending:
-                    node.ack(clock.tick)
-                    return
+                    return  # leaving answers for its last batch
                 command = pending.pop(0)
-                answers = [vehicle.send(part.strip()) for part in command.split("&")]
-                for answer in answers:
-                    if not answer.ok:
-                        raise DriveError(f"{command!r}: {answer.error}")
-                replies = [msgspec.to_builtins(answer) for answer in answers]
-                current = StepResult(command, replies, clock.t, drive.truth)
+                commands = [part.strip() for part in command.split("&")]
+                current = StepResult(command, [], batch.t, drive.truth)
                 if pending and pending[0].startswith("after "):
-                    current.deadline = clock.t + _seconds(pending.pop(0))
+                    current.deadline = batch.t + _seconds(pending.pop(0))
                 drive.steps.append(current)
                 settle = 0
-            node.ack(clock.tick)
+            node.ack(batch.tick, commands=commands)
+
+    @staticmethod
+    def _stalled(current: StepResult, drive: Drive, step_timeout: float) -> str:
+        hit = [e for e in drive.collisions if e.t >= current.sent_at - 1e-9]
+        why = ""
+        if hit:
+            where = hit[0].detail
+            why = f": the robot hit {where.get('with')} at ({where.get('x'):.2f}, "
+            why += f"{where.get('y'):.2f}) and stalled"
+        return f"{current.command!r} did not finish in {step_timeout:g} sim s{why}"

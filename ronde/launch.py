@@ -1,13 +1,36 @@
-"""Starting ronde's node processes on one loopback zenoh network, and stopping them all."""
+"""Starting ronde's node processes on one loopback zenoh network, and stopping them all.
+
+A node is started either as a `ronde` command of its own (`start`) or forked from the
+process that starts it (`fork`): a forked node has every module and every input its parent
+already loaded, so it is running in milliseconds instead of the best part of a second of
+interpreter start, imports and file reading. The parent must fork before it opens a zenoh
+session (zenoh's runtime threads would leave their locks held in the child) or starts a
+thread; a forked child is sent SIGTERM if its parent dies. `in_child` runs any work in a
+forked child and brings its JSON result back, for a process that forks more than once.
+"""
 
 from __future__ import annotations
 
+import ctypes
+import gc
+import json
+import os
 import signal
 import socket
 import subprocess
 import sys
-from collections.abc import Sequence
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+from ronde.bus import Opened
+
+POLL = 0.005  # s between two looks at a forked node that is stopping
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
+PR_SET_NAME = 15  # prctl(2): the process's name
 
 
 def free_port() -> int:
@@ -25,45 +48,121 @@ def hub_endpoint(listen: str | None = None) -> str:
     return listen
 
 
+@dataclass
+class Forked:
+    """A node forked from this process, until it is reaped."""
+
+    pid: int
+    returncode: int | None = None
+    cpu: float = 0.0  # user + system seconds, once reaped
+    peak_mb: float = 0.0  # its largest resident set, once reaped
+
+    def poll(self) -> int | None:
+        """Its exit code once it has exited (reaping it), else None."""
+        if self.returncode is None:
+            pid, status, usage = os.wait4(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+                self.cpu = usage.ru_utime + usage.ru_stime
+                self.peak_mb = usage.ru_maxrss / 1024  # kB on Linux
+        return self.returncode
+
+    def send_signal(self, signum: int) -> None:
+        if self.returncode is None:
+            os.kill(self.pid, signum)
+
+    def wait(self, timeout: float) -> int | None:
+        deadline = time.monotonic() + timeout
+        while self.poll() is None and time.monotonic() < deadline:
+            time.sleep(POLL)
+        return self.returncode
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+
 class Launch:
     """Node processes sharing a hub endpoint; on exit each gets SIGTERM, then SIGKILL."""
 
     def __init__(self, hub: str | None = None, log_dir: Path | None = None) -> None:
         self.hub = hub_endpoint(hub)
         self.log_dir = log_dir
-        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self.processes: dict[str, subprocess.Popen[bytes] | Forked] = {}
+
+    def _log(self, name: str) -> int:
+        """A file descriptor for the node's output: its log file, or /dev/null."""
+        if self.log_dir is None:
+            return os.open(os.devnull, os.O_WRONLY)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        return os.open(self.log_dir / f"{name}.log", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
 
     def start(self, name: str, args: Sequence[str], hub: bool = False) -> subprocess.Popen[bytes]:
         """Start `ronde <args>` listening on the hub (the sim) or connected to it."""
         endpoint = ["--listen", self.hub] if hub else ["--connect", self.hub]
         command = [sys.executable, "-m", "ronde", *args, *endpoint]
-        if self.log_dir is None:
-            process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
-        else:
-            self.log_dir.mkdir(parents=True, exist_ok=True)
-            with (self.log_dir / f"{name}.log").open("wb") as log:
-                process = subprocess.Popen(
-                    command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT
-                )
+        log = self._log(name)
+        try:
+            process = subprocess.Popen(
+                command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT
+            )
+        finally:
+            os.close(log)
         self.processes[name] = process
         return process
+
+    def fork(self, name: str, node: Callable[[], None]) -> Forked:
+        """Run `node()` in a child forked from this process: its output in its log, exit 0
+        when it returns, 1 (and the traceback) when it raises."""
+        if Opened.session:
+            raise RuntimeError(f"{name}: cannot fork a node after a zenoh session was opened")
+        log = self._log(name)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        gc.freeze()  # the parent's objects stay shared, untouched by the child's collector
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:
+            _name(name)
+            _child(node, log, parent)
+        os.close(log)
+        gc.unfreeze()
+        forked = self.processes[name] = Forked(pid)
+        return forked
 
     def failed(self) -> dict[str, int]:
         """The processes that have already exited, with their exit codes."""
         return {n: p.returncode for n, p in self.processes.items() if p.poll() is not None}
 
-    def stop(self, timeout: float = 3.0) -> dict[str, int]:
-        """SIGTERM every process, SIGKILL those still alive after `timeout`; exit codes."""
+    def usage(self) -> dict[str, dict[str, float]]:
+        """The CPU seconds (`cpu_s`) and peak memory (`peak_mb`) of each forked node
+        reaped so far."""
+        return {
+            n: {"cpu_s": p.cpu, "peak_mb": p.peak_mb}
+            for n, p in self.processes.items()
+            if isinstance(p, Forked) and p.returncode is not None
+        }
+
+    def terminate(self) -> None:
+        """SIGTERM every process still running."""
         for process in self.processes.values():
             if process.poll() is None:
                 process.send_signal(signal.SIGTERM)
+
+    def stop(self, timeout: float = 3.0) -> dict[str, int]:
+        """SIGTERM every process, SIGKILL those still alive after `timeout`; exit codes."""
+        self.terminate()
         codes = {}
+        deadline = time.monotonic() + timeout
         for name, process in self.processes.items():
+            left = max(deadline - time.monotonic(), 0.0)
             try:
-                codes[name] = process.wait(timeout=timeout)
+                code = process.wait(timeout=left)
             except subprocess.TimeoutExpired:
+                code = None
+            if code is None:
                 process.kill()
-                codes[name] = process.wait()
+                code = process.wait(timeout=timeout)
+            codes[name] = code
         return codes
 
     def __enter__(self) -> Launch:
@@ -71,3 +170,80 @@ class Launch:
 
     def __exit__(self, *exc: object) -> None:
         self.stop()
+
+
+def in_child(work: Callable[[], Any]) -> tuple[int, Any]:
+    """Run `work()` in a child forked from this process, its output where this one's goes:
+    (its exit code, the JSON value it returned, None unless it returned)."""
+    if Opened.session:
+        raise RuntimeError("cannot fork after a zenoh session was opened")
+    read, write = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read)
+
+        def answer() -> None:
+            with os.fdopen(write, "wb") as stream:
+                stream.write(json.dumps(work()).encode())
+
+        _life(answer, parent)
+    os.close(write)
+    with os.fdopen(read, "rb") as stream:
+        data = stream.read()
+    _, status = os.waitpid(pid, 0)
+    return os.waitstatus_to_exitcode(status), json.loads(data) if data else None
+
+
+def _child(node: Callable[[], None], log: int, parent: int) -> None:
+    """A forked node's whole life: its output to its log, never back into the parent's code."""
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.dup2(log, 1)
+    os.dup2(log, 2)
+    _life(node, parent)
+
+
+def _life(work: Callable[[], object], parent: int) -> None:
+    """Run `work` as a forked child: signals as a new process has them, SIGTERM when the
+    parent dies; exit 0 when it returns, its code on SystemExit, 1 and the traceback when
+    it raises."""
+    code = 1
+    try:
+        for signum in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(signum, signal.SIG_DFL)
+        _die_with_parent()
+        if os.getppid() != parent:  # it died before the request took
+            return
+        work()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def _prctl(option: int, value: int | bytes) -> None:
+    """prctl(2) where there is one (Linux); elsewhere nothing."""
+    try:
+        prctl = getattr(ctypes.CDLL(None, use_errno=True), "prctl", None)
+    except OSError:
+        return
+    if prctl is not None:
+        prctl(option, value, 0, 0, 0)
+
+
+def _die_with_parent() -> None:
+    """Ask for a SIGTERM when the parent dies."""
+    _prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _name(name: str) -> None:
+    """Name the process (its `comm`, as ps and /proc show it) for the node it runs."""
+    _prctl(PR_SET_NAME, name.encode()[:15])

@@ -1,18 +1,24 @@
-"""What every ronde node process shares: its zenoh session, declared resources, signals.
+"""What every ronde node process shares: its zenoh session, declared resources, signals,
+and a lockstep member's side of the sim's lockstep (DESIGN §1).
 
 A node's zenoh callbacks only put work on one queue; the node's own loop takes it off and
 drives its core, so a core never sees two threads. SIGTERM and SIGINT end the loop, and every
-subscriber, queryable and the session are closed before the process exits.
+subscriber, queryable and the session are closed before the process exits. A publisher
+knows whether anything subscribes to its key (a zenoh matching listener), so what nobody
+listens to need not be sent. A lockstep member joins the sim's lockstep, takes one Batch
+on each of its ticks and answers each with one Ack.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import queue
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from types import FrameType
 from typing import Any
 
@@ -22,6 +28,10 @@ from ronde import wire
 from ronde.bus import BusOptions, open_session
 
 Handler = Callable[[bytes], None]
+
+
+def _nothing(payload: bytes) -> None:
+    """A job that only wakes the node's loop."""
 
 
 class Node:
@@ -38,6 +48,11 @@ class Node:
         self.session: zenoh.Session | None = None
         self._declared: list[Any] = []
         self._publishers: dict[str, zenoh.Publisher] = {}
+        self._listeners: list[Any] = []
+        self._matched: dict[str, bool] = {}  # whether a subscriber matches each publisher
+        self.batches: deque[wire.Batch] = deque()
+        self._batch_tick = -1  # the tick of the last batch taken
+        self._check_batch: Callable[[wire.Batch], None] | None = None
 
     def __enter__(self) -> Node:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -47,16 +62,18 @@ class Node:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        for resource in reversed(self._declared):
+        for resource in [*reversed(self._declared), *self._listeners]:
             resource.undeclare()
         for publisher in self._publishers.values():
             publisher.undeclare()
         self._declared.clear()
+        self._listeners.clear()
         self._publishers.clear()
         self._session_cm.__exit__(None, None, None)
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         self.stopping.set()
+        self.work.put(("signal", _nothing, b""))  # wake the loop now (SimpleQueue: reentrant)
 
     def _session(self) -> zenoh.Session:
         if self.session is None:
@@ -111,15 +128,41 @@ class Node:
 
         self._declared.append(self._session().declare_queryable(key, on_query))
 
-    def put(self, key: str, message: Any) -> bytes:
-        """Publish `message` on `key`; the payload sent."""
+    def publisher(self, key: str) -> zenoh.Publisher:
+        """The node's publisher on `key`, declared on first use."""
         publisher = self._publishers.get(key)
         if publisher is None:
             publisher = self._publishers[key] = self._session().declare_publisher(
-                key, congestion_control=zenoh.CongestionControl.BLOCK, express=True
+                key,
+                congestion_control=zenoh.CongestionControl.BLOCK,
+                express=True,
+                allowed_destination=zenoh.Locality.REMOTE,  # its own subscribers hear others
             )
+            self._matched[key] = False
+
+            def on_matching(status: zenoh.MatchingStatus) -> None:
+                self._matched[key] = status.matching
+                self.work.put((key, _nothing, b""))  # the node's loop looks again
+
+            self._listeners.append(publisher.declare_matching_listener(on_matching))
+        return publisher
+
+    def heard(self, key: str) -> bool:
+        """Whether anything subscribes to `key` (as far as this session knows yet)."""
+        self.publisher(key)
+        return self._matched[key]
+
+    def put(self, key: str, message: Any) -> bytes:
+        """Publish `message` on `key`; the payload sent."""
         payload = wire.encode(message)
-        publisher.put(payload)
+        self.publisher(key).put(payload)
+        return payload
+
+    def offer(self, key: str, message: Any) -> bytes:
+        """Publish `message` on `key` if anything subscribes to it; the payload either way."""
+        payload = wire.encode(message)
+        if self.heard(key):
+            self._publishers[key].put(payload)
         return payload
 
     def get(self, key: str, payload: bytes, timeout: float) -> list[bytes]:
@@ -149,20 +192,58 @@ class Node:
         while not self.stopping.is_set():
             self.run_once(0.05)
 
-    def join_lockstep(self, via: str = "ack", every: int = 1) -> bool:
-        """Register with the sim's lockstep clock, retrying until the sim answers or a stop."""
-        join = wire.LockstepRequest(op="join", node=self.name, via=via, every=every)
+    def join_lockstep(
+        self,
+        every: int = 1,
+        lag: int = 1,
+        wants: Sequence[str] = (),
+        ends: bool = False,
+        via: str = "ack",
+        check: Callable[[wire.Batch], None] | None = None,
+    ) -> bool:
+        """Join the sim's lockstep (wire.LockstepRequest), retrying until the sim answers or
+        a stop; a member (`via` "ack") first subscribes to its batches, each of them refused
+        unless its tick follows the last one's and `check` passes it."""
+        if via == "ack":
+            key = self.keys.batch(self.name)
+            self._check_batch = check
+            self.subscribe(key, {key: self._on_batch})
+        join = wire.LockstepRequest(
+            op="join", node=self.name, via=via, every=every, lag=lag, wants=list(wants), ends=ends
+        )
         request = wire.encode(join)
         while not self.stopping.is_set():
             for payload in self.get(self.keys.lockstep, request, timeout=0.25):
-                if wire.decode(payload, wire.Reply).ok:
-                    return True
-            self.stopping.wait(0.05)
+                reply = wire.decode(payload, wire.Reply)
+                if not reply.ok:
+                    raise wire.WireError(f"the sim refused {self.name}'s join: {reply.error}")
+                return True
+            self.stopping.wait(0.01)
         return False
 
     def leave_lockstep(self) -> None:
         request = wire.encode(wire.LockstepRequest(op="leave", node=self.name))
         self.get(self.keys.lockstep, request, timeout=0.25)
 
-    def ack(self, tick: int) -> None:
-        self.put(self.keys.ack(self.name), wire.Ack(node=self.name, tick=tick))
+    def _on_batch(self, payload: bytes) -> None:
+        batch = wire.decode(payload, wire.Batch)
+        if not (batch.tick > self._batch_tick and math.isfinite(batch.t)):
+            error = f"Batch.tick: {batch.tick} at t = {batch.t}, expected after {self._batch_tick}"
+            raise wire.WireError(error)
+        if self._check_batch is not None:
+            self._check_batch(batch)
+        self._batch_tick = batch.tick
+        self.batches.append(batch)
+
+    def next_batch(self) -> wire.Batch | None:
+        """The next batch from the sim, waiting for it; None on a stop."""
+        while not self.batches:
+            if self.stopping.is_set():
+                return None
+            self.run_once(0.05)
+        return self.batches.popleft()
+
+    def ack(self, tick: int, **reported: Any) -> None:
+        """Answer the batch of `tick` with what wire.Ack carries: commands, percepts,
+        events, alarms, wake, done."""
+        self.put(self.keys.ack(self.name), wire.Ack(node=self.name, tick=tick, **reported))

@@ -1,4 +1,4 @@
-"""A robot's bus traffic in MCAP: one JSON channel per key, stamped with the sim time.
+"""The robots' bus traffic in MCAP: one JSON channel per key, stamped with the sim time.
 
 The sim writes it (`ronde sim --record FILE`): it publishes most of the traffic itself and
 hears the rest, so the recording costs no extra delivery on the bus. A channel's schema is
@@ -16,10 +16,9 @@ the file loses what it had not flushed, and the reader stops at the cut.
 
 from __future__ import annotations
 
-import heapq
 import struct
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import BinaryIO
@@ -161,18 +160,3 @@ def recording_start(path: Path) -> int | None:
 def read_attachments(path: Path) -> list[Attachment]:
     """The files the recording carries, in the order they were attached."""
     return [record for record in _records(path, emit_chunks=True) if isinstance(record, Attachment)]
-
-
-def merge_recordings(paths: Iterable[Path], out: Path) -> None:
-    """One MCAP of several robots' recordings, in sim-time order, with each distinct file
-    they carry, its time counted from the first recording's start."""
-    paths = list(paths)
-    streams = [read_recording(path) for path in paths]
-    with Recording(out, recording_start(paths[0])) as merged:
-        carried = set()
-        for attachment in (found for path in paths for found in read_attachments(path)):
-            if (attachment.name, attachment.data) not in carried:
-                carried.add((attachment.name, attachment.data))
-                merged.attach(attachment.name, attachment.data, attachment.media_type)
-        for key, payload, stamp in heapq.merge(*streams, key=lambda m: m[2]):
-            merged.add(key, payload, stamp / 1e9)

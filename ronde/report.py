@@ -14,7 +14,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ronde.angles import wrap
-from ronde.picture import draw_run
+from ronde.picture import RunPicture
 from ronde.run import RobotLog, RunResult
 from ronde.scoring import Verdict, judge
 from ronde.wire import MissionPlan
@@ -95,23 +95,30 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
         "wall_s": result.wall,
         "real_time_factor": sim / result.wall if result.wall else None,
         "exits": result.exits,
+        "nodes": result.usage,
+        "clock": result.clock,
         "success": all(r["success"] for r in robots.values()),
         "robots": robots,
     }
 
 
-def save_report(result: RunResult) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
-    """Write report.json and run.png into the run's folder; the verdicts and the report."""
+def save_report(
+    result: RunResult, picture: RunPicture | None = None
+) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
+    """Write report.json and run.png (on `picture`, its map drawn ahead, if given) into the
+    run's folder; the verdicts and the report."""
     judged = verdicts(result)
     report = summary(result, judged)
     (result.spec.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
-    draw_run(result, judged, result.spec.out / "run.png")
+    (picture or RunPicture(result.spec)).save(result, judged, result.spec.out / "run.png")
     return judged, report
 
 
-def write_report(result: RunResult, console: Console) -> dict[str, list[Verdict]]:
+def write_report(
+    result: RunResult, console: Console, picture: RunPicture | None = None
+) -> dict[str, list[Verdict]]:
     """Write report.json and run.png into the run's folder, print and return the verdicts."""
-    judged, report = save_report(result)
+    judged, report = save_report(result, picture)
     out = result.spec.out
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
     for column in ("robot", "task", "verdict", "detail"):

@@ -1,22 +1,28 @@
 """`ronde run`: a mission planned, then flown by separate node processes on loopback zenoh.
 
-For each robot the run starts `sim`, `vehicle`, `perception` and `supervisor` in that
-robot's namespace, all in lockstep with that robot's sim, on the run's own zenoh endpoint
-(the nodes find each other through it). Each sim records its robot's traffic; the run
-process follows the sims' clocks and the supervisors' events, stops when every mission has
-finished or the time is up, and then reads the recordings back: they become `run.mcap`
-(one JSON channel per key) and the logs the verdicts and pictures are made from. The plan a
-report gives is the one each supervisor announced on `supervisor/plan`; the run plans only
-to refuse an infeasible mission before a process starts and to know how long to wait. What
-the run flies is described in its `run.json` (ronde.runfile), which the sims attach to the
-recordings and the run answers on each robot's `run/description`.
+The run forks one `sim` node for every robot (each in its own copy of the building, each
+with its vehicle controller hosted by the sim) and, for each robot, `perception` and
+`supervisor` nodes in that robot's namespace, lockstep members of the sim, on the run's own
+zenoh endpoint (the nodes find each other through it). Forked, they start with the
+building, missions and plans the run has already read. The sim records the robots' traffic
+into `run.mcap` (one JSON channel per key) and stops once every mission has finished or the
+time is up; the run process follows the sim's clocks and the supervisors' events meanwhile,
+and then reads back what the sim filed for it: the logs the verdicts and pictures are made
+from. The plan a report gives is the one each supervisor announced on `supervisor/plan`;
+the run plans only to refuse an infeasible mission before a process starts and to know how
+long to wait. What the run flies is described in its `run.json` (ronde.runfile), which the
+sim attaches to the recording and the run answers on each robot's `run/description`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import json
+import math
 import queue
 import signal
+import struct
 import threading
 import time
 from collections.abc import Callable
@@ -24,24 +30,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import msgspec
+import networkx as nx
 import zenoh
 
 from ronde import wire
-from ronde.bus import ANY_LOOPBACK, hub_options, open_session
-from ronde.launch import Launch
+from ronde.bus import member_options, open_session, run_options
+from ronde.launch import Launch, free_port
 from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
-from ronde.recording import merge_recordings, read_recording
-from ronde.runfile import NAME, describe
+from ronde.recording import Recording, read_recording
+from ronde.runfile import MEDIA_TYPE, NAME, describe
 
-NODES = ("vehicle", "perception", "supervisor")
+MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
-POLL = 0.02  # s between two looks at the sims' clocks
+POLL = 0.01  # s between two looks at the node processes
+ELLIPSE_EVERY = 5.0  # s of sim time between two estimates kept with their covariance
+FRAME_MESSAGES = 1000  # messages filed in one frame
+FRAME = struct.Struct("<I")  # the length of a frame, before it
+ASK = 0.1  # s between two questions to the sim about its clock
 FILE_TIMES = 1.0  # s: how much earlier than the clock a file's time may be (it is coarser)
-FILED = {  # what the run reads back from the recordings
-    wire.Clock,
+FILED = {  # what the run's report is made from
     wire.Truth,
     wire.Pose,
     wire.SimEvent,
@@ -77,12 +87,23 @@ class RunSpec:
     listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
 
 
+class Estimate(msgspec.Struct, frozen=True):
+    """A `vehicle/pose` as the report keeps every one of them: where the vehicle put
+    itself (its covariance is kept every ELLIPSE_EVERY s)."""
+
+    t: float
+    x: float
+    y: float
+    theta: float
+
+
 @dataclass
 class RobotLog:
     """What the network said about one robot."""
 
     truths: list[wire.Truth] = field(default_factory=list)
-    poses: list[wire.Pose] = field(default_factory=list)
+    poses: list[Estimate] = field(default_factory=list)  # every tick's
+    ellipses: list[wire.Pose] = field(default_factory=list)  # one every ELLIPSE_EVERY s
     sim_events: list[wire.SimEvent] = field(default_factory=list)
     events: list[wire.SupervisorEvent] = field(default_factory=list)
     alarms: list[wire.Alarm] = field(default_factory=list)
@@ -109,11 +130,13 @@ class RunResult:
     exits: dict[str, int]
     stopped_by: str
     explain: dict[str, list[str]] = field(default_factory=dict)
+    usage: dict[str, dict[str, float]] = field(default_factory=dict)  # each node's CPU, memory
+    clock: dict[str, float] = field(default_factory=dict)  # wall time (epoch s) of events
 
 
-def plan_robots(spec: RunSpec) -> dict[str, Plan]:
+def plan_robots(spec: RunSpec, graph: nx.DiGraph | None = None) -> dict[str, Plan]:
     """Every robot's plan; Infeasible with every reason of every robot when one fails."""
-    graph = build_graph(spec.network)
+    graph = build_graph(spec.network) if graph is None else graph
     plans, reasons = {}, []
     for robot in spec.robots:
         check_against(robot.mission, spec.network)
@@ -127,25 +150,30 @@ def plan_robots(spec: RunSpec) -> dict[str, Plan]:
     return plans
 
 
-def _file_message(log: RobotLog, message: msgspec.Struct) -> None:
-    match message:
-        case wire.Clock():
-            log.t = max(log.t, message.t)
-        case wire.Truth():
-            log.truths.append(message)
-        case wire.Pose():
-            log.poses.append(message)
-        case wire.SimEvent():
-            log.sim_events.append(message)
-        case wire.SupervisorEvent():
-            log.events.append(message)
-            log.finished = log.finished or message.kind == "mission-finished"
-        case wire.Alarm():
-            log.alarms.append(message)
-        case wire.PerceptionEvent():
-            log.percepts.append(message)
-        case wire.MissionPlan():
-            log.plan = message
+def _file_message(log: RobotLog, key: str, payload: bytes) -> None:
+    """Decode one message into the robot's log (a pose lightly, but every ELLIPSE_EVERY s)."""
+    kind = wire.topic_type(key)
+    if kind is wire.Pose:
+        estimate = wire.decode(payload, Estimate)
+        log.poses.append(estimate)
+        if not log.ellipses or estimate.t >= log.ellipses[-1].t + ELLIPSE_EVERY:
+            log.ellipses.append(wire.decode(payload, wire.Pose))
+        return
+    match wire.decode(payload, kind) if kind in FILED else None:
+        case wire.Truth() as truth:
+            log.truths.append(truth)
+            log.t = max(log.t, truth.t)
+        case wire.SimEvent() as event:
+            log.sim_events.append(event)
+        case wire.SupervisorEvent() as event:
+            log.events.append(event)
+            log.finished = log.finished or event.kind == "mission-finished"
+        case wire.Alarm() as alarm:
+            log.alarms.append(alarm)
+        case wire.PerceptionEvent() as percept:
+            log.percepts.append(percept)
+        case wire.MissionPlan() as plan:
+            log.plan = plan
 
 
 def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:
@@ -154,14 +182,80 @@ def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:
     if not path.exists():
         return logs
     for key, payload, _ in read_recording(path):
-        kind = wire.topic_type(key)
         log = logs.get(key.split("/")[1])
-        if kind in FILED and log is not None:
+        if log is not None:
             try:
-                _file_message(log, wire.decode(payload, kind))
+                _file_message(log, key, payload)
             except wire.WireError:
                 continue
     return logs
+
+
+class Filed(msgspec.Struct, frozen=True):
+    """A frame of what the sim of a run files for the run as it records: messages the
+    report is made from, as (key, payload), and, last, the wall times (epoch s) of the
+    sim's first tick and of its end."""
+
+    messages: list[tuple[str, bytes]] = []
+    clock: dict[str, float] = {}
+
+
+class FilingRecording(Recording):
+    """The sim's recording in a run, which also files the messages the report is made
+    from into `filed`, a frame of FRAME_MESSAGES at a time (`Filed`, each after its
+    length): the run reads those back at once, not the whole recording, and neither
+    process holds them all in memory twice."""
+
+    def __init__(self, path: Path, filed: Path) -> None:
+        super().__init__(path)
+        self._filed = filed.open("wb")
+        self._kept: list[tuple[str, bytes]] = []
+
+    def add(self, key: str, payload: bytes, t: float, checked: bool = False) -> None:
+        super().add(key, payload, t, checked)
+        if wire.topic_type(key) in FILED:
+            self._kept.append((key, payload))
+            if len(self._kept) >= FRAME_MESSAGES:
+                self.file(Filed(messages=self._kept))
+                self._kept = []
+
+    def file(self, frame: Filed) -> None:
+        data = msgspec.msgpack.encode(frame)
+        self._filed.write(FRAME.pack(len(data)) + data)
+
+    def close(self) -> None:
+        self.file(Filed(messages=self._kept))
+        self._filed.close()
+        super().close()
+
+
+def read_filed(path: Path, robots: list[str]) -> tuple[dict[str, RobotLog], dict[str, float]]:
+    """Each robot's log and the sim's clock from what it filed in `path`, as far as it
+    got (nothing, when it did not start); a message that is no message of its key is
+    skipped."""
+    logs = {name: RobotLog() for name in robots}
+    clock: dict[str, float] = {}
+    decoder = msgspec.msgpack.Decoder(Filed)
+    try:
+        stream = path.open("rb")
+    except OSError:
+        return logs, clock
+    with stream:
+        while len(head := stream.read(FRAME.size)) == FRAME.size:
+            data = stream.read(FRAME.unpack(head)[0])
+            try:
+                frame = decoder.decode(data)
+            except msgspec.DecodeError:
+                break  # the sim was stopped while filing it
+            clock |= frame.clock
+            for key, payload in frame.messages:
+                log = logs.get(key.split("/")[1])
+                if log is not None:
+                    try:
+                        _file_message(log, key, payload)
+                    except wire.WireError:
+                        continue
+    return logs, clock
 
 
 class Progress:
@@ -212,31 +306,57 @@ class Progress:
         self._subscriber.undeclare()
 
 
-def _node_args(spec: RunSpec, robot: RobotRun, index: int, record: Path) -> dict[str, list[str]]:
-    common = ["--robot", robot.name]
-    sim = ["sim", "--places", str(spec.places), "--start", robot.start]
-    sim += ["--seed", str(spec.seed + index), "--record", str(record), *common]
-    sim += ["--attach", str((spec.out / NAME).resolve())]
-    for node in NODES:
-        sim += ["--expect", node]
-    if spec.realtime is not None:
-        sim += ["--realtime", str(spec.realtime)]
-    if spec.world is not None:
-        sim += ["--world", str(spec.world)]
-    sim += ["--listen", ANY_LOOPBACK]
-    supervisor = ["supervisor", "--places", str(spec.places), "--start", robot.start]
-    supervisor += ["--mission", str(robot.mission_file), *common]
-    for rules in spec.rules:
-        supervisor += ["--rules", str(rules)]
-    vehicle = ["vehicle", *common]
-    if robot.calibration is not None:
-        vehicle += ["--calibration", str(robot.calibration)]
-    return {
-        "sim": sim,
-        "vehicle": vehicle,
-        "perception": ["perception", "--places", str(spec.places), *common],
-        "supervisor": supervisor,
-    }
+def _fork_nodes(
+    launch: Launch,
+    spec: RunSpec,
+    graph: nx.DiGraph,
+    plans: dict[str, Plan],
+    description: bytes,
+    record: Path,
+    filed: Path,
+) -> None:
+    """Fork the sim (which records into `record`, carrying the run's `description`, and
+    files what the report is made from into `filed`), then each robot's perception and
+    supervisor. Their modules are imported here first, once for all of them."""
+    from ronde.calibration import load_calibration
+    from ronde.perception.node import serve as perceive
+    from ronde.sim.core import SimConfig
+    from ronde.sim.node import serve as simulate
+    from ronde.sim.node import simulated
+    from ronde.sim.script import load_world
+    from ronde.supervisor.core import SupervisorCore
+    from ronde.supervisor.node import serve as supervise
+
+    run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
+    member = member_options(connect=(*sim_endpoint, *run))
+    network = spec.network
+    world = load_world(spec.world, network) if spec.world is not None else None
+    robots = [
+        (r.name, r.start, load_calibration(r.calibration) if r.calibration else None)
+        for r in spec.robots
+    ]
+
+    def sim() -> None:
+        sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
+        options = run_options(listen=sim_endpoint, connect=run)
+        with FilingRecording(record, filed) as recording:
+            recording.attach(NAME, description, MEDIA_TYPE)
+            clock = simulate(sims, options, spec.realtime, spec.timeout, recording)
+            recording.file(Filed(clock=clock))
+
+    def perception(robot: RobotRun) -> None:
+        perceive(network, robot.name, member)
+
+    def supervisor(robot: RobotRun) -> None:
+        core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)
+        place = network.places[robot.start]
+        pose = (place.x, place.y, math.radians(place.heading or 0.0))
+        supervise(core, pose, robot.name, member)
+
+    launch.fork("sim", sim)
+    for robot in spec.robots:
+        launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))
+        launch.fork(f"{robot.name}-supervisor", functools.partial(supervisor, robot))
 
 
 def _status(session: zenoh.Session, robot: str) -> list[str]:
@@ -252,24 +372,31 @@ def run(
     on_event: Callable[[str, wire.SupervisorEvent], None] = lambda robot, event: None,
     on_progress: Callable[[float, float], None] = lambda t, end: None,
     explain: bool = False,
+    on_started: Callable[[], None] = lambda: None,
 ) -> RunResult:
     """Plan (to refuse an infeasible mission before a process starts, and to know how long
-    to wait), start the nodes, follow them until every mission finished or the time is up;
-    then read what each sim recorded into `run.mcap` and the robots' logs, the plan each
-    supervisor announced among them. A SIGINT or SIGTERM stops the nodes and raises
-    Interrupted, saying what the run left."""
-    plans = plan_robots(spec)
+    to wait), fork the nodes (then call `on_started`: the process may start threads from
+    then on), follow them until every mission finished or the time is up; then read what
+    the sim filed into the robots' logs, the plan each supervisor announced among them. A
+    SIGINT or SIGTERM stops the nodes and raises Interrupted, saying what the run left."""
+    graph = build_graph(spec.network)
+    plans = plan_robots(spec, graph)
     end = max(
         [plan.duration for plan in plans.values()]
         + [task.window.end for robot in spec.robots for task in robot.mission.tasks]
     )
     deadline = spec.timeout if spec.timeout is not None else end + GRACE
+    spec = dataclasses.replace(spec, timeout=deadline)
     spec.out.mkdir(parents=True, exist_ok=True)
     names = [robot.name for robot in spec.robots]
-    records = {name: (spec.out / "logs" / f"{name}.mcap").resolve() for name in names}
+    record = (spec.out / "run.mcap").resolve()
+    filed = (spec.out / "logs" / "filed.msgpack").resolve()
+    for stale in (record, filed):
+        stale.unlink(missing_ok=True)
     description = wire.encode(describe(spec))
     (spec.out / NAME).write_bytes(description)
     started, written = time.monotonic(), time.time() - FILE_TIMES
+    clock = {"run": time.time()}  # and the sim's first_tick and ended
     explained: dict[str, list[str]] = {}
     terminated = threading.Event()  # a SIGINT or SIGTERM to the run: stop the nodes too
     caught: list[int] = []
@@ -282,17 +409,15 @@ def run(
     t = 0.0
     try:
         with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
-            with open_session(hub_options(listen=(launch.hub,))) as session:
+            _fork_nodes(launch, spec, graph, plans, description, record, filed)
+            on_started()
+            with open_session(run_options(listen=(launch.hub,), connect=())) as session:
                 for name in names:  # for a recorder that joins
                     session.declare_queryable(
                         wire.Keys(name).run, lambda query: query.reply(query.key_expr, description)
                     )
                 progress = Progress(session, names)
                 try:
-                    for index, robot in enumerate(spec.robots):
-                        args = _node_args(spec, robot, index, records[robot.name])
-                        for node, node_args in args.items():
-                            launch.start(f"{robot.name}-{node}", node_args)
                     stopped_by = _follow(
                         launch, progress, deadline, terminated, on_event, on_progress
                     )
@@ -301,16 +426,19 @@ def run(
                 finally:
                     progress.close()
                     t = min(progress.t.values())
+            launch.terminate()  # the members end while the logs are read
+            logs, sim_clock = read_filed(filed, names)
+            clock |= sim_clock
             exits = launch.stop()
+            usage = launch.usage()
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if caught:
         left = [path for path in sorted(spec.out.rglob("*")) if _written_since(path, written)]
         raise Interrupted(caught[0], t, exits, left)
-    _gather(list(records.values()), spec.out / "run.mcap")
-    logs = read_logs(spec.out / "run.mcap", names)
-    return RunResult(spec, logs, time.monotonic() - started, exits, stopped_by, explained)
+    wall = time.monotonic() - started
+    return RunResult(spec, logs, wall, exits, stopped_by, explained, usage, clock)
 
 
 def _follow(
@@ -321,34 +449,27 @@ def _follow(
     on_event: Callable[[str, wire.SupervisorEvent], None],
     on_progress: Callable[[float, float], None],
 ) -> str:
-    """Tell the events and the sim time as they come, until every mission has finished,
-    the time is up, a node exits or the run is terminated; which of those stopped it."""
+    """Tell the events as they come and the sim time every ASK s, until the sim stops
+    (every mission has finished, or the time is up), a node exits or the run is
+    terminated; which of those stopped it."""
+    asked = 0.0
     while not terminated.is_set():
         for name, event in progress.news(POLL):
             on_event(name, event)
-        progress.ask()
-        t = min(progress.t.values())
-        on_progress(t, deadline)
-        if progress.finished >= set(progress.t):  # every goal is over
-            return "finished"
-        if t >= deadline:
-            return "deadline"
-        if launch.failed():
-            return "a node exited"
+        if time.monotonic() >= asked + ASK:
+            asked = time.monotonic()
+            progress.ask()
+            on_progress(min(progress.t.values()), deadline)
+        failed = launch.failed()
+        if failed:
+            for name, event in progress.news(POLL):  # the last events, sent as the sim ended
+                on_event(name, event)
+            if failed.get("sim") != 0:
+                return "a node exited"
+            return "finished" if progress.finished >= set(progress.t) else "deadline"
     return "terminated"
 
 
 def _written_since(path: Path, since: float) -> bool:
     """Whether `path` is a file written to at or after the wall time `since`."""
     return path.is_file() and path.stat().st_mtime >= since
-
-
-def _gather(records: list[Path], out: Path) -> None:
-    """The robots' recordings as one run.mcap."""
-    found = [path for path in records if path.exists()]
-    if len(found) == 1:
-        found[0].replace(out)
-    elif found:
-        merge_recordings(found, out)
-        for path in found:
-            path.unlink()

@@ -40,6 +40,7 @@ class Keys:
         self.doors = f"{base}/sim/doors"
         self.lockstep = f"{base}/sim/lockstep"
         self.acks = f"{base}/sim/ack/*"
+        self.batches = f"{base}/sim/batch/*"
         self.cmd = f"{base}/vehicle/cmd"
         self.pose = f"{base}/vehicle/pose"
         self.motors = f"{base}/vehicle/motors"
@@ -54,6 +55,10 @@ class Keys:
     def ack(self, node: str) -> str:
         """Where `node` acknowledges lockstep ticks."""
         return f"{ROOT}/{self.robot}/sim/ack/{node}"
+
+    def batch(self, node: str) -> str:
+        """Where the sim sends lockstep member `node` its batches."""
+        return f"{ROOT}/{self.robot}/sim/batch/{node}"
 
 
 class Message(msgspec.Struct, kw_only=True, tag_field="v", tag=WIRE_VERSION):
@@ -144,22 +149,29 @@ class Pose(Message, kw_only=True):
     turn_state: str
 
 
-class Ack(Message, kw_only=True):
-    node: str
-    tick: int
+BATCH_PARTS = ("pose", "poses", "sonar", "beacons", "truth", "events", "percepts")
 
 
 class LockstepRequest(Message, kw_only=True):
     """Join or leave the sim's lockstep: `op` is "join" or "leave" ("status" asks the sim
-    for its tick and time, answered in a Reply, and changes nothing). A member acknowledges
-    ticks with Ack messages, or (`via` "motors") with its wheel orders stamped with the
-    tick's time, which it publishes every tick anyway; one that joins with `every` n acts on
-    ticks n, 2n, ... only, and the sim waits for it on those ticks alone."""
+    for its tick and time, answered in a Reply, and changes nothing).
+
+    A member (`via` "ack") gets one Batch on `sim/batch/<node>` on each of its ticks, with
+    the parts it `wants` (BATCH_PARTS), and answers each with one Ack. It acts on ticks n,
+    2n, ... for `every` n, or on the ticks its acks ask for (`Ack.wake`); the vehicle
+    commands of its Ack for tick k take effect `lag` ticks later, before the vehicle's
+    cycle of tick k + lag (1 <= lag <= every), so the sim may run up to `lag` - 1 ticks
+    ahead of it. With `ends`, the sim stops once every such member has acknowledged a tick
+    with `done`. The stand-alone vehicle (`via` "motors") acknowledges each tick with its
+    wheel orders stamped with the tick's time instead."""
 
     op: str
     node: str
     via: str = "ack"
-    every: int = 1  # the member acts on (and acknowledges) every n-th tick only
+    every: int = 1  # the member acts on every n-th tick (unless it asks to be woken)
+    lag: int = 1  # ticks between the tick it acts on and its commands taking effect
+    wants: list[str] = []  # the parts of its batches, from BATCH_PARTS
+    ends: bool = False  # its `done` ends the run
 
 
 class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
@@ -257,6 +269,46 @@ class RunDescription(Message, kw_only=True):
     robots: list[RunRobot]
 
 
+class Batch(Message, kw_only=True, omit_defaults=True):
+    """What the sim sends a lockstep member on one of its ticks: the clock, and the parts
+    it wants (LockstepRequest.wants). `poses` holds the vehicle's estimate of every tick
+    since the member's last batch ("poses"), or of this tick alone ("pose"), as the vehicle
+    holds it now (corrections taken since were applied to the instants they were computed
+    for); `sonar` every range fired since its last batch; `beacons` the beacon sensor's
+    reading of this tick; `events` the sim's events since its last batch; `percepts` the
+    perception events forwarded to it; `replies` the vehicle's answers to the commands of
+    its last acks, in order."""
+
+    tick: int
+    t: float
+    dt: float
+    poses: list[Pose] = []
+    sonar: list[SonarRange] = []
+    beacons: BeaconBatch | None = None
+    truth: Truth | None = None
+    events: list[SimEvent] = []
+    percepts: list[PerceptionEvent] = []
+    replies: list[Reply] = []
+
+
+class Ack(Message, kw_only=True, omit_defaults=True):
+    """A lockstep member's answer to its batch of `tick` (or, bare, a tick acknowledged):
+    the vehicle text commands it computed on that tick, in order, and what it reports to
+    the sim: perception events (forwarded to the members that want them), supervisor
+    events, alarms and its mission's plan (recorded), the tick it next needs a batch at
+    (`wake`; None: by its cadence), and `done` when it has nothing more to do."""
+
+    node: str
+    tick: int
+    commands: list[str] = []
+    percepts: list[PerceptionEvent] = []
+    events: list[SupervisorEvent] = []
+    alarms: list[Alarm] = []
+    plan: MissionPlan | None = None
+    wake: int | None = None
+    done: bool = False
+
+
 TOPIC_TYPES: dict[str, type[Message]] = {
     "sim/clock": Clock,
     "sim/encoders": Encoders,
@@ -281,6 +333,8 @@ def topic_type(key: str) -> type[Message] | None:
         return TOPIC_TYPES.get(f"{parts[2]}/{parts[3]}")
     if len(parts) == 5 and parts[0] == ROOT and parts[2:4] == ["sim", "ack"]:
         return Ack
+    if len(parts) == 5 and parts[0] == ROOT and parts[2:4] == ["sim", "batch"]:
+        return Batch
     return None
 
 

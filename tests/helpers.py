@@ -50,10 +50,12 @@ def start_ronde(*args: str | Path, **popen: Any) -> subprocess.Popen[bytes]:
 def robot_processes(
     seed: int = 0, robot: str = "r1", record: Path | None = None
 ) -> Iterator[Launch]:
-    """`ronde sim` (in the arena, at its centre) and `ronde vehicle`, on a fresh port; the
-    sim records the robot's traffic into `record` when given."""
+    """`ronde sim` (in the arena, at its centre) and a stand-alone `ronde vehicle` speaking
+    encoders and motors with it, on a fresh port; the sim records the robot's traffic into
+    `record` when given."""
     with Launch() as launch:
         sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", str(seed)]
+        sim += ["--vehicle", "external"]
         if record is not None:
             sim += ["--record", str(record)]
         launch.start("sim", [*sim, "--robot", robot], hub=True)

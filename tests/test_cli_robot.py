@@ -17,9 +17,19 @@ def _send(hub: str, command: str) -> subprocess.CompletedProcess[str]:
     return run_ronde("send", command, "--connect", hub, "--timeout", "2")
 
 
-def test_send_prints_the_reply_and_exits_2_when_refused(hub: str) -> None:
-    sim = start_ronde("sim", "--places", ARENA, "--start", "centre", "--listen", hub)
-    vehicle = start_ronde("vehicle", "--connect", hub)
+HOSTINGS = {
+    "hosted": (["--realtime", "2"], []),  # the sim's own controller; paced, as nothing steps it
+    "external": (["--vehicle", "external"], [["vehicle"]]),  # a stand-alone `ronde vehicle`
+}
+
+
+@pytest.mark.parametrize("hosting", list(HOSTINGS))
+def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) -> None:
+    sim_args, others = HOSTINGS[hosting]
+    processes = [
+        start_ronde("sim", "--places", ARENA, "--start", "centre", *sim_args, "--listen", hub)
+    ]
+    processes += [start_ronde(*args, "--connect", hub) for args in others]
     try:
         for _ in range(50):
             done = _send(hub, "GetEstSpeed")
@@ -42,7 +52,7 @@ def test_send_prints_the_reply_and_exits_2_when_refused(hub: str) -> None:
         assert refused.returncode == 2
         assert json.loads(refused.stdout)["ok"] is False
     finally:
-        for process in (sim, vehicle):
+        for process in processes:
             process.terminate()
             process.wait(timeout=5)
 

@@ -83,14 +83,14 @@ def _alive(pid: int) -> bool:
 
 
 def _nodes(run: subprocess.Popen[bytes]) -> list[int]:
-    """The run's four node processes, once they run ronde (forked, and past their exec)."""
+    """The run's three node processes (sim, perception, supervisor), forked from it."""
     nodes: list[int] = []
     for _ in range(200):
         nodes = [pid for pid in _children(run.pid) if b"ronde" in _command_line(pid)]
-        if len(nodes) == 4:
+        if len(nodes) == 3:
             break
         time.sleep(0.05)
-    assert len(nodes) == 4
+    assert len(nodes) == 3
     return nodes
 
 

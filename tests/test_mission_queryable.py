@@ -19,8 +19,8 @@ pytestmark = pytest.mark.processes
 MISSION = "be at vision-door during 00:05:00-00:06:00\nbe at dock during 00:08:00-00:09:00\n"
 
 
-def _mission(launch: Launch, *request: str) -> tuple[int, dict]:
-    done = run_ronde("mission", *request, "--connect", launch.hub, "--timeout", "5")
+def _mission(launch: Launch, *request: str, timeout: float = 5.0) -> tuple[int, dict]:
+    done = run_ronde("mission", *request, "--connect", launch.hub, "--timeout", str(timeout))
     return done.returncode, json.loads(done.stdout or "{}")
 
 
@@ -30,11 +30,10 @@ def test_status_then_cancel_a_task(tmp_path: Path) -> None:
     mission.write_text(MISSION)
     places = ["--places", str(DEMO_BUILDING), "--start", "corridor-2"]
     with Launch() as launch:
-        sim = ["sim", *places, "--expect", "vehicle", "--expect", "supervisor", "--realtime", "4"]
+        sim = ["sim", *places, "--expect", "supervisor", "--realtime", "4"]
         launch.start("sim", sim, hub=True)
-        launch.start("vehicle", ["vehicle"])
         launch.start("supervisor", ["supervisor", *places, "--mission", str(mission)])
-        code, status = _mission(launch)  # status, the default
+        code, status = _mission(launch, timeout=20.0)  # status, the default; while it starts
         assert code == 0 and status["ok"] and not status["finished"] and status["t"] >= 0.0
         assert [g["task"] for g in status["goals"]] == ["t1"] * 3 + ["t2"] * 3
         code, refused = _mission(launch, "cancel", "t3")

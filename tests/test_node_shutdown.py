@@ -29,7 +29,9 @@ def _answers(hub: str, key: str) -> bool:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_vehicle_exits_within_a_second_of_a_signal(hub: str, sig: signal.Signals) -> None:
     sim = start_ronde(
-        "sim", "--places", str(ARENA), "--start", "centre", "--listen", hub, stderr=subprocess.PIPE
+        *("sim", "--places", str(ARENA), "--start", "centre", "--vehicle", "external"),
+        *("--listen", hub),
+        stderr=subprocess.PIPE,
     )
     vehicle = start_ronde("vehicle", "--connect", hub, stderr=subprocess.PIPE)
     try:

@@ -1,5 +1,6 @@
-"""`ronde perception` as a process, a lockstep member beside `ronde sim` and `ronde vehicle`:
-its corrections reach the vehicle, its events reach the bus, garbage does not kill it."""
+"""`ronde perception` as a process, a lockstep member of `ronde sim` (which hosts the
+vehicle controller): its corrections reach the vehicle, its events reach the bus, garbage
+does not kill it."""
 
 from __future__ import annotations
 
@@ -33,10 +34,9 @@ def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Launch]:
     world = logs / "box.yaml"
     world.write_text(BOX)
     sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", "2", "--world", str(world)]
-    sim += ["--expect", "vehicle", "--expect", "perception", "--expect", "driver"]
+    sim += ["--expect", "perception", "--expect", "driver"]
     with Launch(log_dir=logs) as launch:
         launch.start("sim", sim, hub=True)
-        launch.start("vehicle", ["vehicle"])
         launch.start("perception", ["perception", "--places", str(ARENA)])
         yield launch
 
@@ -64,9 +64,10 @@ def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
                 keys.ack("perception"): acks.append,
             },
         )
-        while not acks:  # perception acknowledging the sim's start-up ticks: its samples reach us
+        drive(robot, "ResetPos [10.0, 10.0, 0.0]")  # the sim ticks on with perception after it
+        while not acks:  # perception's acknowledgements heard: its samples reach us
             assert listener.run_once(10.0), "nothing heard from perception in 10 s"
-        watched = drive(robot, "ResetPos [10.0, 10.0, 0.0]", "after 8", "GetEstPos")
+        watched = drive(robot, "GetEstSpeed", "after 8", "GetEstPos")
         listener.drain()
     assert watched.truth is not None and watched.truth.t >= 8.0
     assert events, f"no perception events; perception log:\n{_log(robot, 'perception')}"
@@ -89,52 +90,45 @@ def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
     assert robot.failed() == {}
 
 
-KEYS = ("sim/beacons", "sim/sonar", "vehicle/pose", "sim/clock")
-
-
-def _garbage() -> dict[str, list[bytes]]:
-    keys = wire.Keys("r1")
+def _garbage() -> list[bytes]:
+    """Batches perception must refuse: not a batch, or one its sensors could not send."""
     sighting = {"beacon": "b1", "range": -1.0, "bearing": 0.0}
     far = {"t": 1.0, "sensor": 99, "range": 1.0}
-    return {
-        keys.beacons: [
-            b"",
-            b"\xff\xfe",
-            b"[1, 2]",
-            b'{"v": 1, "t": 1.0}',
-            json.dumps({"v": 1, "t": 1.0, "sightings": [sighting]}).encode(),
-            b'{"v": 1, "t": 1e999, "sightings": []}',
-            b'{"v": 1, "t": 1e6, "sightings": []}',  # far ahead of the sim's clock
-            b"x" * 70_000,
-        ],
-        keys.sonar: [
-            b"null",
-            json.dumps({"v": 1, "t": 1.0, "ranges": [far]}).encode(),
-            b'{"v": 1, "t": 1.0, "ranges": [{"t": 1.0, "sensor": 2, "range": -2.0}]}',
-            b'{"v": 1, "t": 1e6, "ranges": []}',
-        ],
-        keys.pose: [b"garbage", b'{"v": 1, "t": 0.0}', b'{"v": 9, "t": 0.0}'],
-        keys.clock: [b"tick", b'{"v": 1, "t": "soon", "tick": 1, "dt": 0.08}'],
-    }
+    pose = {"t": 1.0, "x": 0, "y": 0, "theta": 0, "cov": [[1.0]], "v_s": 0, "v_theta": 0}
+    pose |= {"move_state": "HOLD", "turn_state": "HOLD"}
+    batch = {"v": 1, "tick": 10**9, "t": 1.0, "dt": 0.08}
+    return [
+        b"",
+        b"\xff\xfe",
+        b"[1, 2]",
+        b'{"v": 1, "t": 1.0}',
+        json.dumps(batch | {"beacons": {"v": 1, "t": 1.0, "sightings": [sighting]}}).encode(),
+        json.dumps(batch | {"sonar": [far]}).encode(),
+        json.dumps(batch | {"sonar": [{"t": 1.0, "sensor": 2, "range": -2.0}]}).encode(),
+        json.dumps(batch | {"poses": [pose]}).encode(),
+        json.dumps(batch | {"t": "soon"}).encode(),
+        json.dumps(batch | {"tick": -5}).encode(),  # not after the last batch
+        b"x" * 70_000,
+    ]
 
 
-def test_garbage_on_its_keys_is_dropped_and_perception_goes_on(robot: Launch) -> None:
-    rejected = [f"rejected a message on ronde/r1/{key}" for key in KEYS]
+def test_garbage_batches_are_dropped_and_perception_goes_on(robot: Launch) -> None:
+    key = wire.Keys("r1").batch("perception")
+    rejected = f"rejected a message on {key}"
     with open_session(peer_options(connect=(robot.hub,))) as session:
         for _ in range(50):  # until the new session's samples are seen to reach perception
-            for key, payloads in _garbage().items():
-                for payload in payloads:
-                    session.put(key, payload)
+            for payload in _garbage():
+                session.put(key, payload)
             time.sleep(0.1)
-            if all(line in _log(robot, "perception") for line in rejected):
+            if _log(robot, "perception").count(rejected) >= len(_garbage()):
                 break
     again = drive(robot, "t -90, 45, 45", "m 1, 0.5, 0.5", "GetEstPos")
     assert again.steps[-1].replies[0]["ok"]
     assert robot.failed() == {}
     log = _log(robot, "perception")
-    for line in rejected:
-        assert line in log, log
-    assert "is ahead of the sim's clock" in log  # it would stand for reports to come
+    assert log.count(rejected) >= len(_garbage()), log
+    for why in ("sensor: 99", "expected after", "exceeds", "Pose.cov"):
+        assert why in log, why
     assert "Traceback" not in log
 
 
@@ -148,10 +142,9 @@ def _corrected_drive(seed: int) -> wire.Pose:
     """A fresh sim, vehicle and perception; the robot turns and drives 4 m towards the
     beacon: the estimate of the last tick."""
     sim = ["sim", "--places", str(ARENA), "--start", "centre", "--seed", str(seed)]
-    sim += ["--expect", "vehicle", "--expect", "perception", "--expect", "driver"]
+    sim += ["--expect", "perception", "--expect", "driver"]
     with Launch() as launch:
         launch.start("sim", sim, hub=True)
-        launch.start("vehicle", ["vehicle"])
         launch.start("perception", ["perception", "--places", str(ARENA)])
         run = drive(launch, "ResetPos [10.0, 10.0, 0.0]", "t 180, 45, 45", "m 4, 0.5, 0.5")
     assert run.pose is not None
@@ -159,8 +152,8 @@ def _corrected_drive(seed: int) -> wire.Pose:
 
 
 def test_the_same_seed_gives_the_same_corrected_estimate() -> None:
-    """Corrections are sent and answered before the tick is acknowledged: lockstep keeps
-    them in step with the estimate they were computed from, bit for bit."""
+    """Corrections take effect a fixed number of ticks after the estimate they were computed
+    from, applied to that estimate: lockstep keeps them in step with it, bit for bit."""
     first, second = _corrected_drive(3), _corrected_drive(3)
     assert first == second
     # corrected: odometry alone, with the uncalibrated robot's noise rates, about 0.1

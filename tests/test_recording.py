@@ -24,7 +24,6 @@ from ronde.recording import (
     Recording,
     RecordingError,
     check_recording,
-    merge_recordings,
     read_attachments,
     read_recording,
 )
@@ -63,23 +62,16 @@ def test_log_times_are_the_recordings_wall_clock_start_plus_the_sim_time(tmp_pat
     assert message.log_time == message.publish_time == start + 80_000_000
 
 
-def test_a_recording_carries_files_and_merging_keeps_them_and_the_first_start(
-    tmp_path: Path,
-) -> None:
-    for robot, start in (("r1", 5_000_000_000), ("r2", 6_000_000_000)):
-        with Recording(tmp_path / f"{robot}.mcap", start=start) as recording:
-            recording.attach("/runs/a/run.json", b'{"seed": 0}', "application/json")
-            recording.add(f"ronde/{robot}/sim/clock", b'{"t": 1.0}', 1.0)
-    merge_recordings([tmp_path / "r1.mcap", tmp_path / "r2.mcap"], tmp_path / "run.mcap")
+def test_a_recording_carries_files(tmp_path: Path) -> None:
+    with Recording(tmp_path / "run.mcap", start=5_000_000_000) as recording:
+        recording.attach("/runs/a/run.json", b'{"seed": 0}', "application/json")
+        recording.add("ronde/r1/sim/clock", b'{"t": 1.0}', 1.0)
     [carried] = read_attachments(tmp_path / "run.mcap")
     assert (carried.name, carried.data, carried.media_type) == (
         "/runs/a/run.json",
         b'{"seed": 0}',
         "application/json",
     )
-    with (tmp_path / "run.mcap").open("rb") as stream:
-        stamps = [m.log_time for _, _, m in make_reader(stream).iter_messages()]
-    assert stamps == [6_000_000_000, 6_000_000_000]
 
 
 def test_a_recording_never_finished_reads_up_to_its_last_flush(tmp_path: Path) -> None:
@@ -125,22 +117,6 @@ def test_what_is_no_message_goes_on_a_raw_channel_and_a_flood_is_not_recorded(
         (RAW, b"\xff\xfe garbage"),
         (RAW, b'{"t": "soon"}'),
         ("json", clock),
-    ]
-
-
-def test_merged_recordings_are_in_sim_time_order(tmp_path: Path) -> None:
-    for robot, times in (("r1", (0.0, 0.2, 0.4)), ("r2", (0.1, 0.3))):
-        with Recording(tmp_path / f"{robot}.mcap") as recording:
-            for t in times:
-                recording.add(f"ronde/{robot}/sim/clock", json.dumps({"t": t}).encode(), t)
-    merge_recordings([tmp_path / "r1.mcap", tmp_path / "r2.mcap"], tmp_path / "run.mcap")
-    merged = [(key.split("/")[1], stamp) for key, _, stamp in read_recording(tmp_path / "run.mcap")]
-    assert merged == [
-        ("r1", 0),
-        ("r2", 100_000_000),
-        ("r1", 200_000_000),
-        ("r2", 300_000_000),
-        ("r1", 400_000_000),
     ]
 
 

@@ -18,13 +18,22 @@ from helpers import ARENA, EXAMPLES, run_ronde, start_ronde
 pytestmark = pytest.mark.processes
 
 
-def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize("hosting", ["hosted", "external"])
+def test_a_plain_zenoh_client_drives_the_simulated_robot(
+    hub: str, tmp_path: Path, hosting: str
+) -> None:
+    """Hosted: the sim's own vehicle controller, paced (nothing steps it); external: a
+    stand-alone `ronde vehicle` over encoders and motors."""
     calibration = tmp_path / "calibration.yaml"
     assert run_ronde("calibrate", "--seed", "11", "--out", calibration).returncode == 0
-    nodes = [
-        start_ronde("sim", "--places", ARENA, "--start", "centre", "--seed", "11", "--listen", hub),
-        start_ronde("vehicle", "--calibration", calibration, "--connect", hub),
-    ]
+    sim = ("sim", "--places", ARENA, "--start", "centre", "--seed", "11", "--listen", hub)
+    if hosting == "hosted":
+        nodes = [start_ronde(*sim, "--realtime", "4", "--calibration", calibration)]
+    else:
+        nodes = [
+            start_ronde(*sim, "--vehicle", "external"),
+            start_ronde("vehicle", "--calibration", calibration, "--connect", hub),
+        ]
     try:
         client = subprocess.run(
             [sys.executable, str(EXAMPLES / "zenoh_client.py"), hub],
@@ -51,4 +60,4 @@ def test_a_plain_zenoh_client_drives_the_simulated_robot(hub: str, tmp_path: Pat
     assert all(reply["ok"] is False and reply["error"] for reply in results["garbage"])
     assert results["settings_kept"] is True
     assert results["pose_kept"] is True
-    assert [node.returncode for node in nodes] == [0, 0]
+    assert [node.returncode for node in nodes] == [0] * len(nodes)

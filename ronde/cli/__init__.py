@@ -33,6 +33,9 @@ def main() -> None:
     The process leaves at once (os._exit) once its output is flushed: every command has
     closed its sessions and files by then, and the interpreter's own teardown took a node
     up to half a second of the one second it has to exit after a SIGTERM."""
+    # ronde's linear algebra is on 3x3 matrices: BLAS threads would only cost, and a
+    # process that forks its nodes must hold no thread (ronde.launch)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     code = _exit_code(_run)
     sys.stdout.flush()
     sys.stderr.flush()

@@ -10,10 +10,6 @@ from ronde.cli import app, options
 def perception(node: options.NodeOptions, places: options.Places = None) -> None:
     """Run the perception process: position corrections from the building's beacons and
     obstacle and intruder events from the sonars (connects to the hub endpoint)."""
-    from ronde.node import Node
-    from ronde.perception.core import PerceptionCore
-    from ronde.perception.node import PerceptionNode
+    from ronde.perception.node import serve
 
-    building = options.network(places)
-    with Node("perception", node.robot, node.bus()) as bus:
-        PerceptionNode(bus, PerceptionCore(building)).run()
+    serve(options.network(places), node.robot, node.bus())

@@ -6,6 +6,7 @@ import contextlib
 import json
 import math
 import mimetypes
+from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -24,6 +25,13 @@ if TYPE_CHECKING:
 out = Console(highlight=False)
 
 
+class Hosting(StrEnum):
+    """Who runs a simulated robot's vehicle controller."""
+
+    hosted = "hosted"  # the sim, once per tick
+    external = "external"  # a stand-alone `ronde vehicle`, over encoders and motors
+
+
 @app.command()
 @options.node_options
 def sim(
@@ -34,7 +42,10 @@ def sim(
     realtime: options.Realtime = None,
     expect: Annotated[
         list[str] | None,
-        typer.Option(help="Nodes that must join before the clock starts (default: vehicle)."),
+        typer.Option(
+            help="Nodes that must join before the clock starts (default: none, or the "
+            "vehicle when external)."
+        ),
     ] = None,
     duration: Annotated[float | None, typer.Option(help="Stop after this many sim s.")] = None,
     sonars: Annotated[bool, typer.Option(help="Fire the sonar ring.")] = True,
@@ -45,27 +56,43 @@ def sim(
     attach: Annotated[
         list[Path] | None, typer.Option(help="A file the recording carries (a run's run.json).")
     ] = None,
+    vehicle: Annotated[
+        Hosting,
+        typer.Option(
+            help="hosted: the sim runs the vehicle controller; external: a stand-alone "
+            "`ronde vehicle` does, over encoders and motors."
+        ),
+    ] = Hosting.hosted,
+    calibration: options.CalibrationFile = None,
 ) -> None:
-    """Run the simulated robot and its building (listens on the hub endpoint)."""
-    from ronde.node import Node
+    """Run the simulated robot and its building, its vehicle controller hosted (listens on
+    the hub endpoint)."""
     from ronde.recording import Recording
-    from ronde.robot import RobotConfig
-    from ronde.sim.core import SimConfig, SimCore, start_pose
-    from ronde.sim.node import SimNode
+    from ronde.sim.core import SimConfig
+    from ronde.sim.node import serve, simulated
     from ronde.sim.script import load_world
 
     if realtime is not None and not (math.isfinite(realtime) and realtime > 0):
         raise CommandError(f"--realtime: {realtime}, expected a positive factor")
+    if calibration is not None and vehicle is Hosting.external:
+        raise CommandError("--calibration: give it to the stand-alone `ronde vehicle`")
     building = options.network(places)
+    script = load_world(world, building) if world is not None else None
+    if expect is None:
+        expected = {"vehicle"} if vehicle is Hosting.external else set()
+    else:
+        expected = {e for e in expect if e}
+    found = None
+    if calibration is not None:
+        from ronde.calibration import load_calibration
+
+        found = load_calibration(calibration)
+    robot = (node.robot, start or next(iter(building.places)), found)
+    hosted, config = vehicle is Hosting.hosted, SimConfig(sonars_on=sonars)
     try:
-        pose = start_pose(building, start or next(iter(building.places)))
+        robots = simulated(building, [robot], seed, script, hosted, expected, config)
     except ValueError as exc:
         raise CommandError(f"--start: {exc}") from None
-    config = SimConfig(sonars_on=sonars)
-    core = SimCore(building, RobotConfig(), start=pose, seed=seed, config=config)
-    if world is not None:
-        core.schedule(load_world(world, building))
-    expected = {"vehicle"} if expect is None else {e for e in expect if e}
     if attach and record is None:
         raise CommandError("--attach: give --record too: files are attached to a recording")
     attached = [(path, _read(path)) for path in attach or ()]
@@ -79,8 +106,7 @@ def sim(
             for path, data in attached:
                 media_type = mimetypes.guess_type(path)[0] or "application/octet-stream"
                 recording.attach(str(path), data, media_type)
-        bus = stack.enter_context(Node("sim", node.robot, node.bus(hub=True)))
-        SimNode(bus, core, expected, realtime, duration, recording=recording).run()
+        serve(robots, node.bus(hub=True), realtime, duration, recording)
 
 
 def _read(path: Path) -> bytes:
@@ -157,7 +183,8 @@ def drive(
     ] = False,
     robot: options.Robot = "r1",
 ) -> None:
-    """Start sim and vehicle together, drive a script, print truth against estimate."""
+    """Start the sim (hosting the vehicle controller), drive a script, print truth against
+    estimate."""
     from ronde.driver import DriveError, ScriptDriver
     from ronde.launch import Launch
     from ronde.sim.core import start_pose
@@ -173,14 +200,12 @@ def drive(
     except ValueError as exc:
         raise CommandError(f"--start: {exc}") from None
     steps.insert(0, reset_pos((x, y, theta)))
-    sim_args = ["sim", "--seed", str(seed), "--robot", robot]
-    sim_args += ["--expect", "vehicle", "--expect", "driver"]
+    sim_args = ["sim", "--seed", str(seed), "--robot", robot, "--expect", "driver"]
     if places is not None:
         sim_args += ["--places", str(places)]
     sim_args += ["--start", start]
     with Launch() as launch:
         launch.start("sim", sim_args, hub=True)
-        launch.start("vehicle", ["vehicle", "--robot", robot])
         driver = ScriptDriver(peer_options(connect=(launch.hub,)), robot)
         try:
             result = driver.run(steps)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-import importlib
+import dataclasses
+import functools
 import json
 import signal
 import threading
@@ -19,7 +20,9 @@ from ronde.bus import HUB_ENDPOINT, BusOptions
 from ronde.cli import CommandError, app, errors, options
 
 if TYPE_CHECKING:
+    from ronde.picture import RunPicture
     from ronde.run import Interrupted, RunSpec
+    from ronde.scenario import Scenario
     from ronde.scoring import Verdict
 
 out = Console(highlight=False)
@@ -41,10 +44,9 @@ def supervisor(
 
     from ronde.missions.planner import Infeasible, plan_mission
     from ronde.missions.taskfile import load_mission
-    from ronde.node import Node
     from ronde.places.graph import build_graph
     from ronde.supervisor.core import SupervisorCore
-    from ronde.supervisor.node import SupervisorNode
+    from ronde.supervisor.node import serve
 
     building = options.network(places)
     start = options.start_place(building, start)
@@ -57,8 +59,7 @@ def supervisor(
     core = SupervisorCore(building, graph, tasks, plan, rule_dirs=tuple(rules or ()))
     place = building.places[start]
     pose = (place.x, place.y, math.radians(place.heading or 0.0))
-    with Node("supervisor", node.robot, node.bus()) as bus:
-        SupervisorNode(bus, core, pose).run()
+    serve(core, pose, node.robot, node.bus())
 
 
 @app.command()
@@ -122,14 +123,13 @@ def run(
     robot: options.Robot = "r1",
     listen: options.RunListen = HUB_ENDPOINT,
 ) -> None:
-    """Fly a mission: sim, vehicle, perception and supervisor as processes on zenoh;
-    exit 0 if and only if every task succeeded."""
+    """Fly a mission: the sim (hosting the vehicle controller), perception and supervisor
+    as processes on zenoh; exit 0 if and only if every task succeeded."""
     from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
     from ronde.launch import hub_endpoint
     from ronde.missions.taskfile import load_mission
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
-    from ronde.supervisor.rulebase import RuleBase
 
     if mission is None and world is None:
         world = DEMO_WORLD
@@ -141,6 +141,8 @@ def run(
     if world is not None:
         load_world(world, building)  # refused here, before a single process starts
     if rules:
+        from ronde.supervisor.rulebase import RuleBase
+
         RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
     if calibration is not None:
         from ronde.calibration import load_calibration
@@ -173,10 +175,17 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     from ronde.run import run as run_mission
     from ronde.wire import SupervisorEvent
 
-    # The report draws with matplotlib, whose import takes most of a second: done while
-    # the node processes start, not before.
-    warm = threading.Thread(target=importlib.import_module, args=("ronde.report",))
-    warm.start()
+    # The report draws with matplotlib, whose import and first drawing take most of a
+    # second: the map is drawn while the nodes run (not before they are forked: no thread
+    # then), the run's lines on it once they are done.
+    pictures: list[RunPicture] = []
+
+    def draw_the_map() -> None:
+        from ronde.picture import RunPicture
+
+        pictures.append(RunPicture(spec))
+
+    warm = threading.Thread(target=draw_the_map)
 
     watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
     hub = escape(str(spec.listen))
@@ -187,6 +196,7 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
         TextColumn("{task.percentage:>3.0f}%"),
         console=out,
         transient=True,
+        auto_refresh=False,  # no refresh thread: the nodes are forked from this process
     ) as progress:
         bar = progress.add_task("run", total=1.0, t="00:00:00")
 
@@ -197,10 +207,10 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
             progress.console.print(escape(line))
 
         def on_progress(t: float, end: float) -> None:
-            progress.update(bar, completed=min(t / end, 1.0), t=format_time(t))
+            progress.update(bar, completed=min(t / end, 1.0), t=format_time(t), refresh=True)
 
         try:
-            result = run_mission(spec, on_event, on_progress, explain)
+            result = run_mission(spec, on_event, on_progress, explain, on_started=warm.start)
         except Infeasible as exc:
             for reason in exc.reasons:
                 errors.print(f"[red]infeasible[/red]: {escape(reason)}")
@@ -211,7 +221,7 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
     warm.join()
     from ronde.report import write_report
 
-    return write_report(result, out)
+    return write_report(result, out, pictures[0] if pictures else None)
 
 
 def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
@@ -231,6 +241,13 @@ def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
     errors.print(f"left in {escape(str(out_dir))}: {escape(left)}")
 
 
+def _outcomes(found: Scenario, seed: int, spec: RunSpec, explain: bool) -> list[dict]:
+    """Fly one seed of a scenario: every task's outcome, as plain data."""
+    from ronde.flight import judged
+
+    return [dataclasses.asdict(outcome) for outcome in judged(found, seed, fly(spec, explain))]
+
+
 @app.command()
 def scenario(
     file: Annotated[Path, typer.Argument(help="Scenario file (YAML).")],
@@ -243,8 +260,8 @@ def scenario(
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
     from dataclasses import replace
 
-    from ronde.flight import judged, planned, scenario_runs
-    from ronde.launch import hub_endpoint
+    from ronde.flight import Outcome, planned, scenario_runs
+    from ronde.launch import hub_endpoint, in_child
     from ronde.scenario import load_scenario
 
     found = load_scenario(file)
@@ -255,7 +272,12 @@ def scenario(
         out.print(f"[bold]{escape(found.name)}[/bold], seed {seed}")
         outcomes = planned(found, spec)
         if outcomes is None:
-            outcomes = judged(found, seed, fly(spec, explain))
+            # flown by a child forked from here, as `ronde run` would fly it: its nodes are
+            # forked in turn, before any zenoh session (this process opens none)
+            code, told = in_child(functools.partial(_outcomes, found, seed, spec, explain))
+            if code:
+                raise typer.Exit(code)
+            outcomes = [Outcome(**outcome) for outcome in told]
         for outcome in outcomes:
             if outcome.as_expected and outcome.task is None:
                 out.print(f"refused as expected: {escape(outcome.detail)}")

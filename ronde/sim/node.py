@@ -1,241 +1,580 @@
-"""The `sim` node: publishes the simulated robot's sensors and the clock, applies wheel orders.
+"""The `sim` node: simulated robots, each in its own world, and each robot's vehicle
+controller, on the bus.
 
-Lockstep (DESIGN §1): the sim advances a tick only when every registered node has
-acknowledged the last tick it acts on (a member joins with its cadence, every n-th tick);
-nodes join and leave on the `sim/lockstep` queryable. Before
-the first tick the sim announces tick 0 (clock, encoders, truth) every 100 ms until every
-expected node has joined and acknowledged it: an acknowledgement proves the member's
-subscriptions reach the sim, so no member misses tick 1. A member silent for `lost_after`
-wall seconds is dropped, so a crashed node cannot stall the world. With `realtime` set,
-ticks are paced on the wall clock at that factor instead.
+One sim process runs every robot of a run. Each robot's world (SimCore) advances one
+80 ms tick at a time. In lockstep the sim hosts each robot's vehicle controller (DESIGN
+§1, ronde.vehicle.hosted) and calls it once per tick with that tick's encoder counts; its
+wheel orders drive the world from the next tick. Its zenoh face is the stand-alone
+vehicle's: the `vehicle/cmd` queryable with the same text protocol and replies (an outside
+client's command is applied at once, between two cycles), its estimate on `vehicle/pose`.
 
-The sonar ring and the beacon sensor report every `report_every`-th tick (240 ms, the
-perception cycle): one SonarBatch with every range fired since the last report and the
-beacon sensor's latest BeaconBatch, both sent even when empty, so a listener knows that
-nothing more is coming for that tick.
+The other nodes are lockstep members (ronde.sim.lockstep): each joins on the robot's
+`sim/lockstep` queryable, gets one Batch on `sim/batch/<node>` on each of its ticks and
+answers it with one Ack, which carries the vehicle commands it computed on that tick. The
+world's physics of tick j runs while the members work; the vehicle's cycle of tick j waits
+only for the acknowledgements whose commands take effect by then. Before the first tick
+every expected member must have joined (its batch subscription seen by the sim: a zenoh
+matching listener) and acknowledged its batch of tick 0, whose commands take effect before
+the first cycle. A member silent for `lost_after` wall seconds is dropped, so a crashed
+node cannot stall the world. Once every member that ends the run (the supervisors) has
+said it is done, the sim stops. With `realtime` set, ticks are paced on the wall clock at
+that factor instead, and nobody is waited for.
 
-In lockstep the sim computes the next tick while the members work on the one it has just
-published, and publishes it once they have acknowledged: wheel orders given on tick k drive
-the wheels from tick k + 2 (an 80 ms actuation delay, as a motor bus has), and the world
-runs on two cores instead of waiting for each round trip.
+With `vehicle` "external" the controller is a stand-alone `ronde vehicle` speaking encoders
+and motors over zenoh, and the sim works as before hosting existed: it computes tick k + 1
+while the vehicle works on tick k, so wheel orders given on tick k drive the wheels from
+tick k + 2; the members' batches of tick k go out once the vehicle's estimate of tick k is
+in, and their commands are sent to the vehicle's queryable before tick k + 1 is published.
+
+The sonar ring and the beacon sensor report on `sim/sonar` and `sim/beacons` every
+`report_every`-th tick; the clock, encoders, truth, pose and wheel orders go out every
+tick; each only while something subscribes to it. The recording gets every message in
+process, whoever listens: what the sim sends, each acknowledgement (and the events it
+reports) at the cycle it takes effect, and whatever else it hears on the robots' keys.
 """
 
 from __future__ import annotations
 
 import math
+import sys
+import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from ronde import wire
+from ronde.bus import BusOptions
+from ronde.calibration import Calibration
 from ronde.node import Node
+from ronde.places.model import PlaceNetwork
 from ronde.recording import Recording
-from ronde.sim.core import SimCore, TickOutput
+from ronde.robot import RobotConfig
+from ronde.sim.core import SimConfig, SimCore, TickOutput, start_pose
+from ronde.sim.lockstep import Lockstep, Member
+from ronde.sim.script import WorldScript
+from ronde.vehicle.core import VehicleCore
+from ronde.vehicle.hosted import HostedVehicle
+
+REPORTED = ("perception/events", "supervisor/events", "supervisor/alarms", "supervisor/plan")
+MAX_EVERY = 1000  # ticks
 
 
 @dataclass
-class Lockstep:
-    """Who must acknowledge which ticks, and what they have acknowledged."""
+class Joining:
+    """A member that asked to join, until its batch subscription reaches the sim."""
 
+    request: wire.LockstepRequest
+
+
+@dataclass
+class RobotSim:
+    """One robot: its world, its vehicle controller (None when stand-alone) and its lockstep."""
+
+    keys: wire.Keys
+    core: SimCore
+    vehicle: HostedVehicle | None
     expect: set[str]
-    acked: dict[str, int] = field(default_factory=dict)
-    every: dict[str, int] = field(default_factory=dict)
+    lockstep: Lockstep = field(default_factory=Lockstep)
+    lock: threading.Lock = field(default_factory=threading.Lock)  # the vehicle's state
+    shown: wire.Clock | None = None  # the last tick done
+    out: TickOutput | None = None  # what that tick produced
+    joining: dict[str, Joining] = field(default_factory=dict)
+    via_motors: set[str] = field(default_factory=set)  # stand-alone vehicles
+    motors_tick: int = -1  # the last tick a stand-alone vehicle answered with wheel orders
+    pose: wire.Pose | None = None  # a stand-alone vehicle's latest estimate
+    ranges: list[wire.SonarRange] = field(default_factory=list)  # since the last sonar report
+    collected: dict[str, tuple[list[wire.SonarRange], list[wire.SimEvent]]] = field(
+        default_factory=dict
+    )  # what each member gets in its next batch
+    replies: dict[str, list[wire.Reply]] = field(default_factory=dict)  # stand-alone vehicle's
+    acks: list[tuple[int, int, str, bytes, wire.Ack]] = field(default_factory=list)
     waiting_since: float = 0.0
 
-    def join(self, node: str, tick: int, every: int = 1) -> None:
-        self.acked[node] = tick
-        self.every[node] = every
-
-    def leave(self, node: str) -> None:
-        self.acked.pop(node, None)
-        self.every.pop(node, None)
-
-    def ack(self, node: str, tick: int) -> None:
-        if node in self.acked:
-            self.acked[node] = max(self.acked[node], tick)
-
     def gathered(self) -> bool:
-        """Every expected member has joined and acknowledged the start-up tick."""
-        return self.expect <= self.acked.keys() and all(t >= 0 for t in self.acked.values())
-
-    def _due(self, node: str, tick: int) -> int:
-        """The last tick up to `tick` that `node` must have acknowledged."""
-        return tick - tick % self.every[node]
-
-    def ready(self, tick: int) -> bool:
-        return self.expect <= self.acked.keys() and all(
-            t >= self._due(n, tick) for n, t in self.acked.items()
-        )
-
-    def laggards(self, tick: int) -> list[str]:
-        return sorted(n for n, t in self.acked.items() if t < self._due(n, tick))
+        """Every expected member has joined (and a stand-alone vehicle has answered)."""
+        present = self.lockstep.members.keys() | self.via_motors
+        return self.expect <= present and not self.joining
 
 
 class SimNode:
-    """Runs a SimCore on the bus."""
+    """Runs the SimCores of one or more robots on the bus."""
 
     def __init__(
         self,
         node: Node,
-        core: SimCore,
-        expect: set[str],
+        robots: list[RobotSim],
         realtime: float | None = None,
         duration: float | None = None,
         lost_after: float = 5.0,
         recording: Recording | None = None,
     ) -> None:
         self.node = node
+        self.robots = robots
         self.recording = recording
-        self.core = core
-        self.lockstep = Lockstep(expect=set(expect))
         self.realtime = realtime
         self.duration = duration
         self.lost_after = lost_after
         self.started = False
-        self.shown = core.current().clock  # the last tick published: the one members are on
-        self.ranges: list[wire.SonarRange] = []  # fired since the last sonar report
-        self.via_motors: set[str] = set()
-        keys = node.keys
-        node.subscribe(keys.motors, {keys.motors: self._on_motors})
-        node.subscribe(keys.doors, {keys.doors: self._on_door})
-        node.subscribe(keys.acks, {keys.acks: self._on_ack})
-        node.queryable(keys.lockstep, self._on_lockstep)
-        if recording is not None:
-            node.tap(keys.all, self._on_heard)
+        self.clock: dict[str, float] = {}  # wall times (epoch s): first_tick, ended
+        self.tick = 0  # the last tick every robot has done
+        self.now = 0.0  # the sim time of the tick being done, for the recording
+        for robot in robots:
+            node.tap(robot.keys.all, lambda key, payload, r=robot: self._on_heard(r, key, payload))
+            node.queryable(robot.keys.lockstep, lambda p, r=robot: self._on_lockstep(r, p))
+            if robot.vehicle is not None:
+                node.queryable(robot.keys.cmd, lambda p, r=robot: self._on_command(r, p))
 
-    def _on_heard(self, key: str, payload: bytes) -> None:
-        if self.recording is not None:
-            self.recording.add(key, payload, self.shown.t)
+    # What the sim hears
 
-    def _on_motors(self, payload: bytes) -> None:
+    def _on_heard(self, robot: RobotSim, key: str, payload: bytes) -> None:
+        """Dispatch what another session put on the robot's keys; record what no
+        acknowledgement will bring."""
+        topic = key.split("/", 2)[2]
+        if topic.startswith("sim/ack/"):
+            self._on_ack(robot, payload)
+            return
+        if topic == "vehicle/motors" and robot.via_motors:
+            self._record(key, payload, checked=False)
+            self._on_motors(robot, payload)
+            return
+        if topic == "vehicle/pose" and robot.via_motors:
+            self._record(key, payload, checked=False)
+            robot.pose = wire.decode(payload, wire.Pose)
+            return
+        if topic not in REPORTED:
+            self._record(key, payload, checked=False)
+        if topic == "sim/doors":
+            command = wire.decode(payload, wire.DoorCommand)
+            robot.core.set_door(command.door, command.open)
+
+    def _on_motors(self, robot: RobotSim, payload: bytes) -> None:
         order = wire.decode(payload, wire.Motors)
         if not (math.isfinite(order.left) and math.isfinite(order.right)):
             raise wire.WireError("Motors: left and right must be finite numbers")
-        self.core.set_motors(order.left, order.right)
-        if order.t >= self.shown.t - 1e-9:
-            for member in self.via_motors:
-                self.lockstep.ack(member, self.shown.tick)
+        robot.core.set_motors(order.left, order.right)
+        if robot.shown is not None and order.t >= robot.shown.t - 1e-9:
+            robot.motors_tick = robot.shown.tick
 
-    def _on_door(self, payload: bytes) -> None:
-        command = wire.decode(payload, wire.DoorCommand)
-        self.core.set_door(command.door, command.open)
-
-    def _on_ack(self, payload: bytes) -> None:
+    def _on_ack(self, robot: RobotSim, payload: bytes) -> None:
+        """A member's acknowledgement: its commands scheduled for its lag (for the first
+        cycle, on tick 0), recorded at the cycle they take effect."""
         ack = wire.decode(payload, wire.Ack)
-        self.lockstep.ack(ack.node, ack.tick)
+        member = robot.lockstep.acked(ack)
+        lag = 1 if ack.tick == 0 or robot.vehicle is None else member.lag
+        if robot.vehicle is not None:
+            with robot.lock:
+                for text in ack.commands:
+                    robot.vehicle.schedule(member.name, ack.tick, lag, text)
+        robot.acks.append((ack.tick + lag, ack.tick, member.name, payload, ack))
 
-    def _on_lockstep(self, payload: bytes) -> bytes:
+    def _on_lockstep(self, robot: RobotSim, payload: bytes) -> bytes:
+        """Join, leave (carried out by the node's loop) or status (answered here)."""
         try:
             request = wire.decode(payload, wire.LockstepRequest)
+            _check(request)
         except wire.WireError as exc:
             return wire.encode(wire.Reply(ok=False, error=str(exc)))
+        shown = robot.shown
+        tick, t = (shown.tick, shown.t) if shown is not None else (0, 0.0)
+        if request.op == "join" and request.via == "motors" and robot.vehicle is not None:
+            error = (
+                f"this sim hosts {robot.keys.robot}'s vehicle controller; start it with "
+                "--vehicle external for a stand-alone one"
+            )
+            return wire.encode(wire.Reply(ok=False, error=error))
         if request.op == "status":
-            shown = self.shown
-            return wire.encode(wire.Reply(ok=True, command="status", tick=shown.tick, t=shown.t))
-        if request.op not in ("join", "leave"):
-            error = f"LockstepRequest.op: {request.op!r}, expected 'join', 'leave' or 'status'"
-            return wire.encode(wire.Reply(ok=False, error=error))
-        if request.via not in ("ack", "motors"):
-            error = f"LockstepRequest.via: {request.via!r}, expected 'ack' or 'motors'"
-            return wire.encode(wire.Reply(ok=False, error=error))
-        if not 1 <= request.every <= 1000:
-            error = f"LockstepRequest.every: {request.every}, expected 1 to 1000 ticks"
-            return wire.encode(wire.Reply(ok=False, error=error))
-        self.node.work.put((self.node.keys.lockstep, self._apply_lockstep, payload))
-        return wire.encode(wire.Reply(ok=True, command=request.op, tick=self.shown.tick))
+            return wire.encode(wire.Reply(ok=True, command="status", tick=tick, t=t))
+        apply = lambda _: self._apply_lockstep(robot, request)  # noqa: E731
+        self.node.work.put((robot.keys.lockstep, apply, payload))
+        return wire.encode(wire.Reply(ok=True, command=request.op, tick=tick))
 
-    def _apply_lockstep(self, payload: bytes) -> None:
-        request = wire.decode(payload, wire.LockstepRequest)
-        if request.op == "join":
-            tick = self.shown.tick if self.started else -1
-            self.lockstep.join(request.node, tick, request.every)
-            if request.via == "motors":
-                self.via_motors.add(request.node)
-        else:
-            self.lockstep.leave(request.node)
-            self.via_motors.discard(request.node)
-
-    def _put(self, key: str, message: wire.Message) -> None:
-        payload = self.node.put(key, message)
-        if self.recording is not None:
-            self.recording.add(key, payload, self.shown.t, checked=True)
-
-    def _publish(self, out: TickOutput) -> None:
-        """The tick's messages, encoders first (the vehicle's cycle starts on them), the
-        clock last (a tick's batches and events come before its clock)."""
-        self.shown = out.clock
-        keys, put = self.node.keys, self._put
-        put(keys.encoders, out.encoders)
-        put(keys.truth, out.truth)
-        self.ranges += out.sonar.ranges
-        if out.clock.tick > 0 and out.clock.tick % self.core.robot.report_every == 0:
-            put(keys.sonar, wire.SonarBatch(t=out.clock.t, ranges=self.ranges))
-            self.ranges = []
-            beacons = out.beacons or wire.BeaconBatch(t=out.clock.t, sightings=[])
-            put(keys.beacons, beacons)
-        for event in out.events:
-            put(keys.sim_events, event)
-        put(keys.clock, out.clock)
-
-    def _drop_lost(self) -> None:
-        now = time.monotonic()
-        if now - self.lockstep.waiting_since < self.lost_after:
+    def _apply_lockstep(self, robot: RobotSim, request: wire.LockstepRequest) -> None:
+        name = request.node
+        robot.lockstep.leave(name)
+        robot.joining.pop(name, None)
+        robot.via_motors.discard(name)
+        robot.collected.pop(name, None)
+        if request.op == "leave":
             return
-        for lost in self.lockstep.laggards(self.shown.tick):
-            self.lockstep.leave(lost)
-            event = wire.SimEvent(t=self.shown.t, kind="node-lost", detail={"node": lost})
-            self._put(self.node.keys.sim_events, event)
+        if request.via == "motors":
+            robot.via_motors.add(name)
+        else:
+            self.node.publisher(robot.keys.batch(name))
+            robot.joining[name] = Joining(request)
 
-    def _wait_for_acks(self) -> bool:
-        """Wait (bounded) for the acknowledgements of the tick published; True when the
-        next may be."""
-        tick = self.shown.tick
-        self.lockstep.waiting_since = time.monotonic()
-        while not self.node.stopping.is_set():
+    def _admit(self, robot: RobotSim) -> None:
+        """Members whose batch subscription the sim now sees take part from the next tick
+        (from tick 0 before the first)."""
+        for name, joining in list(robot.joining.items()):
+            if not self.node.heard(robot.keys.batch(name)):
+                continue
+            del robot.joining[name]
+            request = joining.request
+            start = self.tick + 1 if self.started else 0
+            wants = frozenset(request.wants)
+            member = Member(name, request.every, request.lag, wants, request.ends, start)
+            robot.lockstep.join(member)
+            robot.collected[name] = ([], [])
+
+    def _on_command(self, robot: RobotSim, payload: bytes) -> bytes:
+        """An outside client's vehicle command, answered from the zenoh thread."""
+        assert robot.vehicle is not None
+        with robot.lock:
+            return wire.encode(robot.vehicle.command(payload))
+
+    # What the sim says
+
+    def _record(self, key: str, payload: bytes, checked: bool = True) -> None:
+        """Record a payload at the sim time of the tick being done."""
+        if self.recording is not None:
+            self.recording.add(key, payload, self.now, checked=checked)
+
+    def _offer(self, key: str, message: wire.Message) -> None:
+        self._record(key, self.node.offer(key, message))
+
+    def _publish(self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None) -> None:
+        """The tick's messages, encoders first, the clock last (a tick's reports and events
+        come before its clock)."""
+        keys, offer = robot.keys, self._offer
+        robot.shown, robot.out = out.clock, out
+        if robot.vehicle is None:
+            self._record(keys.encoders, self.node.put(keys.encoders, out.encoders))
+        else:
+            offer(keys.encoders, out.encoders)
+        offer(keys.truth, out.truth)
+        if pose is not None:
+            offer(keys.pose, pose)
+        robot.ranges += out.sonar.ranges
+        if out.clock.tick > 0 and out.clock.tick % robot.core.robot.report_every == 0:
+            offer(keys.sonar, wire.SonarBatch(t=out.clock.t, ranges=robot.ranges))
+            robot.ranges = []
+            offer(keys.beacons, out.beacons or wire.BeaconBatch(t=out.clock.t, sightings=[]))
+        for event in out.events:
+            offer(keys.sim_events, event)
+        offer(keys.clock, out.clock)
+
+    def _record_acks(self, robot: RobotSim, tick: int) -> None:
+        """The acknowledgements taking effect by this tick's cycle, in a fixed order, and
+        the events they report on their own keys."""
+        due = sorted((a for a in robot.acks if a[0] <= tick), key=lambda a: a[:3])
+        if not due:
+            return
+        robot.acks = [a for a in robot.acks if a[0] > tick]
+        keys = robot.keys
+        for _, _, name, payload, ack in due:
+            self._record(keys.ack(name), payload)
+            for percept in ack.percepts:
+                self._record(keys.perception_events, wire.encode(percept))
+            for event in ack.events:
+                self._record(keys.supervisor_events, wire.encode(event))
+            for alarm in ack.alarms:
+                self._record(keys.alarms, wire.encode(alarm))
+            if ack.plan is not None:
+                self._record(keys.plan, wire.encode(ack.plan))
+
+    def _batches(self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None) -> None:
+        """The tick's batch to every member due, with the parts it wants."""
+        tick = out.clock.tick
+        for sonar, events in robot.collected.values():
+            sonar += out.sonar.ranges
+            events += out.events
+        for member in robot.lockstep.due(tick):
+            batch = wire.Batch(tick=tick, t=out.clock.t, dt=out.clock.dt)
+            self._fill(robot, member, batch, out, pose)
+            key = robot.keys.batch(member.name)
+            self._record(key, self.node.put(key, batch))
+            robot.lockstep.sent(member, tick)
+
+    def _fill(
+        self,
+        robot: RobotSim,
+        member: Member,
+        batch: wire.Batch,
+        out: TickOutput,
+        pose: wire.Pose | None,
+    ) -> None:
+        """Put into a member's batch the parts it wants, and the replies it is owed."""
+        wants, tick = member.wants, batch.tick
+        sonar, events = robot.collected[member.name]
+        if "sonar" in wants:
+            batch.sonar, sonar = sonar, []
+        if "events" in wants:
+            batch.events, events = events, []
+        robot.collected[member.name] = (sonar, events)
+        if "beacons" in wants:
+            batch.beacons = out.beacons or wire.BeaconBatch(t=out.clock.t, sightings=[])
+        if "truth" in wants:
+            batch.truth = out.truth
+        if "percepts" in wants:
+            batch.percepts = robot.lockstep.percepts_for(member, tick)
+        if robot.vehicle is None:
+            batch.replies = robot.replies.pop(member.name, [])
+            batch.poses = [pose] if pose is not None and wants & {"pose", "poses"} else []
+            return
+        with robot.lock:
+            batch.replies = robot.vehicle.take_replies(member.name)
+            if "poses" in wants:
+                first = tick if member.last is None else member.last + 1
+                kept = (robot.vehicle.pose(k) for k in range(first, tick + 1))
+                batch.poses = [p for p in kept if p is not None]
+            elif "pose" in wants and pose is not None:
+                batch.poses = [pose]
+
+    # The hosted vehicle's cycle
+
+    def _cycle(self, robot: RobotSim, out: TickOutput) -> None:
+        """Commands due, the vehicle's cycle on the tick's encoders, the tick's messages
+        and batches."""
+        tick = out.clock.tick
+        assert robot.vehicle is not None
+        self._record_acks(robot, tick)
+        with robot.lock:
+            motors, pose = robot.vehicle.step(tick, out.encoders)
+        robot.core.set_motors(motors.left, motors.right)
+        self._publish(robot, out, pose)
+        self._offer(robot.keys.motors, motors)
+        self._batches(robot, out, pose)
+
+    # Waiting
+
+    def _drop_lost(self, robot: RobotSim, tick: int) -> None:
+        if time.monotonic() - robot.waiting_since < self.lost_after:
+            return
+        lost = robot.lockstep.laggards(tick)
+        if robot.via_motors and robot.motors_tick < tick - 1:
+            lost += sorted(robot.via_motors)
+        for name in lost:
+            robot.lockstep.leave(name)
+            robot.via_motors.discard(name)
+            silent = f"nothing from it in {self.lost_after:g} s"
+            print(f"sim: {robot.keys.robot} {name} lost: {silent}", file=sys.stderr)
+            event = wire.SimEvent(t=robot.core.t, kind="node-lost", detail={"node": name})
+            self._offer(robot.keys.sim_events, event)
+
+    def _ready(self, robot: RobotSim, tick: int, vehicle: bool) -> bool:
+        """Whether the robot's members have answered all that takes effect by the cycle of
+        `tick` (with `vehicle`: whether its stand-alone vehicle has answered tick - 1)."""
+        if vehicle:
+            return robot.motors_tick >= tick - 1 or not robot.via_motors
+        return robot.lockstep.ready(tick)
+
+    def _wait(self, robot: RobotSim, tick: int, vehicle: bool = False) -> bool:
+        """Work until `_ready`; False on a stop."""
+        robot.waiting_since = time.monotonic()
+        while True:
             self.node.drain()
-            if self.lockstep.ready(tick):
+            self._admit(robot)
+            if self._ready(robot, tick, vehicle):
                 return True
+            if self.node.stopping.is_set():
+                return False
             if not self.node.run_once(0.05):
-                self._drop_lost()
-        return False
+                self._drop_lost(robot, tick)
 
-    def _wait_for_members(self, announce_every: float = 0.1) -> bool:
-        """Announce tick 0 until every expected node has acknowledged it; False if stopped."""
-        announce = time.monotonic()
+    def _done(self) -> bool:
+        if self.node.stopping.is_set():
+            return True
+        if self.duration is not None and self.tick * self._dt() >= self.duration - 1e-9:
+            return True
+        ending = [r for r in self.robots if any(m.ends for m in r.lockstep.members.values())]
+        return bool(ending) and all(r.lockstep.finished() for r in ending)
+
+    def _dt(self) -> float:
+        return self.robots[0].core.config.tick
+
+    # Start-up
+
+    def _gather(self) -> bool:
+        """Wait for every robot's expected members, then send them tick 0 and wait for
+        their answers (a stand-alone vehicle's too: tick 0 is announced every 100 ms until
+        it answers); False if stopped."""
+        starts = {}
+        for robot in self.robots:
+            out = robot.core.current()
+            starts[robot.keys.robot] = out
+            if robot.vehicle is not None:
+                with robot.lock:
+                    robot.vehicle.step(0, out.encoders)
+        announce = 0.0
+        sent = set()
         while not self.node.stopping.is_set():
             self.node.drain()
-            if self.lockstep.gathered():
+            waiting = False
+            for robot in self.robots:
+                self._admit(robot)
+                out = starts[robot.keys.robot]
+                if not robot.gathered():
+                    waiting = True
+                    continue
+                if robot.via_motors and robot.motors_tick < 0:
+                    waiting = True
+                    if time.monotonic() >= announce:
+                        self._publish(robot, out, None)
+                    continue
+                if robot.keys.robot not in sent:
+                    sent.add(robot.keys.robot)
+                    pose = robot.pose
+                    if robot.vehicle is not None:
+                        pose = robot.vehicle.pose(0)
+                        self._publish(robot, out, pose)
+                    self._batches(robot, out, pose)
+                if any(m.pending for m in robot.lockstep.members.values()):
+                    waiting = True  # tick 0's answers take effect before the first cycle
+            if time.monotonic() >= announce:
+                announce = time.monotonic() + 0.1
+            if not waiting:
+                if any(r.vehicle is None for r in self.robots):
+                    for robot in self.robots:
+                        self._forward(robot, 0)
                 self.started = True
                 return True
-            if time.monotonic() >= announce:
-                self._publish(self.core.current())
-                announce = time.monotonic() + announce_every
             self.node.run_once(0.02)
         return False
 
-    def _done(self) -> bool:
-        stop = self.node.stopping.is_set()
-        return stop or (self.duration is not None and self.shown.t >= self.duration - 1e-9)
+    def _forward(self, robot: RobotSim, tick: int) -> None:
+        """Send the members' commands taking effect by `tick` to the stand-alone vehicle,
+        their replies kept for their next batches."""
+        due = sorted((a for a in robot.acks if a[0] <= tick), key=lambda a: a[:3])
+        self._record_acks(robot, tick)
+        for _, _, name, _, ack in due:
+            for text in ack.commands:
+                answers = self.node.get(robot.keys.cmd, text.encode(), timeout=2.0)
+                try:
+                    reply = wire.decode(answers[0], wire.Reply)
+                except (IndexError, wire.WireError):
+                    reply = wire.Reply(ok=False, error=f"no vehicle answered {text!r}")
+                robot.replies.setdefault(name, []).append(reply)
+
+    # Running
 
     def run(self) -> None:
-        """Tick until stopped or `duration` sim seconds have passed."""
-        if not self._wait_for_members():
+        """Tick until stopped, `duration` sim seconds have passed, or every member that
+        ends the run is done."""
+        if not self._gather():
             return
+        self.clock["first_tick"] = time.time()
         if self.realtime is not None:
             self._run_paced(self.realtime)
-            return
+        elif all(r.vehicle is not None for r in self.robots):
+            self._run_hosted()
+        else:
+            self._run_external()
+        self.clock["ended"] = time.time()
+
+    def _run_hosted(self) -> None:
         while not self._done():
-            ahead = self.core.tick()  # while the members work on the tick shown
-            if not self._wait_for_acks():
-                break
-            self._publish(ahead)
+            tick = self.tick + 1
+            self.now = tick * self._dt()
+            for robot in self.robots:
+                out = robot.core.tick()  # the physics, while the members work
+                if not self._wait(robot, tick):
+                    return
+                self._cycle(robot, out)
+            self.tick = tick
+
+    def _run_external(self) -> None:
+        while not self._done():
+            shown = self.tick
+            ahead = [robot.core.tick() for robot in self.robots]  # while the vehicles work
+            for robot in self.robots:
+                if not self._wait(robot, shown + 1, vehicle=True):
+                    return
+                if shown > 0 and robot.out is not None:
+                    self._batches(robot, robot.out, robot.pose)
+                if not self._wait(robot, shown + 1):
+                    return
+                self._forward(robot, shown + 1)
+            self.now = (shown + 1) * self._dt()
+            for robot, out in zip(self.robots, ahead, strict=True):
+                self._publish(robot, out, None)
+            self.tick = shown + 1
 
     def _run_paced(self, factor: float) -> None:
-        """Tick on the wall clock at `factor` times real time; orders act on arrival."""
-        start_wall, start_t = time.monotonic(), self.core.t
+        """Tick on the wall clock at `factor` times real time; commands act on arrival."""
+        start_wall, start_t = time.monotonic(), self.tick * self._dt()
         while not self._done():
             self.node.drain()
-            ahead = start_wall + (self.core.t - start_t) / factor - time.monotonic()
+            for robot in self.robots:
+                self._admit(robot)
+            tick = self.tick + 1
+            ahead = start_wall + (tick * self._dt() - start_t) / factor - time.monotonic()
             if ahead > 0:
-                self.node.stopping.wait(ahead)
+                self.node.stopping.wait(min(ahead, 0.05))
                 continue
-            self._publish(self.core.tick())
+            self.now = tick * self._dt()
+            for robot in self.robots:
+                out = robot.core.tick()
+                if robot.vehicle is not None:
+                    self._cycle(robot, out)
+                else:
+                    self._forward(robot, tick)
+                    self._publish(robot, out, None)
+                    self._batches(robot, out, robot.pose)
+            self.tick = tick
+
+
+def simulated(
+    network: PlaceNetwork,
+    robots: Sequence[tuple[str, str, Calibration | None]],
+    seed: int,
+    world: WorldScript | None,
+    hosted: bool,
+    expect: set[str],
+    config: SimConfig,
+) -> list[RobotSim]:
+    """Robots (name, start place, its vehicle's calibration) each in its own world, robot i
+    seeded seed + i, the world script played in every world; their vehicle controllers
+    hosted (with their calibrations) or not. ValueError for an unknown start place."""
+    simulated = []
+    for index, (name, start, calibration) in enumerate(robots):
+        keys = wire.Keys(name)
+        pose = start_pose(network, start)
+        core = SimCore(network, RobotConfig(), start=pose, seed=seed + index, config=config)
+        if world is not None:
+            core.schedule(world)
+        vehicle = HostedVehicle(VehicleCore(calibration=calibration)) if hosted else None
+        simulated.append(RobotSim(keys, core, vehicle, set(expect)))
+    return simulated
+
+
+def serve(
+    robots: list[RobotSim],
+    options: BusOptions,
+    realtime: float | None = None,
+    duration: float | None = None,
+    recording: Recording | None = None,
+) -> dict[str, float]:
+    """The sim node's life: its session open, its robots run until it stops; the wall
+    times (epoch s) of its first tick and of its end."""
+    with Node("sim", robots[0].keys.robot, options) as node:
+        sim = SimNode(node, robots, realtime, duration, recording=recording)
+        sim.run()
+        return sim.clock
+
+
+def _check(request: wire.LockstepRequest) -> None:
+    """WireError naming the field of a lockstep request that is wrong."""
+    if request.op not in ("join", "leave", "status"):
+        raise wire.WireError(
+            f"LockstepRequest.op: {request.op!r}, expected 'join', 'leave' or 'status'"
+        )
+    if request.via not in ("ack", "motors"):
+        raise wire.WireError(f"LockstepRequest.via: {request.via!r}, expected 'ack' or 'motors'")
+    if not 1 <= request.every <= MAX_EVERY:
+        raise wire.WireError(
+            f"LockstepRequest.every: {request.every}, expected 1 to {MAX_EVERY} ticks"
+        )
+    if not 1 <= request.lag <= request.every:
+        raise wire.WireError(
+            f"LockstepRequest.lag: {request.lag}, expected 1 to its every ({request.every})"
+        )
+    unknown = [part for part in request.wants if part not in wire.BATCH_PARTS]
+    if unknown:
+        raise wire.WireError(
+            f"LockstepRequest.wants: {unknown[0]!r}, expected some of {', '.join(wire.BATCH_PARTS)}"
+        )
+    if request.op == "join" and not wire.ROBOT_NAME.match(request.node):
+        raise wire.WireError(
+            f"LockstepRequest.node: {request.node[:40]!r}, "
+            "expected 1-32 letters, digits, '-' or '_'"
+        )

@@ -1,13 +1,15 @@
-"""The `supervisor` node: the rule base and its behaviours on the bus, in lockstep.
+"""The `supervisor` node: the rule base and its behaviours on the bus, a lockstep member.
 
-Each tick, once the vehicle's pose of that tick is in, the core steps; its vehicle
-commands are sent (and answered) before the tick is acknowledged, so a run is
-reproducible; one the vehicle refuses, or does not answer, is told as a `command-refused`
-event. On its first tick it announces its mission's plan on `supervisor/plan`. Perception
-events become percepts; goal changes go out on `supervisor/events`, alarms on
-`supervisor/alarms`. The `supervisor/mission` queryable answers `status` with every goal
-and, for those not dispatched, what held them back, and takes `cancel` (the whole mission)
-or `cancel TASK`.
+It acts every EVERY ticks (the behaviour cycle) and its commands take effect EVERY ticks
+later, so the sim runs on while it works: each batch brings the vehicle's estimate of the
+tick, the perception events forwarded to it and the vehicle's answers to its last
+commands; the core steps on them, and the acknowledgement carries its vehicle commands,
+goal changes and alarms, which also go out on `supervisor/events` and `supervisor/alarms`
+for whoever watches. Its batch of tick 0 tells the vehicle where it was put and announces
+the mission's plan (`supervisor/plan`). Once the mission is finished it says so, and the
+sim stops. The `supervisor/mission` queryable
+answers `status` with every goal and, for those not dispatched, what held them back, and
+takes `cancel` (the whole mission) or `cancel TASK`.
 """
 
 from __future__ import annotations
@@ -18,16 +20,17 @@ import math
 import msgspec
 
 from ronde import wire
+from ronde.bus import BusOptions
 from ronde.diagnostics import InvalidInput, did_you_mean
 from ronde.missions.planner import Plan
 from ronde.node import Node
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
 from ronde.vehicle import protocol
-from ronde.vehicle.client import VehicleClient
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
+WANTS = ("pose", "percepts")
 SHOWN = 80  # characters of a bad request quoted back
 
 
@@ -39,25 +42,9 @@ class SupervisorNode:
         self.core = core
         self.start = start
         self.pose: wire.Pose | None = None
-        self.clocks: list[wire.Clock] = []
+        self.sent: list[str] = []  # the commands of the last acknowledgement
         self.finished_told = False
-        self.placed = False
-        self.vehicle = VehicleClient(node)
-        keys = node.keys
-        node.subscribe(keys.clock, {keys.clock: self._on_clock})
-        node.subscribe(keys.pose, {keys.pose: self._on_pose})
-        node.subscribe(keys.perception_events, {keys.perception_events: self._on_percept})
-        node.queryable(keys.mission, self._on_mission)
-
-    def _on_clock(self, payload: bytes) -> None:
-        self.clocks.append(wire.decode(payload, wire.Clock))
-
-    def _on_pose(self, payload: bytes) -> None:
-        self.pose = wire.decode(payload, wire.Pose)
-
-    def _on_percept(self, payload: bytes) -> None:
-        event = wire.decode(payload, wire.PerceptionEvent)
-        self.core.percept(event.kind, event.x, event.y, event.t)
+        node.queryable(node.keys.mission, self._on_mission)
 
     def _on_mission(self, payload: bytes) -> bytes:
         """`status`, or `cancel [TASK]` (carried out by the node's loop, before its next
@@ -89,62 +76,60 @@ class SupervisorNode:
         for cancelled in self.core.cancel(task):
             self._event(wire.SupervisorEvent(t=t, kind="cancelled", task=cancelled))
 
-    def _send(self, command: str, t: float) -> None:
-        answer = self.vehicle.send(command)
-        if not answer.ok:
-            detail = {"command": command, "error": answer.error}
-            self._event(wire.SupervisorEvent(t=t, kind="command-refused", detail=detail))
-
     def _event(self, event: wire.SupervisorEvent) -> None:
         self.node.put(self.node.keys.supervisor_events, event)
 
-    def _tick(self, clock: wire.Clock) -> bool:
-        """Step the core on this tick's pose; False while that pose has not arrived."""
-        if clock.tick % EVERY:
-            return True
-        pose = self.pose
-        if pose is None or pose.t < clock.t - 1e-9:
-            return False
-        if clock.tick == 0 and not self.placed:
-            self._place(clock.t)
-        if clock.tick > 0:
+    def _step(self, batch: wire.Batch) -> wire.Ack:
+        """One supervisor cycle on a batch: the acknowledgement that answers it."""
+        events: list[wire.SupervisorEvent] = []
+        for command, reply in zip(self.sent, batch.replies, strict=False):
+            if not reply.ok:
+                detail = {"command": command, "error": reply.error}
+                events.append(
+                    wire.SupervisorEvent(t=batch.t, kind="command-refused", detail=detail)
+                )
+        for percept in batch.percepts:
+            self.core.percept(percept.kind, percept.x, percept.y, percept.t)
+        if batch.poses:
+            self.pose = batch.poses[-1]
+        ack = wire.Ack(node=self.node.name, tick=batch.tick, events=events)
+        if batch.tick == 0:
+            ack.commands = [self._placement()]
+            ack.plan = plan_message(self.core.plan, batch.t)
+        elif self.pose is not None:
             try:
-                out = self.core.step(Observation.from_pose(pose))
+                out = self.core.step(Observation.from_pose(self.pose))
             except InvalidInput as exc:
                 detail = {"error": str(exc)}
-                self._event(wire.SupervisorEvent(t=clock.t, kind="rules-failed", detail=detail))
+                events.append(wire.SupervisorEvent(t=batch.t, kind="rules-failed", detail=detail))
                 self.node.stopping.set()
-                return True
-            for command in out.commands:
-                self._send(command, clock.t)
-            for event in out.events:
-                self._event(event)
-            for alarm in out.alarms:
-                self.node.put(self.node.keys.alarms, alarm)
+                return ack
+            ack.commands, ack.alarms = out.commands, out.alarms
+            events += out.events
             if self.core.finished and not self.finished_told:
-                self.finished_told = True
-                self._event(wire.SupervisorEvent(t=clock.t, kind="mission-finished"))
-        self.node.ack(clock.tick)
-        return True
+                self.finished_told = ack.done = True
+                events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
+        return ack
 
-    def _place(self, t: float) -> None:
-        """Announce the plan, and tell the vehicle where it was put: the start place, known
-        to START_SIGMA."""
-        self.node.put(self.node.keys.plan, plan_message(self.core.plan, t))
-        x, y, theta = self.start
+    def _placement(self) -> str:
+        """Tell the vehicle where it was put: the start place, known to START_SIGMA."""
         cov = [[START_SIGMA[i] ** 2 if i == j else 0.0 for j in range(3)] for i in range(3)]
-        self._send(protocol.reset_pos((x, y, theta), cov), t)
-        self.placed = True
+        return protocol.reset_pos(self.start, cov)
 
     def run(self) -> None:
-        if not self.node.join_lockstep(every=EVERY):
+        if not self.node.join_lockstep(EVERY, EVERY, WANTS, ends=True):
             return
         try:
-            while not self.node.stopping.is_set():
-                if self.clocks and self._tick(self.clocks[0]):
-                    self.clocks.pop(0)
-                    continue
-                self.node.run_once(0.05)
+            while (batch := self.node.next_batch()) is not None:
+                ack = self._step(batch)
+                for event in ack.events:
+                    self._event(event)
+                for alarm in ack.alarms:
+                    self.node.put(self.node.keys.alarms, alarm)
+                if ack.plan is not None:
+                    self.node.put(self.node.keys.plan, ack.plan)
+                self.sent = ack.commands
+                self.node.put(self.node.keys.ack(self.node.name), ack)
         finally:
             self.node.leave_lockstep()
 
@@ -153,3 +138,11 @@ def plan_message(plan: Plan, t: float) -> wire.MissionPlan:
     """A plan as the supervisor announces it on `supervisor/plan`: the planner's own fields,
     its subgoals' kinds as text."""
     return msgspec.convert({**dataclasses.asdict(plan), "t": t}, wire.MissionPlan)
+
+
+def serve(
+    core: SupervisorCore, start: tuple[float, float, float], robot: str, options: BusOptions
+) -> None:
+    """The supervisor node's life: its session open, it flies the mission until it stops."""
+    with Node("supervisor", robot, options) as node:
+        SupervisorNode(node, core, start).run()

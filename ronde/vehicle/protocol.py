@@ -37,6 +37,7 @@ MAX_LENGTH = 512  # characters: a CorrectPos of 12 floats of 24 characters (repr
 
 NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 NON_FINITE = re.compile(r"[+-]?(nan|inf|infinity)", re.IGNORECASE)
+ASCII_CONTROL = re.compile(r"[\x00-\x1f\x7f]")  # the ASCII characters of category Cc
 
 
 class ProtocolError(ValueError):
@@ -178,12 +179,14 @@ def _decode(text: str | bytes) -> str:
             ) from None
     if len(text) > MAX_LENGTH:
         raise ProtocolError(f"command of {len(text)} characters exceeds {MAX_LENGTH}")
-    for column, char in enumerate(text, 1):
-        if unicodedata.category(char) in ("Cc", "Cf"):
-            raise ProtocolError(
-                f"control character U+{ord(char):04X} at column {column}: "
-                "a command is one line of printable text"
-            )
+    printable_ascii = text.isascii() and ASCII_CONTROL.search(text) is None
+    if not printable_ascii:  # printable ASCII needs no look at each character
+        for column, char in enumerate(text, 1):
+            if unicodedata.category(char) in ("Cc", "Cf"):
+                raise ProtocolError(
+                    f"control character U+{ord(char):04X} at column {column}: "
+                    "a command is one line of printable text"
+                )
     line = text.strip()
     if not line:
         raise ProtocolError(f"empty command: expected one of {', '.join(NAMES)}")

@@ -426,3 +426,45 @@ def test_cancelling_a_signal_task_ends_its_watch_and_no_alarm_follows() -> None:
     core.percept("intruder", 10.0, 5.0, 1.0)  # inside east, inside the window
     assert core.step(observe(1.0)).alarms == []
     assert core.cancel("t1") == []  # over already: nothing more to cancel
+
+
+WATCHED_VISIT = """\
+be at a during 00:01:00-00:02:00
+signal intruder within east during 00:00:00-00:03:00
+"""
+
+
+def test_a_resting_supervisor_says_when_it_next_needs_a_step() -> None:
+    core = supervisor(WATCHED_VISIT, factory=None)  # the real behaviours: wait, hold, watch
+    wakes = {t: core.wakes_at() for t, _ in run(core, 190.0)}
+    assert wakes[10.0] == 12.0  # waiting: MAX_SLEEP, for the rules' own timers
+    assert wakes[59.0] == 60.0  # the wait ends, the hold starts
+    assert wakes[61.0] is None  # holding: each cycle it looks where the robot is
+    assert wakes[121.0] == 123.0 and wakes[179.0] == 180.0  # watching only: the window's end
+    assert core.finished
+
+
+def test_stepping_only_when_it_asks_changes_nothing() -> None:
+    """A supervisor stepped on the cycles it asks for (and any percept) tells the same
+    events, at the same times, as one stepped every cycle."""
+    every, asked = supervisor(WATCHED_VISIT, factory=None), supervisor(WATCHED_VISIT, factory=None)
+    told: dict[str, list[tuple[float, str, object]]] = {"every": [], "asked": []}
+    wake, steps = 0.0, 0
+    for k in range(round(200.0 / DT) + 1):
+        t = k * DT
+        if k == 301:  # an intruder in the east region, seen at 150.5 s (watching only)
+            every.percept("intruder", 10.0, 5.0, t)
+            asked.percept("intruder", 10.0, 5.0, t)
+            wake = t
+        for name, core in (("every", every), ("asked", asked)):
+            if name == "asked" and t < wake - 1e-9:
+                continue
+            out = core.step(observe(t))
+            told[name] += [(e.t, e.kind, e.detail) for e in out.events]
+            told[name] += [(a.t, "alarm", a.region) for a in out.alarms]
+            if name == "asked":
+                steps += 1
+                wake = core.wakes_at() or t + DT
+    assert told["asked"] == told["every"]
+    assert any(kind == "alarm" for _, kind, _ in told["every"])
+    assert steps < 200  # of 401

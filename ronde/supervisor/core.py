@@ -22,7 +22,7 @@ from ronde.diagnostics import did_you_mean
 from ronde.missions.planner import Plan
 from ronde.missions.taskfile import Mission
 from ronde.places.model import PlaceNetwork
-from ronde.supervisor.behaviours import Behaviour, Observation, Status
+from ronde.supervisor.behaviours import Behaviour, Observation, Status, Wait
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.explain import explain, task_label
@@ -30,6 +30,8 @@ from ronde.supervisor.goal import Goal
 from ronde.supervisor.rulebase import Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
+MAX_SLEEP = 2.0  # s: a supervisor with nothing to watch over still steps this often (a
+# user's rules may keep timers of their own)
 
 
 @dataclass
@@ -133,6 +135,26 @@ class SupervisorCore:
     def explain(self) -> list[str]:
         """For each goal not dispatched, the conditions that held it back."""
         return explain(self.goals(), self._rules.hold_backs(), self._labels, self._dispatched)
+
+    def wakes_at(self) -> float | None:
+        """The sim time of the next step the core needs if no percept comes first: None
+        while a behaviour that needs every cycle runs (any but Wait: they steer, turn or
+        watch the robot's place) or a stop is owed; else the first of the next start or end
+        of a goal not evaluated, the end of a Wait, a blocked route's retry, or MAX_SLEEP
+        from now. Stepping only then changes nothing: no rule of the shipped contexts can
+        fire in between."""
+        pending = self._pending
+        if pending.commands or pending.events or pending.alarms:
+            return None
+        if any(not isinstance(b, Wait) for b in self._active.values()):
+            return None
+        t = self._t
+        times = [t + MAX_SLEEP, *self._rules.retries()]
+        times += [b.until for b in self._active.values() if isinstance(b, Wait)]
+        for goal in self._goals.values():
+            if goal.status != "evaluated":
+                times += [goal.start, goal.end]
+        return min(time for time in times if time > t)
 
     @property
     def finished(self) -> bool:

@@ -105,11 +105,22 @@ class SupervisorNode:
                 self.node.stopping.set()
                 return ack
             ack.commands, ack.alarms = out.commands, out.alarms
+            ack.wake = self._wake(batch)
             events += out.events
             if self.core.finished and not self.finished_told:
                 self.finished_told = ack.done = True
                 events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
         return ack
+
+    def _wake(self, batch: wire.Batch) -> int | None:
+        """The tick of the next batch the core needs: on the grid of every EVERY-th tick,
+        where it would have stepped anyway (nothing happens in between); None: the next."""
+        at = self.core.wakes_at()
+        if at is None:
+            return None
+        first = math.ceil(batch.tick + (at - batch.t) / batch.dt - 1e-6)
+        tick = max(first, batch.tick + EVERY)
+        return tick + -tick % EVERY
 
     def _placement(self) -> str:
         """Tell the vehicle where it was put: the start place, known to START_SIGMA."""

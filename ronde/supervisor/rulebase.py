@@ -45,7 +45,7 @@ RULES_FILE = "<rules>"  # where a run-time error of the rules is reported
 CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's messages starts
 CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
 TEMPLATES = ("place", "route", "region", "task", "goal", "hold-back", "robot", "clock")
-TEMPLATES += ("percept", "alarm", "outcome", "request", "cancel")
+TEMPLATES += ("percept", "alarm", "outcome", "request", "cancel", "blocked")
 
 
 @dataclass(frozen=True)
@@ -240,6 +240,10 @@ class RuleBase:
         """The lines the rules printed since the last call."""
         output, self._capture.output = self._capture.output, ""
         return [line for line in output.splitlines() if line.strip()]
+
+    def retries(self) -> list[float]:
+        """When each route found blocked may be tried again (the `until` of `blocked`)."""
+        return [float(fact["until"]) for fact in self._templates["blocked"].facts()]
 
     def hold_backs(self) -> dict[str, list[str]]:
         """Goal id -> the conditions holding it back, in the order they were recorded."""

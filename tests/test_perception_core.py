@@ -209,7 +209,7 @@ def test_corrections_hold_the_estimate_on_a_60_m_loop() -> None:
     for loop in (corrected, drifting):
         for leg in legs:
             loop.do(leg)
-    assert corrected.sent > 1000
+    assert corrected.sent > 500  # about one a report tick (every third) with a beacon in sight
     assert max(corrected.errors) < 0.3
     assert corrected.errors[-1] < 0.05
     assert drifting.sent == 0

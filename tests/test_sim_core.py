@@ -9,8 +9,9 @@ import pytest
 
 from ronde.places.model import Beacon, Door, Place, PlaceNetwork
 from ronde.robot import RobotConfig
-from ronde.sim.core import SimConfig, SimCore, start_pose
+from ronde.sim.core import SimConfig, SimCore, TickOutput, start_pose
 from ronde.sim.drive import EXACT, Wheels, filter_form
+from ronde.sim.script import Intruder, IntruderEvent, WorldScript
 
 PERFECT = SimConfig(tolerances=EXACT, slip=0.0)  # nominal wheels that never slip: kinematics
 EXACT_ROBOT = RobotConfig(sonar_sigma=0.0, sonar_dropout=0.0)
@@ -205,10 +206,19 @@ def test_sonars_fire_in_turn_every_sixty_milliseconds():
     assert [r.t for r in ranges] == pytest.approx([0.06 * (i + 1) for i in range(40)])
 
 
-def test_beacons_are_sighted_once_per_tick_through_open_doors_only():
+def _report(core: SimCore) -> TickOutput:
+    """The next tick the robot reports its beacon and sonar readings on."""
+    while True:
+        out = core.tick()
+        if out.clock.tick % core.robot.report_every == 0:
+            return out
+        assert out.beacons is None
+
+
+def test_beacons_are_sighted_on_report_ticks_through_open_doors_only():
     robot = RobotConfig(beacon_sigma_range=0.0, beacon_sigma_bearing=0.0)
     core = SimCore(building(), robot, (2.0, 3.0, 0.5), config=PERFECT)
-    out = core.tick()
+    out = _report(core)
     assert out.beacons is not None and out.beacons.t == out.clock.t
     seen = {s.beacon: (s.range, s.bearing) for s in out.beacons.sightings}
     assert seen == {
@@ -216,9 +226,9 @@ def test_beacons_are_sighted_once_per_tick_through_open_doors_only():
         "b-west": pytest.approx((2.0, math.pi / 2 - 0.5)),
     }
     core.set_door("d1", False)
-    assert [s.beacon for s in core.tick().beacons.sightings] == ["b-west"]
+    assert [s.beacon for s in _report(core).beacons.sightings] == ["b-west"]
     off = SimCore(building(), robot, (2.0, 3.0, 0.0), config=SimConfig(beacons_on=False))
-    assert off.tick().beacons is None
+    assert all(off.tick().beacons is None for _ in range(3))
 
 
 def test_the_same_seed_gives_the_same_world_bit_for_bit():
@@ -327,3 +337,29 @@ def test_unknown_doors_and_odd_periods_are_refused():
         core.set_door("d9", False)
     with pytest.raises(ValueError, match=r"tick of 0\.081 s is not a whole number"):
         SimCore(building(), RobotConfig(), (2.0, 3.0, 0.0), config=SimConfig(tick=0.081))
+
+
+def test_ticks_with_nothing_in_reach_move_the_body_as_pymunk_would() -> None:
+    """Where no obstacle or intruder is within reach for a tick the steps skip pymunk; the
+    world is the same, bit for bit, as when pymunk runs every step (here the robot
+    wanders both rooms, brushes walls, and an intruder crosses its way)."""
+    walk = IntruderEvent(at=3.0, intruder=Intruder(name="i1", path=[(9, 1), (1, 5)], speed=0.6))
+
+    def run(skipping: bool) -> tuple[list, int]:
+        core = SimCore(building(), RobotConfig(), (2.0, 3.0, 0.0), seed=7)
+        core.schedule(WorldScript(events=(walk,)))
+        if not skipping:
+            core._free = lambda: False  # type: ignore[method-assign]
+        outputs, free = [], 0
+        for k in range(600):
+            free += core._free()
+            core.set_motors(0.4 + 0.3 * math.sin(k / 25), 0.4 + 0.3 * math.cos(k / 17))
+            out = core.tick()
+            outputs.append((out.truth, out.encoders, out.sonar, out.beacons, out.events))
+        return outputs, free
+
+    skipped, free = run(True)
+    stepped, none = run(False)
+    assert skipped == stepped
+    assert none == 0 and 100 < free < 550  # both kinds of tick were run
+    assert any(e.kind == "collision" for *_, events in skipped for e in events)

@@ -4,8 +4,12 @@ The robot is one of its kind: its wheels' true radii and wheel base are drawn fr
 seed within the tolerances of `SimConfig.tolerances` (sim.drive), so every seed is another
 robot whose odometry needs calibrating. Each 4 ms physics step runs the motors, turns the
 wheels (the motors servo rotation at the nominal radius), lets each wheel slip on its own
-and pymunk move the body and find its collisions. Sonars fire one at a time every
-`sonar_period`; the beacon sensor reads once per tick. Randomness comes from the seed,
+and pymunk move the body and find its collisions. When no obstacle or intruder is within reach
+of the robot for a whole tick, pymunk has nothing to find: the steps of that tick move the
+body by pymunk's own integration (p += v dt, theta += omega dt) without it, which gives the
+same world bit for bit at a fraction of the cost. Sonars fire one at a time every
+`sonar_period`; the beacon sensor reads on the ticks the robot reports on
+(`report_every`). Randomness comes from the seed,
 split into one stream per source so that, say, turning the sonars off leaves the slip
 alone: the wheels from the seed alone, and slip, sonar and beacon noise from the seed and
 the trial, so that trials 0, 1, 2, ... of one seed are drives of the same robot. A world
@@ -39,10 +43,12 @@ from ronde.sim.drive import (
 from ronde.sim.intruders import Intruders, Walk
 from ronde.sim.script import BoxEvent, DoorEvent, IntruderEvent, WorldEvent, WorldScript
 from ronde.sim.sonar import SonarRing
-from ronde.sim.world import Contact, Pose, World
+from ronde.sim.world import BUMPER_MARGIN, Contact, Pose, World, robot_outline
 from ronde.wire import BeaconBatch, Clock, Encoders, SimEvent, SonarBatch, SonarRange, Truth
 
 STEP_SLACK = 1e-9  # s: how far a period may be from a whole number of physics steps
+REACH_SLACK = 0.1  # m beyond the farthest the robot's outline or an intruder comes in a tick
+SPEED_MARGIN = 1.2  # the true wheels may outrun their orders a little (radii, slip)
 
 
 class SimConfig(msgspec.Struct, frozen=True, kw_only=True):
@@ -132,6 +138,10 @@ class SimCore:
         self._slip_rng = np.random.default_rng(slip_seed)
         self.world = World(network)
         self.body = self.world.add_robot(robot, start)
+        self._pose: Pose = self.pose_of_body()  # the body's pose, kept by the steps
+        self._placed = True  # whether the pymunk body stands at `_pose`
+        outline = robot_outline(robot)
+        self._radius = max(math.hypot(x, y) for x, y in outline) + BUMPER_MARGIN
         self.motors = WheelMotors(robot.max_wheel_speed, robot.max_wheel_accel, config.watchdog)
         self.encoders = EncoderCounter(robot.encoder_counts * robot.gear_ratio / (2 * math.pi))
         self.sonars = SonarRing(robot, np.random.default_rng(sonar_seed))
@@ -150,6 +160,10 @@ class SimCore:
 
     def pose(self) -> Pose:
         """The body's true pose, heading unwrapped."""
+        return self._pose
+
+    def pose_of_body(self) -> Pose:
+        """Where the pymunk body stands."""
         x, y = self.body.position
         return x, y, self.body.angle
 
@@ -208,17 +222,21 @@ class SimCore:
         draws = self._slip_rng.standard_normal((self._steps_per_tick, 2)).tolist()
         world = self.world
         heard: set[str] = set()
+        free = self._free()
         for z_left, z_right in draws:
-            self._step(z_left, z_right)
+            free = self._step(z_left, z_right, free)
             if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
                 segments, circles = world.segments(), world.circles()
                 ranges.append(self.sonars.fire(self.t, self.pose(), segments, world.clear, circles))
                 if self.sonars.heard is not None:
                     heard.add(self.sonars.heard)
+        self._place()
         self.tick_count += 1
         t = self.t
         left, right = self.encoders.counts
-        beacons = self.beacons.read(t, self.pose(), world.clear) if config.beacons_on else None
+        beacons = None
+        if config.beacons_on and self.tick_count % self.robot.report_every == 0:
+            beacons = self.beacons.read(t, self.pose(), world.clear)
         self._events += self._intruders.moves(t, heard)
         events, self._events = self._events, []
         return TickOutput(
@@ -234,14 +252,34 @@ class SimCore:
         """The body velocity (vx, vy, omega) moving it by (ds, dtheta) in one physics step,
         as DESIGN §3 integrates odometry: along the heading theta + dtheta/2."""
         dt = self.config.physics_dt
-        heading = self.body.angle + dtheta / 2
+        heading = self._pose[2] + dtheta / 2
         return ds / dt * math.cos(heading), ds / dt * math.sin(heading), dtheta / dt
 
-    def _play(self) -> None:
-        """Apply the script's events due by now, and move the intruders for the next step."""
+    def _free(self) -> bool:
+        """Whether nothing can touch the robot within the next tick: no obstacle or
+        intruder within its outline's reach, what it and the intruders can travel in a
+        tick, and some slack."""
+        travel = self.robot.max_wheel_speed * SPEED_MARGIN + self._intruders.top_speed()
+        reach = self._radius + travel * self.config.tick + REACH_SLACK
+        x, y, _ = self._pose
+        return not self.world.within((x, y), reach)
+
+    def _place(self) -> None:
+        """Put the pymunk body where the steps have moved it."""
+        if not self._placed:
+            x, y, angle = self._pose
+            self.body.position = x, y
+            self.body.angle = angle
+            self._placed = True
+
+    def _play(self) -> bool:
+        """Apply the script's events due by now, and move the intruders for the next step;
+        whether an obstacle or an intruder appeared."""
         t = self.t
+        appeared = False
         while self._script and self._script[0].at <= t + STEP_SLACK:
             event = self._script.popleft()
+            appeared = True
             if isinstance(event, DoorEvent):
                 self.set_door(event.door, event.open)
             elif isinstance(event, BoxEvent):
@@ -249,18 +287,23 @@ class SimCore:
                 self.add_box(box.x, box.y, box.width, box.height)
             elif isinstance(event, IntruderEvent):
                 self._events.append(self._intruders.enter(Walk(event), t))
-        self._events += self._intruders.step(t, self.config.physics_dt)
+        if self._intruders.walking:
+            self._events += self._intruders.step(t, self.config.physics_dt)
+        return appeared
 
-    def _step(self, z_left: float, z_right: float) -> None:
-        """One physics step; z_left, z_right are the step's standard normal slip draws."""
-        if self._script or self._intruders.walking:
-            self._play()
+    def _step(self, z_left: float, z_right: float, free: bool) -> bool:
+        """One physics step; z_left, z_right are the step's standard normal slip draws. With
+        `free`, nothing is within reach: the body moves as pymunk would move it, without
+        pymunk. Whether the next step is still free."""
+        if (self._script or self._intruders.walking) and self._play() and free:
+            self._place()
+            free = False  # the world changed: pymunk steps the rest of the tick
         dt, robot, body, wheels = self.config.physics_dt, self.robot, self.body, self.wheels
         left, right = self.motors.step(self.t, dt)
         turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad
         rolled_left, rolled_right = turn_left * wheels.left_radius, turn_right * wheels.right_radius
         rolled = wheel_motion(rolled_left, rolled_right, wheels.wheel_base)
-        if self.world.touching and self.world.pushing(body, *self._velocity(*rolled)):
+        if not free and self.world.touching and self.world.pushing(body, *self._velocity(*rolled)):
             self.motors.stall()  # the wheels are blocked: no turn, no slip
             turn_left = turn_right = rolled_left = rolled_right = 0.0
         rate = self.config.slip
@@ -269,11 +312,19 @@ class SimCore:
         )
         vx, vy, v_theta = self._velocity(ds, dtheta)
         self.encoders.turn(turn_left, turn_right)
+        self._step_count += 1
+        self._speed = (ds / dt, v_theta)
+        if free:
+            x, y, angle = self._pose
+            self._pose = x + vx * dt, y + vy * dt, angle + v_theta * dt  # pymunk's p += v dt
+            self._placed = False
+            if self._intruders.walking:
+                self.world.drift(dt)
+            return True
         body.velocity = vx, vy
         body.angular_velocity = v_theta
         self.world.step(dt)
-        self._step_count += 1
-        self._speed = (ds / dt, v_theta)
+        self._pose = self.pose_of_body()
         contacts = self.world.take_contacts()
         if contacts:
             self.motors.stop()
@@ -283,3 +334,4 @@ class SimCore:
             for label, contact in first.items():
                 detail = {"x": contact.x, "y": contact.y, "with": label}
                 self._events.append(SimEvent(t=self.t, kind="collision", detail=detail))
+        return False

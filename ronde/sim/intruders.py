@@ -75,6 +75,10 @@ class Intruders:
             self.world.move_intruder(walk.name, (x, y), ((x1 - x) / dt, (y1 - y) / dt))
         return left
 
+    def top_speed(self) -> float:
+        """The fastest walking intruder's speed (m/s), 0 when none walks."""
+        return max((walk.speed for walk in self.walking), default=0.0)
+
     def moves(self, t: float, heard: AbstractSet[str] = frozenset()) -> list[SimEvent]:
         """Where every intruder present is at t (once per tick), and whether a sonar echo
         came back from it during the tick (`heard`: the labels of what returned echoes)."""

@@ -179,10 +179,21 @@ class World:
         self.space.add(body, shape)
 
     def move_intruder(self, name: str, at: Point, velocity: Point) -> None:
-        """Put an intruder at `at`, moving at `velocity` (m/s) through the next step."""
+        """Put an intruder at `at`, moving at `velocity` (m/s) through the next step; the
+        space's index follows it at once (queries may come before the next step)."""
         body = self._intruders[name].body
         body.position = at
         body.velocity = velocity
+        self.space.reindex_shapes_for_body(body)
+
+    def drift(self, dt: float) -> None:
+        """Move every intruder on by its velocity for dt, as a pymunk step moves a
+        kinematic body (p += v dt): a step taken without pymunk."""
+        for shape in self._intruders.values():
+            body = shape.body
+            (x, y), (vx, vy) = body.position, body.velocity
+            body.position = x + vx * dt, y + vy * dt
+            self.space.reindex_shapes_for_body(body)
 
     def remove_intruder(self, name: str) -> None:
         """The intruder leaves the world."""
@@ -219,6 +230,10 @@ class World:
         """One physics step of the space."""
         self._pressures = []
         self.space.step(dt)
+
+    def within(self, p: Point, distance: float) -> bool:
+        """Whether an obstacle or an intruder comes within `distance` of the point p."""
+        return self.space.point_query_nearest(p, distance, SIGHT_FILTER) is not None
 
     def clear(self, p: Point, q: Point) -> bool:
         """True when no obstacle lies on the line of sight from p to the surface point q."""

@@ -9,7 +9,7 @@ import pytest
 
 from ronde.angles import wrap
 from ronde.robot import OdometryNoise
-from ronde.vehicle.odometry import Odometry, predict_covariance
+from ronde.vehicle.odometry import Odometry, positive_definite, predict_covariance
 
 NOISE = OdometryNoise(k_s=1e-3, k_pivot=4e-4, k_drift=2e-3, k_rot=3e-3)
 
@@ -205,3 +205,29 @@ def test_bad_correction_changes_nothing(Y: tuple, K: object, message: str) -> No
         odometry.correct(Y, K)
     assert odometry.pose == before[0]
     assert np.array_equal(odometry.covariance, before[1])
+
+
+def test_the_float_check_of_a_covariance_decides_as_numpy_does() -> None:
+    """positive_definite takes the symmetric positive definite matrices numpy's Cholesky
+    factorises, and refuses the others, with numpy's symmetrisation (C + C^T) / 2."""
+    rng = np.random.default_rng(0)
+    taken = refused = 0
+    for _ in range(2000):
+        A = rng.normal(size=(3, 3))
+        C = A @ A.T if rng.random() < 0.5 else (A + A.T) / 2  # positive definite, or maybe not
+        C = C + rng.normal(scale=1e-12, size=(3, 3))  # a little asymmetry, well within tolerance
+        try:
+            np.linalg.cholesky((C + C.T) / 2)
+            numpy_takes = True
+        except np.linalg.LinAlgError:
+            numpy_takes = False
+        try:
+            ours = np.array(positive_definite(C.tolist(), "C"))
+        except ValueError:
+            assert not numpy_takes
+            refused += 1
+            continue
+        assert numpy_takes
+        assert np.array_equal(ours, (C + C.T) / 2)
+        taken += 1
+    assert taken > 900 and refused > 300

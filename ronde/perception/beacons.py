@@ -19,6 +19,7 @@ definite) before anything is sent.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from ronde.angles import wrap
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
 from ronde.vehicle import protocol
-from ronde.vehicle.odometry import check_covariance
+from ronde.vehicle.odometry import check_covariance, positive_definite
 from ronde.wire import BeaconSighting
 
 GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (DESIGN §3)
@@ -94,9 +95,13 @@ def predict(X: np.ndarray, beacon: Beacon) -> Prediction:
     return Prediction(z=z, H=H, J_b=J_b)
 
 
+@functools.cache
 def observation_noise(robot: RobotConfig) -> np.ndarray:
-    """C_o of the beacon sensor: range and bearing variances."""
-    return np.diag([robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2])
+    """C_o of the beacon sensor: range and bearing variances (one array per robot, read
+    only)."""
+    noise = np.diag([robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2])
+    noise.flags.writeable = False
+    return noise
 
 
 def update(
@@ -115,8 +120,13 @@ def update(
 
 
 def usable(C: np.ndarray) -> bool:
-    """Whether C is positive definite and not (near) zero: something to correct."""
-    return bool(np.all(np.isfinite(C))) and float(np.linalg.eigvalsh(C)[0]) >= MIN_VARIANCE
+    """Whether C is positive definite and not (near) zero, something to correct: its
+    smallest eigenvalue above MIN_VARIANCE, that is C - MIN_VARIANCE I positive definite."""
+    try:
+        positive_definite((C - MIN_VARIANCE * np.eye(3)).tolist(), "C")
+    except ValueError:
+        return False
+    return True
 
 
 def correct(
@@ -146,8 +156,10 @@ def correct(
 
 
 def pose_space(u: BeaconUpdate) -> PoseCorrection:
-    """One update as K3 = K H, Y3 = pinv(H) nu: K3 Y3 = K nu and C - K3 C = (I - K H) C."""
-    return PoseCorrection(Y=np.linalg.pinv(u.H) @ u.nu, K=u.K @ u.H)
+    """One update as K3 = K H, Y3 = pinv(H) nu: K3 Y3 = K nu and C - K3 C = (I - K H) C.
+    H has full row rank, so pinv(H) = H^T (H H^T)^-1 (no SVD needed)."""
+    H = u.H
+    return PoseCorrection(Y=H.T @ np.linalg.solve(H @ H.T, u.nu), K=u.K @ H)
 
 
 def combined(batch: BatchCorrection) -> PoseCorrection | None:

@@ -56,21 +56,36 @@ def predict_covariance(
     return (xx, xy, xt), (xy, yy, yt), (xt, yt, tt)
 
 
+def positive_definite(C: Sequence[Sequence[float]], what: str) -> Matrix3:
+    """A 3x3 C symmetrized, as floats; ValueError unless its entries are finite and it is
+    symmetric (within SYMMETRY_TOLERANCE of its largest entry) and positive definite (its
+    Cholesky factor L, C = L L^T, exists). Plain float arithmetic: several times faster
+    than numpy on a 3x3 matrix."""
+    (a, b, c), (d, e, f), (g, h, i) = C
+    entries = (a, b, c, d, e, f, g, h, i)
+    if not all(math.isfinite(v) for v in entries):
+        raise ValueError(f"{what} must have finite entries")
+    scale = max(max(abs(v) for v in entries), 1e-300)
+    if max(abs(b - d), abs(c - g), abs(f - h)) > SYMMETRY_TOLERANCE * scale:
+        raise ValueError(f"{what} must be symmetric")
+    b, c, f = (b + d) / 2, (c + g) / 2, (f + h) / 2
+    # C = L L^T: l10 = b / l00, l20 = c / l00, l21 = (f - l20 l10) / l11, and each of
+    # l00^2 = a, l11^2 = e - l10^2, l22^2 = i - l20^2 - l21^2 must be positive
+    if a > 0:
+        l10, l20 = b / math.sqrt(a), c / math.sqrt(a)
+        l11_squared = e - l10 * l10
+        if l11_squared > 0:
+            l21 = (f - l20 * l10) / math.sqrt(l11_squared)
+            if i - l20 * l20 - l21 * l21 > 0:
+                return (a, b, c), (b, e, f), (c, f, i)
+    raise ValueError(f"{what} must be positive definite")
+
+
 def check_covariance(C: np.ndarray, what: str) -> np.ndarray:
     """C symmetrized; ValueError unless a finite, symmetric, positive definite 3x3 matrix."""
     if C.shape != (3, 3):
         raise ValueError(f"{what} must be a 3x3 matrix, got shape {C.shape}")
-    if not np.all(np.isfinite(C)):
-        raise ValueError(f"{what} must have finite entries")
-    scale = max(float(np.max(np.abs(C))), 1e-300)
-    if float(np.max(np.abs(C - C.T))) > SYMMETRY_TOLERANCE * scale:
-        raise ValueError(f"{what} must be symmetric")
-    C = (C + C.T) / 2
-    try:
-        np.linalg.cholesky(C)
-    except np.linalg.LinAlgError:
-        raise ValueError(f"{what} must be positive definite") from None
-    return C
+    return np.array(positive_definite(C.tolist(), what))
 
 
 def _as_matrix3(C: np.ndarray) -> Matrix3:
@@ -134,18 +149,37 @@ class Odometry:
         ValueError and no change if Y is not 3 finite numbers, K not a finite 3x3 matrix, or
         the corrected covariance not symmetric positive definite.
         """
-        Yv = np.asarray(Y, dtype=float)
-        Kv = np.asarray(K, dtype=float)
-        if Yv.shape != (3,) or not np.all(np.isfinite(Yv)):
+        y = _finite_row(Y)
+        gain = _finite_matrix(K)
+        if y is None:
             raise ValueError("innovation Y must be 3 finite numbers")
-        if Kv.shape != (3, 3) or not np.all(np.isfinite(Kv)):
+        if gain is None:
             raise ValueError("gain K must be a 3x3 matrix of finite numbers")
-        C = np.array(self._cov)
-        corrected = check_covariance(C - Kv @ C, "corrected covariance C - K C")
-        dx, dy, dth = (Kv @ Yv).tolist()
+        C = self._cov
+        KC = [[k[0] * C[0][j] + k[1] * C[1][j] + k[2] * C[2][j] for j in range(3)] for k in gain]
+        difference = [[C[i][j] - KC[i][j] for j in range(3)] for i in range(3)]
+        corrected = positive_definite(difference, "corrected covariance C - K C")
+        dx, dy, dth = (k[0] * y[0] + k[1] * y[1] + k[2] * y[2] for k in gain)
         if not all(math.isfinite(v) for v in (self.x + dx, self.y + dy, self.theta + dth)):
             raise ValueError("corrected pose X + K Y is not finite")
         self.x += dx
         self.y += dy
         self.theta = wrap(self.theta + dth)
-        self._cov = _as_matrix3(corrected)
+        self._cov = corrected
+
+
+def _finite_row(values: Sequence[float] | np.ndarray) -> tuple[float, float, float] | None:
+    """Three finite floats, or None."""
+    try:
+        a, b, c = (float(v) for v in values)
+    except (TypeError, ValueError):
+        return None
+    return (a, b, c) if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) else None
+
+
+def _finite_matrix(rows: Sequence[Sequence[float]] | np.ndarray) -> Matrix3 | None:
+    """A 3x3 matrix of finite floats, or None."""
+    if len(rows) != 3:
+        return None
+    r0, r1, r2 = (_finite_row(row) for row in rows)
+    return (r0, r1, r2) if r0 and r1 and r2 else None

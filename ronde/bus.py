@@ -25,6 +25,7 @@ DEFAULT_PORT = 7447
 HUB_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
 ANY_LOOPBACK = "tcp/127.0.0.1:0"
 RETRY = 1.0  # s: the longest a session waits between two tries to connect to an endpoint
+EAGER_RETRY = 0.02  # s: the same, for a session whose endpoints are starting too
 
 
 class BusError(Exception):
@@ -58,13 +59,19 @@ def hub_options(
 
 
 def peer_options(
-    listen: tuple[str, ...] = (), connect: tuple[str, ...] = (), config_file: Path | None = None
+    listen: tuple[str, ...] = (),
+    connect: tuple[str, ...] = (),
+    config_file: Path | None = None,
+    eager: bool = False,
 ) -> BusOptions:
-    """Options for a node that joins the hub: any loopback port, connects to the hub."""
+    """Options for a node that joins the hub: any loopback port, connects to the hub;
+    `eager`, it tries every EAGER_RETRY s until the hub is up (a watcher or a recorder
+    waiting for a run, which hears it from its first tick so)."""
     return BusOptions(
         listen=listen or (ANY_LOOPBACK,),
         connect=connect or (HUB_ENDPOINT,),
         config_file=config_file,
+        eager=eager,
     )
 
 
@@ -117,7 +124,11 @@ def zenoh_config(options: BusOptions) -> zenoh.Config:
     config = zenoh.Config()
     retry = {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}
     if options.eager:  # its endpoints are starting too: look often
-        retry = {"period_init_ms": 5, "period_max_ms": 20, "period_increase_factor": 2}
+        retry = {
+            "period_init_ms": 5,
+            "period_max_ms": int(EAGER_RETRY * 1000),
+            "period_increase_factor": 2,
+        }
     _insert(
         config,
         {

@@ -4,6 +4,10 @@ to against what its scenario expected."""
 
 from __future__ import annotations
 
+import base64
+import dataclasses
+import functools
+import pickle
 import signal
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +15,7 @@ from typing import Any
 
 import msgspec
 
+from ronde.launch import in_child
 from ronde.missions.planner import Infeasible
 from ronde.run import Interrupted, RobotRun, RunSpec, plan_robots, run
 from ronde.scenario import Scenario
@@ -56,17 +61,40 @@ class Flight:
 
 def fly(spec: RunSpec) -> Flight:
     """Fly `spec` printing nothing, and write its report.json and run.png. A SIGINT stops
-    the run's nodes, then raises KeyboardInterrupt, as the one who pressed Ctrl-C expects."""
+    the run's nodes, then raises KeyboardInterrupt, as the one who pressed Ctrl-C expects.
+    The run is flown by a child process (its nodes are forked from it, which only a
+    process without a zenoh session or threads of its own may do); what it raises, this
+    raises."""
+    code, flown = in_child(functools.partial(_flown, spec))
+    if flown is None:
+        raise RuntimeError(f"the run into {spec.out} failed (exit code {code}): see above")
+    if "raised" in flown:
+        raised = pickle.loads(base64.b64decode(flown["raised"]))
+        if isinstance(raised, Interrupted) and raised.signum == signal.SIGINT:
+            raise KeyboardInterrupt(str(raised)) from None
+        raise raised
+    verdicts = {
+        robot: [Verdict(**verdict) for verdict in judged]
+        for robot, judged in flown["verdicts"].items()
+    }
+    return Flight(verdicts, flown["report"], spec.out)
+
+
+def _flown(spec: RunSpec) -> dict[str, Any]:
+    """`fly` in its child: the verdicts and the report, or what the run raised, pickled."""
     from ronde.report import save_report  # matplotlib's import: only once a run has flown
 
     try:
-        result = run(spec)
-    except Interrupted as exc:
-        if exc.signum == signal.SIGINT:
-            raise KeyboardInterrupt(str(exc)) from None
-        raise
-    judged, report = save_report(result)
-    return Flight(judged, report, spec.out)
+        judged, report = save_report(run(spec))
+    except Exception as exc:
+        try:
+            raised = pickle.dumps(exc)
+            pickle.loads(raised)  # some exceptions pickle but cannot be rebuilt
+        except Exception:
+            raised = pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
+        return {"raised": base64.b64encode(raised).decode()}
+    verdicts = {robot: [dataclasses.asdict(v) for v in found] for robot, found in judged.items()}
+    return {"verdicts": verdicts, "report": report}
 
 
 def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:

@@ -174,9 +174,11 @@ class Launch:
 
 def in_child(work: Callable[[], Any]) -> tuple[int, Any]:
     """Run `work()` in a child forked from this process, its output where this one's goes:
-    (its exit code, the JSON value it returned, None unless it returned)."""
-    if Opened.session:
-        raise RuntimeError("cannot fork after a zenoh session was opened")
+    (its exit code, the JSON value it returned, None unless it returned). A process that
+    cannot fork safely (it has opened a zenoh session, or runs other threads: a test
+    process, say) spawns a fresh interpreter for it instead, `work` pickled."""
+    if Opened.session or _threads() > 1:
+        return _spawned(work)
     read, write = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
@@ -195,6 +197,50 @@ def in_child(work: Callable[[], Any]) -> tuple[int, Any]:
         data = stream.read()
     _, status = os.waitpid(pid, 0)
     return os.waitstatus_to_exitcode(status), json.loads(data) if data else None
+
+
+def _threads() -> int:
+    """How many threads this process runs, the Rust ones of a zenoh runtime included."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        import threading
+
+        return threading.active_count()
+
+
+def _spawned(work: Callable[[], Any]) -> tuple[int, Any]:
+    """`in_child` in a spawned interpreter."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    receive, send = context.Pipe(duplex=False)
+    process = context.Process(target=_answer, args=(work, send), daemon=True)
+    process.start()
+    send.close()
+    try:
+        data = receive.recv()
+    except EOFError:
+        data = None
+    process.join()
+    code = process.exitcode if process.exitcode is not None else 1
+    return code, json.loads(data) if data else None
+
+
+def _answer(work: Callable[[], Any], send: Any) -> None:
+    """A spawned child's life: send `work()`'s JSON value, or the traceback to stderr."""
+    code = 1
+    try:
+        send.send(json.dumps(work()))
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _child(node: Callable[[], None], log: int, parent: int) -> None:

@@ -138,7 +138,7 @@ class Node:
                 express=True,
                 allowed_destination=zenoh.Locality.REMOTE,  # its own subscribers hear others
             )
-            self._matched[key] = False
+            self._matched[key] = publisher.matching_status.matching  # then kept by a listener
 
             def on_matching(status: zenoh.MatchingStatus) -> None:
                 self._matched[key] = status.matching
@@ -164,6 +164,11 @@ class Node:
         if self.heard(key):
             self._publishers[key].put(payload)
         return payload
+
+    def peers(self) -> tuple[str, set[str]]:
+        """This session's id, and the ids of the sessions linked to it."""
+        info = self._session().info
+        return str(info.zid()), {str(zid) for zid in info.peers_zid()}
 
     def get(self, key: str, payload: bytes, timeout: float) -> list[bytes]:
         replies = self._session().get(key, payload=payload, timeout=timeout)

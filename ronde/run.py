@@ -28,6 +28,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import msgspec
 import networkx as nx
@@ -42,6 +43,9 @@ from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
 from ronde.recording import Recording, read_recording
 from ronde.runfile import MEDIA_TYPE, NAME, describe
+
+if TYPE_CHECKING:
+    from ronde.calibration import Calibration
 
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
@@ -120,6 +124,9 @@ class Interrupted(Exception):
     def __init__(self, signum: int, t: float, exits: dict[str, int], left: list[Path]) -> None:
         self.signum, self.t, self.exits, self.left = signum, t, exits, left
         super().__init__(f"{signal.Signals(signum).name} at sim {t:.1f} s")
+
+    def __reduce__(self) -> tuple[type, tuple[int, float, dict[str, int], list[Path]]]:
+        return Interrupted, (self.signum, self.t, self.exits, self.left)
 
 
 @dataclass
@@ -266,7 +273,9 @@ class Progress:
         self.session = session
         self.t = {name: 0.0 for name in robots}
         self.finished: set[str] = set()
-        self.events: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        # a Queue, not a SimpleQueue: SimpleQueue.get(timeout) interrupted by a signal past
+        # its deadline waits forever (CPython 3.11), and Ctrl-C comes while the run waits here
+        self.events: queue.Queue[tuple[str, bytes]] = queue.Queue()
         self._status = wire.encode(wire.LockstepRequest(op="status", node="run"))
         self._subscriber = session.declare_subscriber(
             f"{wire.ROOT}/*/supervisor/events",
@@ -306,6 +315,25 @@ class Progress:
         self._subscriber.undeclare()
 
 
+def hosted_robots(spec: RunSpec) -> list[tuple[str, str, Calibration | None]]:
+    """Each robot as the sim hosts it: its name, its start place and its vehicle's
+    calibration, read from its file."""
+    from ronde.calibration import load_calibration
+
+    return [
+        (r.name, r.start, load_calibration(r.calibration) if r.calibration else None)
+        for r in spec.robots
+    ]
+
+
+def _peers(session: zenoh.Session, opened: float, query: zenoh.Query) -> None:
+    """Answer the sim, waiting to start until the sessions linked to the hub (watchers,
+    recorders) are linked to it too: their ids, and how long the hub has been open."""
+    zids = [str(zid) for zid in session.info.peers_zid()]
+    answer = {"peers": zids, "open": time.monotonic() - opened}
+    query.reply(query.key_expr, json.dumps(answer).encode())
+
+
 def _fork_nodes(
     launch: Launch,
     spec: RunSpec,
@@ -318,7 +346,6 @@ def _fork_nodes(
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
     supervisor. Their modules are imported here first, once for all of them."""
-    from ronde.calibration import load_calibration
     from ronde.perception.node import serve as perceive
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve as simulate
@@ -331,17 +358,14 @@ def _fork_nodes(
     member = member_options(connect=(*sim_endpoint, *run))
     network = spec.network
     world = load_world(spec.world, network) if spec.world is not None else None
-    robots = [
-        (r.name, r.start, load_calibration(r.calibration) if r.calibration else None)
-        for r in spec.robots
-    ]
+    robots = hosted_robots(spec)
 
     def sim() -> None:
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
         options = run_options(listen=sim_endpoint, connect=run)
         with FilingRecording(record, filed) as recording:
             recording.attach(NAME, description, MEDIA_TYPE)
-            clock = simulate(sims, options, spec.realtime, spec.timeout, recording)
+            clock = simulate(sims, options, spec.realtime, spec.timeout, recording, wire.RUN_PEERS)
             recording.file(Filed(clock=clock))
 
     def perception(robot: RobotRun) -> None:
@@ -416,6 +440,10 @@ def run(
                     session.declare_queryable(
                         wire.Keys(name).run, lambda query: query.reply(query.key_expr, description)
                     )
+                opened = time.monotonic()
+                session.declare_queryable(
+                    wire.RUN_PEERS, functools.partial(_peers, session, opened)
+                )
                 progress = Progress(session, names)
                 try:
                     stopped_by = _follow(

@@ -24,7 +24,9 @@ class Tap:
         scopes: list[str],
         keep_latest: Callable[[str, bytes], bool] | None = None,
     ) -> None:
-        self._queue: queue.SimpleQueue[Heard] = queue.SimpleQueue()
+        # not a SimpleQueue: its get(timeout) interrupted by a signal past its deadline
+        # waits forever (CPython 3.11), and the signal that stops a watcher comes while it waits
+        self._queue: queue.Queue[Heard] = queue.Queue()
         self._latest: dict[str, Heard] = {}
         self._lock = threading.Lock()
         self._keep_latest = keep_latest

@@ -16,6 +16,7 @@ WIRE_VERSION = 1
 ROOT = "ronde"
 MAX_PAYLOAD = 64 * 1024
 ROBOT_NAME = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
+RUN_PEERS = f"{ROOT}/run/peers"  # queryable: the ids of the sessions linked to a run's hub
 
 
 class WireError(ValueError):

@@ -21,7 +21,7 @@ from ronde.diagnostics import InvalidInput
 from ronde.missions.taskfile import load_mission
 from ronde.places.load import load_network
 from ronde.robot import OdometryNoise
-from ronde.run import RobotRun, RunSpec, _node_args
+from ronde.run import RobotRun, RunSpec, hosted_robots
 
 from helpers import DATA, run_ronde
 
@@ -124,13 +124,14 @@ def test_the_vehicle_and_the_run_refuse_a_bad_file_before_starting(tmp_path: Pat
 
 
 def test_the_run_hands_its_vehicle_the_calibration(tmp_path: Path) -> None:
+    """The sim hosts the run's vehicle controllers, each with its robot's calibration."""
     mission_file = DATA / "missions" / "patrol.mission"
     network = load_network(DEMO_BUILDING)
     mission = load_mission(mission_file, network)
     calibration = tmp_path / "cal.yaml"
+    calibration.write_text(dump_calibration(CALIBRATION))
     robot = RobotRun("r1", "dock", mission, mission_file, calibration)
-    spec = RunSpec(places=DEMO_BUILDING, network=network, robots=(robot,), out=tmp_path)
-    args = _node_args(spec, robot, 0, tmp_path / "r1.mcap")["vehicle"]
-    assert args[args.index("--calibration") + 1] == str(calibration)
-    uncalibrated = RobotRun("r1", "dock", mission, mission_file)
-    assert "--calibration" not in _node_args(spec, uncalibrated, 0, tmp_path / "r1.mcap")["vehicle"]
+    uncalibrated = RobotRun("r2", "dock", mission, mission_file)
+    robots = (robot, uncalibrated)
+    spec = RunSpec(places=DEMO_BUILDING, network=network, robots=robots, out=tmp_path)
+    assert hosted_robots(spec) == [("r1", "dock", CALIBRATION), ("r2", "dock", None)]

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from ronde.recording import read_recording
+
 from helpers import DATA, SCENARIOS, run_ronde, start_ronde
 
 pytestmark = pytest.mark.processes
@@ -130,7 +132,7 @@ def test_ctrl_c_stops_the_run_and_says_what_it_left_and_where(tmp_path: Path) ->
     )
     nodes = _nodes(run)
     for _ in range(600):  # until the sim has begun recording
-        if (out / "logs" / "r1.mcap").exists():
+        if (out / "run.mcap").exists():
             break
         time.sleep(0.05)
     os.killpg(run.pid, signal.SIGINT)  # what Ctrl-C does: the run and its nodes get SIGINT
@@ -140,13 +142,14 @@ def test_ctrl_c_stops_the_run_and_says_what_it_left_and_where(tmp_path: Path) ->
     assert "Traceback" not in stderr
     assert "interrupted by SIGINT at sim 00:00:" in stderr
     assert (
-        "stopped the nodes r1-sim, r1-vehicle, r1-perception, r1-supervisor; no report,"
-        " picture or run.mcap written" in stderr
+        "stopped the nodes sim, r1-perception, r1-supervisor; no report or picture written"
+        in stderr
     )
     left = stderr.split(f"left in {out}: ")[1].split(", ")
-    assert "logs/r1.mcap" in left and "logs/r1-supervisor.log" in left
+    assert "run.mcap" in left and "logs/r1-supervisor.log" in left
     assert all((out / name).is_file() for name in left)
     assert not (out / "report.json").exists()
+    list(read_recording(out / "run.mcap"))  # a readable file, however early the run stopped
 
 
 def test_a_mission_on_the_demo_building_starts_at_the_dock(tmp_path: Path) -> None:

@@ -3,6 +3,7 @@ with their parent, and nothing forks once a zenoh session is open."""
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 import textwrap
@@ -13,6 +14,8 @@ import pytest
 
 from ronde.bus import Opened
 from ronde.launch import Launch, in_child
+
+pytestmark = pytest.mark.processes  # forked and spawned children, Python started
 
 
 def _python(script: str, timeout: float = 30.0) -> subprocess.CompletedProcess[str]:
@@ -105,8 +108,9 @@ def test_work_in_a_child_brings_its_json_back() -> None:
 
 
 def test_nothing_forks_once_a_zenoh_session_was_opened(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A node is not forked then; work for a child is done by a spawned interpreter."""
     monkeypatch.setattr(Opened, "session", True)
     with pytest.raises(RuntimeError, match="after a zenoh session"):
         Launch().fork("late", lambda: None)
-    with pytest.raises(RuntimeError, match="after a zenoh session"):
-        in_child(lambda: None)
+    assert in_child(functools.partial(max, [3, 9, 4])) == (0, 9)
+    assert in_child(functools.partial(sys.exit, 3)) == (3, None)

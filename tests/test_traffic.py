@@ -26,7 +26,7 @@ pytestmark = pytest.mark.processes
 
 MISSION = DATA / "missions" / "corridor.mission"
 WORLD = DATA / "world" / "corridor.yaml"
-UNMEASURED = ("wall_s", "real_time_factor", "exits")  # only the run process knew them
+UNMEASURED = ("wall_s", "real_time_factor", "exits", "nodes", "clock")  # the run process knew
 
 
 def _plain_hub(endpoint: str) -> zenoh.Session:

@@ -232,7 +232,7 @@ def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
     nodes = ", ".join(interrupted.exits) or "none"
     errors.print(
         f"[red]interrupted[/red] by {name} at sim {format_time(interrupted.t)}: stopped the"
-        f" nodes {escape(nodes)}; no report, picture or run.mcap written"
+        f" nodes {escape(nodes)}; no report or picture written"
     )
     if not interrupted.left:
         errors.print(f"left no files in {escape(str(out_dir))}")

@@ -72,7 +72,7 @@ def watch(
 
     shown = Filter(frozenset(robot or ()), frozenset(node or ()), frozenset(topic or ()))
     scopes = options.key_expressions(keyexpr, shown.key_expressions())
-    bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config)
+    bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
     stopping = _stop_on_signals()
     with open_session(bus) as session:
         keep = None if as_json else (lambda key, payload: folded(read(key, payload)))
@@ -174,7 +174,7 @@ def record(
     from ronde.tap import Tap
 
     scopes = options.key_expressions(keyexpr, ["ronde/**"])
-    bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config)
+    bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
     stopping = _stop_on_signals()
     try:
         out_file.parent.mkdir(parents=True, exist_ok=True)

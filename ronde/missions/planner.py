@@ -78,6 +78,9 @@ class Infeasible(Exception):
         self.reasons = reasons
         super().__init__("\n".join(reasons))
 
+    def __reduce__(self) -> tuple[type, tuple[list[str]]]:
+        return Infeasible, (self.reasons,)  # pickled whole, for a run flown by a child
+
 
 def profile_time(distance: float, speed: float, accel: float) -> float:
     """Time to go `distance` from rest to rest at cruise `speed`, accelerating and braking at

@@ -15,10 +15,12 @@ world's physics of tick j runs while the members work; the vehicle's cycle of ti
 only for the acknowledgements whose commands take effect by then. Before the first tick
 every expected member must have joined (its batch subscription seen by the sim: a zenoh
 matching listener) and acknowledged its batch of tick 0, whose commands take effect before
-the first cycle. A member silent for `lost_after` wall seconds is dropped, so a crashed
-node cannot stall the world. Once every member that ends the run (the supervisors) has
-said it is done, the sim stops. With `realtime` set, ticks are paced on the wall clock at
-that factor instead, and nobody is waited for.
+the first cycle; in a run, the sessions linked to the run's hub (a watcher or a recorder
+started first) must be linked to the sim too, for up to a second. A member silent for
+`lost_after` wall seconds is dropped, so a crashed node cannot stall the world. Once every
+member that ends the run (the supervisors) has said it is done, the sim stops. With
+`realtime` set, ticks are paced on the wall clock at that factor instead, and nobody is
+waited for.
 
 With `vehicle` "external" the controller is a stand-alone `ronde vehicle` speaking encoders
 and motors over zenoh, and the sim works as before hosting existed: it computes tick k + 1
@@ -42,8 +44,10 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import msgspec
+
 from ronde import wire
-from ronde.bus import BusOptions
+from ronde.bus import EAGER_RETRY, BusOptions
 from ronde.calibration import Calibration
 from ronde.node import Node
 from ronde.places.model import PlaceNetwork
@@ -57,6 +61,15 @@ from ronde.vehicle.hosted import HostedVehicle
 
 REPORTED = ("perception/events", "supervisor/events", "supervisor/alarms", "supervisor/plan")
 MAX_EVERY = 1000  # ticks
+LINK_WAIT = 1.0  # s the first tick may wait for the watchers of a run to link to the sim
+HUB_SETTLE = 3 * EAGER_RETRY  # s a run's hub is open before those waiting for it are in
+
+
+class HubPeers(msgspec.Struct):
+    """What a run's hub says of the sessions linked to it (wire.RUN_PEERS)."""
+
+    peers: list[str]  # their ids
+    open: float  # s since it opened
 
 
 @dataclass
@@ -107,8 +120,10 @@ class SimNode:
         duration: float | None = None,
         lost_after: float = 5.0,
         recording: Recording | None = None,
+        hub: str | None = None,
     ) -> None:
         self.node = node
+        self.hub = hub  # the key of a queryable naming the sessions linked to a run's hub
         self.robots = robots
         self.recording = recording
         self.realtime = realtime
@@ -397,6 +412,7 @@ class SimNode:
                     robot.vehicle.step(0, out.encoders)
         announce = 0.0
         sent = set()
+        linked, linked_by = False, time.monotonic() + LINK_WAIT
         while not self.node.stopping.is_set():
             self.node.drain()
             waiting = False
@@ -412,6 +428,11 @@ class SimNode:
                         self._publish(robot, out, None)
                     continue
                 if robot.keys.robot not in sent:
+                    if not linked:
+                        linked = self._linked(linked_by)
+                    if not linked:
+                        waiting = True
+                        continue
                     sent.add(robot.keys.robot)
                     pose = robot.pose
                     if robot.vehicle is not None:
@@ -429,6 +450,21 @@ class SimNode:
                 self.started = True
                 return True
             self.node.run_once(0.02)
+        return False
+
+    def _linked(self, by: float) -> bool:
+        """Whether every session linked to the run's hub (a watcher, a recorder started
+        before the run) is linked to the sim too, so that it hears the run from its first
+        tick; true without a hub, and once the monotonic time `by` has passed."""
+        if self.hub is None or time.monotonic() >= by:
+            return True
+        me, mine = self.node.peers()
+        for answer in self.node.get(self.hub, b"", timeout=0.2):
+            try:
+                hub = msgspec.json.decode(answer, type=HubPeers)
+            except msgspec.ValidationError:
+                return True
+            return hub.open >= HUB_SETTLE and set(hub.peers) - {me} <= mine
         return False
 
     def _forward(self, robot: RobotSim, tick: int) -> None:
@@ -543,11 +579,12 @@ def serve(
     realtime: float | None = None,
     duration: float | None = None,
     recording: Recording | None = None,
+    hub: str | None = None,
 ) -> dict[str, float]:
     """The sim node's life: its session open, its robots run until it stops; the wall
-    times (epoch s) of its first tick and of its end."""
+    times (epoch s) of its first tick and of its end. `hub`: see SimNode."""
     with Node("sim", robots[0].keys.robot, options) as node:
-        sim = SimNode(node, robots, realtime, duration, recording=recording)
+        sim = SimNode(node, robots, realtime, duration, recording=recording, hub=hub)
         sim.run()
         return sim.clock
 

@@ -54,10 +54,17 @@ def _summary(times: list[float]) -> tuple[float, float]:
     return statistics.median(ordered) * 1e6, ordered[int(0.99 * len(ordered))] * 1e6
 
 
-def main() -> None:
+def _measure(external: bool) -> tuple[list, list, dict[str, float]]:
+    """Raw and vehicle round trips, and each node's peak memory: the controller a
+    stand-alone `ronde vehicle` beside a lockstep sim (`external`), or hosted by a sim paced
+    at real time."""
+    sim = ["sim", "--places", str(ARENA), "--start", "centre"]
     with Launch() as launch:
-        launch.start("sim", ["sim", "--places", str(ARENA), "--start", "centre"], hub=True)
-        launch.start("vehicle", ["vehicle"])
+        if external:
+            launch.start("sim", [*sim, "--vehicle", "external"], hub=True)
+            launch.start("vehicle", ["vehicle"])
+        else:
+            launch.start("sim", [*sim, "--realtime", "1"], hub=True)
         trivial = subprocess.Popen(
             [sys.executable, str(HERE / "trivial_queryable.py"), launch.hub, "bench/trivial"]
         )
@@ -70,22 +77,28 @@ def main() -> None:
         finally:
             trivial.terminate()
             trivial.wait()
-    raw_median, raw_p99 = _summary(raw)
-    median, p99 = _summary(vehicle)
-    print(
-        f"command round trip over zenoh, {ROUNDS} GetEstSpeed queries each, alternated "
-        "(sim running, lockstep)"
-    )
+    return raw, vehicle, memory
+
+
+def main() -> None:
     row = "  {:40s} median {:7.1f} us  p99 {:7.1f} us"
-    print(row.format("raw zenoh get() on a trivial queryable:", raw_median, raw_p99))
-    print(row.format("vehicle/cmd queryable:", median, p99))
-    print(
-        f"  ratio vehicle/raw: median {median / raw_median:.2f}x (target <= 1.3x), "
-        f"p99 {p99 / raw_p99:.2f}x"
-    )
-    print("peak memory (VmHWM) of each node process")
-    for name, mb in memory.items():
-        print(f"  {name:8s} {mb:6.1f} MB")
+    for external, how in ((True, "ronde vehicle beside a lockstep sim"), (False, "hosted")):
+        raw, vehicle, memory = _measure(external)
+        raw_median, raw_p99 = _summary(raw)
+        median, p99 = _summary(vehicle)
+        print(
+            f"command round trip over zenoh, {ROUNDS} GetEstSpeed queries each, alternated "
+            f"(vehicle controller: {how})"
+        )
+        print(row.format("raw zenoh get() on a trivial queryable:", raw_median, raw_p99))
+        print(row.format("vehicle/cmd queryable:", median, p99))
+        print(
+            f"  ratio vehicle/raw: median {median / raw_median:.2f}x (target <= 1.3x), "
+            f"p99 {p99 / raw_p99:.2f}x"
+        )
+        print("  peak memory (VmHWM) of each node process")
+        for name, mb in memory.items():
+            print(f"    {name:8s} {mb:6.1f} MB")
 
 
 if __name__ == "__main__":

@@ -3,12 +3,15 @@
 Keys are ``ronde/<robot>/<node>/<topic>`` (DESIGN §1). Messages are msgspec Structs sent
 as JSON, each with a version field ``v``; times ``t`` are sim seconds, lengths metres,
 angles radians. Programs that do not import ronde read and send these by the same rules.
+Decoding refuses what is well formed but implausible the same way on every node: a negative
+time or tick, an empty or over-long kind or name (64 characters), a covariance that is not
+3 x 3, a negative range.
 """
 
 from __future__ import annotations
 
 import re
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import msgspec
 
@@ -17,6 +20,15 @@ ROOT = "ronde"
 MAX_PAYLOAD = 64 * 1024
 ROBOT_NAME = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 RUN_PEERS = f"{ROOT}/run/peers"  # queryable: the ids of the sessions linked to a run's hub
+
+
+Time = Annotated[float, msgspec.Meta(ge=0.0)]  # sim s since the run's clock started
+Tick = Annotated[int, msgspec.Meta(ge=0)]
+Count = Annotated[int, msgspec.Meta(ge=1)]
+Period = Annotated[float, msgspec.Meta(gt=0.0, le=10.0)]  # s of one tick
+Word = Annotated[str, msgspec.Meta(min_length=1, max_length=64)]  # a kind, node, task, name
+Row = Annotated[list[float], msgspec.Meta(min_length=3, max_length=3)]
+Covariance = Annotated[list[Row], msgspec.Meta(min_length=3, max_length=3)]  # of (x, y, theta)
 
 
 class WireError(ValueError):
@@ -67,15 +79,15 @@ class Message(msgspec.Struct, kw_only=True, tag_field="v", tag=WIRE_VERSION):
 
 
 class Clock(Message, kw_only=True):
-    t: float
-    tick: int
-    dt: float
+    t: Time
+    tick: Tick
+    dt: Period
 
 
 class Encoders(Message, kw_only=True):
     """Cumulative encoder counts of the left and right power wheels."""
 
-    t: float
+    t: Time
     left: int
     right: int
 
@@ -83,7 +95,7 @@ class Encoders(Message, kw_only=True):
 class Motors(Message, kw_only=True):
     """Wheel rim speed orders (m/s) for the left and right power wheels."""
 
-    t: float
+    t: Time
     left: float
     right: float
 
@@ -91,31 +103,31 @@ class Motors(Message, kw_only=True):
 class SonarRange(msgspec.Struct, kw_only=True):
     """One firing of one sonar: `range` is None where no echo came back."""
 
-    t: float
-    sensor: int
-    range: float | None
+    t: Time
+    sensor: Annotated[int, msgspec.Meta(ge=0, le=255)]
+    range: Annotated[float, msgspec.Meta(ge=0.0)] | None
 
 
 class SonarBatch(Message, kw_only=True):
-    t: float
+    t: Time
     ranges: list[SonarRange]
 
 
 class BeaconSighting(msgspec.Struct, kw_only=True):
-    beacon: str
-    range: float
+    beacon: Word
+    range: Annotated[float, msgspec.Meta(ge=0.0)]
     bearing: float
 
 
 class BeaconBatch(Message, kw_only=True):
-    t: float
+    t: Time
     sightings: list[BeaconSighting]
 
 
 class Truth(Message, kw_only=True):
     """Ground truth, for scoring and pictures only: no control logic reads it."""
 
-    t: float
+    t: Time
     x: float
     y: float
     theta: float
@@ -126,28 +138,28 @@ class Truth(Message, kw_only=True):
 class SimEvent(Message, kw_only=True):
     """Something the world did: a collision, a door opening or closing."""
 
-    t: float
-    kind: str
+    t: Time
+    kind: Word
     detail: dict[str, Any] = {}
 
 
 class DoorCommand(Message, kw_only=True):
-    door: str
+    door: Word
     open: bool
 
 
 class Pose(Message, kw_only=True):
     """The vehicle controller's odometric estimate, published every cycle."""
 
-    t: float
+    t: Time
     x: float
     y: float
     theta: float
-    cov: list[list[float]]
+    cov: Covariance
     v_s: float
     v_theta: float
-    move_state: str
-    turn_state: str
+    move_state: Word
+    turn_state: Word
 
 
 BATCH_PARTS = ("pose", "poses", "sonar", "beacons", "truth", "events", "percepts")
@@ -166,11 +178,11 @@ class LockstepRequest(Message, kw_only=True):
     with `done`. The stand-alone vehicle (`via` "motors") acknowledges each tick with its
     wheel orders stamped with the tick's time instead."""
 
-    op: str
-    node: str
+    op: Word
+    node: Word
     via: str = "ack"
-    every: int = 1  # the member acts on every n-th tick (unless it asks to be woken)
-    lag: int = 1  # ticks between the tick it acts on and its commands taking effect
+    every: Count = 1  # the member acts on every n-th tick (unless it asks to be woken)
+    lag: Count = 1  # ticks between the tick it acts on and its commands taking effect
     wants: list[str] = []  # the parts of its batches, from BATCH_PARTS
     ends: bool = False  # its `done` ends the run
 
@@ -179,8 +191,8 @@ class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
     """Something perception noticed: an unexpected object ("obstacle"), a moving one
     ("intruder"), at (x, y) in the building's frame, from the estimated pose."""
 
-    t: float
-    kind: str
+    t: Time
+    kind: Word
     x: float
     y: float
     detail: dict[str, Any] = {}
@@ -195,20 +207,20 @@ class Reply(Message, kw_only=True, omit_defaults=True):
     x: float | None = None
     y: float | None = None
     theta: float | None = None
-    cov: list[list[float]] | None = None
+    cov: Covariance | None = None
     v_s: float | None = None
     v_theta: float | None = None
     d: float | None = None
     speed: float | None = None
     accel: float | None = None
-    tick: int | None = None
-    t: float | None = None
+    tick: Tick | None = None
+    t: Time | None = None
 
 
 class SupervisorEvent(Message, kw_only=True, omit_defaults=True):
-    t: float
-    kind: str
-    task: str | None = None
+    t: Time
+    kind: Word
+    task: Word | None = None
     detail: dict[str, Any] = {}
 
 
@@ -219,8 +231,8 @@ class PlannedSubgoal(msgspec.Struct, kw_only=True, omit_defaults=True):
     task: str
     kind: str
     places: list[str]
-    start: float
-    end: float
+    start: Time
+    end: Time
     distance: float = 0.0  # metres (route)
     region: str | None = None  # visit, watch
 
@@ -230,7 +242,7 @@ class MissionPlan(Message, kw_only=True):
     starts: the subgoals in execution order (watches run alongside), the metres the robot
     will drive and when the last subgoal ends."""
 
-    t: float
+    t: Time
     start_place: str
     distance: float
     duration: float
@@ -238,9 +250,9 @@ class MissionPlan(Message, kw_only=True):
 
 
 class Alarm(Message, kw_only=True):
-    t: float
-    event: str
-    region: str
+    t: Time
+    event: Word
+    region: Word
     x: float
     y: float
 
@@ -280,9 +292,9 @@ class Batch(Message, kw_only=True, omit_defaults=True):
     perception events forwarded to it; `replies` the vehicle's answers to the commands of
     its last acks, in order."""
 
-    tick: int
-    t: float
-    dt: float
+    tick: Tick
+    t: Time
+    dt: Period
     poses: list[Pose] = []
     sonar: list[SonarRange] = []
     beacons: BeaconBatch | None = None
@@ -299,14 +311,14 @@ class Ack(Message, kw_only=True, omit_defaults=True):
     events, alarms and its mission's plan (recorded), the tick it next needs a batch at
     (`wake`; None: by its cadence), and `done` when it has nothing more to do."""
 
-    node: str
-    tick: int
+    node: Word
+    tick: Tick
     commands: list[str] = []
     percepts: list[PerceptionEvent] = []
     events: list[SupervisorEvent] = []
     alarms: list[Alarm] = []
     plan: MissionPlan | None = None
-    wake: int | None = None
+    wake: Tick | None = None
     done: bool = False
 
 

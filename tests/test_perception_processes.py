@@ -107,7 +107,8 @@ def _garbage() -> list[bytes]:
         json.dumps(batch | {"sonar": [{"t": 1.0, "sensor": 2, "range": -2.0}]}).encode(),
         json.dumps(batch | {"poses": [pose]}).encode(),
         json.dumps(batch | {"t": "soon"}).encode(),
-        json.dumps(batch | {"tick": -5}).encode(),  # not after the last batch
+        json.dumps(batch | {"tick": -5}).encode(),  # implausible: refused by the wire
+        json.dumps(batch | {"tick": 1}).encode(),  # not after the last batch
         b"x" * 70_000,
     ]
 
@@ -127,7 +128,7 @@ def test_garbage_batches_are_dropped_and_perception_goes_on(robot: Launch) -> No
     assert robot.failed() == {}
     log = _log(robot, "perception")
     assert log.count(rejected) >= len(_garbage()), log
-    for why in ("sensor: 99", "expected after", "exceeds", "Pose.cov"):
+    for why in ("sensor: 99", "$.tick", "expected after", "exceeds", "poses[0].cov"):
         assert why in log, why
     assert "Traceback" not in log
 

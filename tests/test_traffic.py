@@ -216,11 +216,14 @@ def test_a_recorder_killed_leaves_its_file_readable_to_its_last_second(
 
 def test_a_run_refuses_a_hub_endpoint_in_use_and_names_listen(tmp_path: Path) -> None:
     with socket.socket() as holder:
-        try:  # the README's hub; if something holds it already, the run must refuse as well
-            holder.bind(("127.0.0.1", 7447))
-            holder.listen()
-        except OSError:
-            pass
+        holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # past TIME_WAIT links
+        for _ in range(300):  # the README's hub, once another run that holds it has let go
+            try:
+                holder.bind(("127.0.0.1", 7447))
+                break
+            except OSError:
+                time.sleep(0.1)
+        holder.listen()
         done = run_ronde("run", MISSION, "--start", "dock", "--out", tmp_path)
     assert done.returncode == 2
     assert "cannot listen on tcp/127.0.0.1:7447: the address is in use" in done.stderr

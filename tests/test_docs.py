@@ -61,14 +61,21 @@ def key_rows() -> dict[str, str]:
 
 def keys() -> dict[str, type[msgspec.Struct] | None]:
     """Every key of a robot's namespace without its `ronde/<robot>/` prefix, with the
-    message type published on it (None for a queryable or a subscription scope)."""
-    found: dict[str, type[msgspec.Struct] | None] = {}
+    message type published on it (None for a queryable or a subscription scope), and the
+    keys outside the robots' namespaces that wire.py names, whole."""
+    found: dict[str, type[msgspec.Struct] | None] = {
+        value: None
+        for value in vars(wire).values()
+        if isinstance(value, str) and value.startswith(f"{wire.ROOT}/")
+    }
     for name, value in vars(wire.Keys("r1")).items():
         if name != "robot":
             assert value.startswith(PREFIX), (name, value)
             found[value.removeprefix(PREFIX)] = wire.topic_type(value)
-    ack = wire.Keys("r1").ack("NODE")
-    found[ack.removeprefix(PREFIX).replace("NODE", "<node>")] = wire.topic_type(ack)
+    for name, method in inspect.getmembers(wire.Keys, inspect.isfunction):
+        if not name.startswith("_"):  # a key of one node's: ack, batch
+            key = method(wire.Keys("r1"), "NODE")
+            found[key.removeprefix(PREFIX).replace("NODE", "<node>")] = wire.topic_type(key)
     return found
 
 

@@ -30,10 +30,10 @@ DOCS = ROOT / "docs"
 WIRE = DOCS / "wire.md"
 PREFIX = f"{wire.ROOT}/r1/"
 HEADING = re.compile(r"^#{1,4} (\d+(?:\.\d+)*)\.? ", re.M)
-# `docs/<page>.md` with an optional section, as the code cites them
-CITATION = re.compile(r"docs/([A-Za-z0-9_-]+\.md)(?: §(\d+(?:\.\d+)*))?")
+# `docs/<page>.md` with an optional section, as the code cites them (across a line too)
+CITATION = re.compile(r"docs/([A-Za-z0-9_-]+\.md)(?:\s+§(\d+(?:\.\d+)*))?")
 # `[page.md](page.md) §N`, as the pages cite each other
-CROSS = re.compile(r"\[([A-Za-z0-9_-]+\.md)\]\(\1\) §(\d+(?:\.\d+)*)")
+CROSS = re.compile(r"\[([A-Za-z0-9_-]+\.md)\]\(\1\)\s+§(\d+(?:\.\d+)*)")
 CITING = ("ronde", "tests", "bench", "scripts", "examples")
 TEXT = {".py", ".clp", ".lark", ".md", ".sh", ".yaml", ".toml"}
 

@@ -1,8 +1,9 @@
 """The documentation in `docs/` against the code: every key of `ronde.wire.Keys` and every
 topic of `wire.TOPIC_TYPES` is in the key table of docs/wire.md with its message type,
-every wire message type has a section there listing each of its fields, the examples of
-docs/files.md are read by the loaders the commands use, and every citation of a docs page
-and section, in the code or in the docs, names a page and a section heading that exist.
+every wire message type has a section there listing each of its fields, every field of a
+report is in docs/runs.md, the examples of docs/files.md are read by the loaders the
+commands use, and every citation of a docs page and section, in the code or in the docs,
+names a page and a section heading that exist.
 
 A key, message or field added to wire.py fails here until docs/wire.md documents it.
 """
@@ -184,3 +185,27 @@ def test_every_citation_names_a_page_and_a_section_that_exist() -> None:
         elif number and number not in headings(page):
             wrong.append(f"{where}: docs/{page} has no section {number}")
     assert not wrong, "\n".join(wrong)
+
+
+def test_every_field_of_the_report_is_in_runs_md() -> None:
+    from ronde.report import summary, verdicts
+    from ronde.run import Estimate, RobotLog, RobotRun, RunResult, RunSpec
+
+    file = str(DOCS / "files.md")
+    found = examples()
+    network = parse_network(found["places"], file)
+    mission = parse_mission(found["mission"], file, network)
+    robot = RobotRun("r1", "hall", mission, Path("round.mission"))
+    spec = RunSpec(places=Path("lab.yaml"), network=network, robots=(robot,), out=Path("out"))
+    log = RobotLog(
+        truths=[wire.Truth(t=0.08, x=0.0, y=0.0, theta=0.0)],
+        poses=[Estimate(t=0.08, x=0.01, y=0.0, theta=0.0)],
+    )
+    result = RunResult(spec, {"r1": log}, 1.0, {"sim": 0}, "finished")
+    report = summary(result, verdicts(result))
+    body = section((DOCS / "runs.md").read_text(encoding="utf-8"), "## 2. report.json")
+    rows = set(re.findall(r"^\| `(\w+)` \|", body, re.M))
+    per_robot = report["robots"]["r1"]
+    assert set(report) | set(per_robot) <= rows
+    named = set(re.findall(r"`(\w+)`", body))
+    assert set(per_robot["localization"]) | set(per_robot["tasks"][0]) <= named

@@ -27,7 +27,7 @@ def _cycles() -> list[tuple[float, float]]:
 
 
 def _jacobians(theta: float, dS: float, dth: float) -> tuple[np.ndarray, np.ndarray]:
-    """Fx and Fu diag(var_S, var_th) Fu^T + Cw (DESIGN §3)."""
+    """Fx and Fu diag(var_S, var_th) Fu^T + Cw (docs/design.md §3.1)."""
     c, s = math.cos(theta), math.sin(theta)
     Fx = np.array([[1.0, 0.0, -dS * s], [0.0, 1.0, dS * c], [0.0, 0.0, 1.0]])
     Fu = np.array([[c, 0.0], [s, 0.0], [0.0, 1.0]])

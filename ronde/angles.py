@@ -1,4 +1,4 @@
-"""Angles in radians, wrapped to [-pi, pi) as DESIGN §3 has them: the one angle wrap that
+"""Angles in radians, wrapped to [-pi, pi) as docs/design.md §3 has them: the one angle wrap that
 the vehicle, perception, the behaviours, the planner and the simulator share."""
 
 from __future__ import annotations

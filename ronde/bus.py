@@ -120,7 +120,7 @@ def _read_config_file(path: Path) -> dict[str, Any]:
 
 
 def zenoh_config(options: BusOptions) -> zenoh.Config:
-    """The zenoh Config for these options (DESIGN §1: peer, loopback, no multicast)."""
+    """The zenoh Config for these options (docs/wire.md §1: peer, loopback, no multicast)."""
     config = zenoh.Config()
     retry = {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}
     if options.eager:  # its endpoints are starting too: look often

@@ -1,5 +1,5 @@
 """The paper's calibration runs (§4.6-4.7) on one simulated robot: what its wheels truly do
-per encoder count, and the odometric error rates that are left (DESIGN §3).
+per encoder count, and the odometric error rates that are left (docs/design.md §3.1).
 
 The paper drives a straight metre and a full turn and compares the encoder counts with a
 marking pen's trace on the floor. Here both are done many times back to back on an open

@@ -1,5 +1,6 @@
 """A robot's calibration file: its odometric geometry and error rates as measured (§4.6-4.7,
-DESIGN §3), which the vehicle's translator and filter then use instead of the nominal ones.
+docs/design.md §3.1), which the vehicle's translator and filter then use instead of the
+nominal ones.
 
 The file is YAML, version 1:
 
@@ -134,7 +135,7 @@ def dump_calibration(calibration: Calibration) -> str:
     """The calibration as the YAML file `load_calibration` reads, commented with units."""
     k, noise = calibration.metres_per_count, calibration.noise
     lines = [
-        "# ronde calibration: a differential-drive robot's odometry as measured (DESIGN §3)",
+        "# ronde calibration: a differential-drive robot's odometry as measured (docs/files.md §6)",
         f"version: {calibration.version}",
         "metres_per_count:  # m of ground travel per encoder count, each wheel",
         f"  left: {k.left!r}",

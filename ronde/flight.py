@@ -1,6 +1,6 @@
-"""Runs flown without a terminal, for `ronde scenario` and for tests (DESIGN §4-5): a
-scenario's run for each seed, a run flown quietly into its report, and what each task came
-to against what its scenario expected."""
+"""Runs flown without a terminal, for `ronde scenario` and for tests (docs/files.md §5,
+docs/runs.md): a scenario's run for each seed, a run flown quietly into its report, and what
+each task came to against what its scenario expected."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """What every ronde node process shares: its zenoh session, declared resources, signals,
-and a lockstep member's side of the sim's lockstep (DESIGN §1).
+and a lockstep member's side of the sim's lockstep (docs/design.md §1.2).
 
 A node's zenoh callbacks only put work on one queue; the node's own loop takes it off and
 drives its core, so a core never sees two threads. SIGTERM and SIGINT end the loop, and every

@@ -1,4 +1,4 @@
-"""Scenario files as pytest tests (DESIGN §4), the plugin the package registers with pytest.
+"""Scenario files as pytest tests (docs/files.md §5), the plugin the package registers with pytest.
 
 Every `*.scenario.yaml` pytest finds under its test paths is collected as one test per seed
 and robot task, named `ROBOT-TASK[seedN]` (`r1-t2[seed0]`) under the file, so that `-k`

@@ -1,4 +1,4 @@
-"""What a run leaves behind (DESIGN §5): `report.json`, `run.png`, and the verdicts printed."""
+"""What a run leaves behind (docs/runs.md): `report.json`, `run.png`, and the verdicts printed."""
 
 from __future__ import annotations
 

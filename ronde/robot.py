@@ -20,12 +20,12 @@ class SonarMount(msgspec.Struct, frozen=True, kw_only=True):
 
 
 class OdometryNoise(msgspec.Struct, frozen=True, kw_only=True):
-    """Variance rates of the odometric filter's error model (DESIGN §3).
+    """Variance rates of the odometric filter's error model (docs/design.md §3.1).
 
     Per cycle with displacement dS and rotation dtheta:
     var_S = k_s |dS| + k_pivot |dtheta|, heading variance += k_drift |dS| + k_rot |dtheta|.
     k_pivot is the point between the wheels wandering along the heading as the robot turns
-    (its wheels slip as they roll, turning on the spot too); the others are DESIGN §3's.
+    (its wheels slip as they roll, turning on the spot too); the others are docs/design.md §3.1's.
     A calibration file (ronde.calibration) gives the rates of one measured robot. The
     defaults are an uncalibrated robot's: besides random slip they cover what wheel
     tolerances of a few tenths of a percent in radius and imbalance and 1.5 % in wheel base
@@ -82,7 +82,7 @@ class RobotConfig(msgspec.Struct, frozen=True, kw_only=True):
     beacon_max_range: float = 8.0
     beacon_sigma_range: float = 0.02
     beacon_sigma_bearing: float = math.radians(1.0)
-    report_every: int = 3  # vehicle cycles between two sonar and beacon reports (DESIGN §1)
+    report_every: int = 3  # vehicle cycles between two sensor reports (docs/design.md §1.1)
 
     @property
     def metres_per_count(self) -> float:

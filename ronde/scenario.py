@@ -1,5 +1,5 @@
-"""Scenarios (DESIGN §4): a building, robots with their start places, missions and the verdict
-expected of each task, a scripted world and the seeds to run, in one YAML file:
+"""Scenarios (docs/files.md §5): a building, robots with their start places, missions and the
+verdict expected of each task, a scripted world and the seeds to run, in one YAML file:
 
     name: door closed on the route
     places: demo              # the bundled building, or a file relative to this one

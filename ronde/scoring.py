@@ -1,4 +1,5 @@
-"""Verdicts of a run's tasks, judged on ground truth (DESIGN §1: truth is for scoring only).
+"""Verdicts of a run's tasks, judged on ground truth (docs/design.md §1.3: truth is for
+scoring only).
 
 - be at P during T: the robot's true position inside P's radius for all of T;
 - survey R during T: every place of R visited (inside its radius) within T;

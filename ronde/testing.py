@@ -1,5 +1,5 @@
-"""Flying a mission from a test (DESIGN §4-5): the `fly` fixture, which ronde's pytest plugin
-gives every test, and `Fly`, what it is.
+"""Flying a mission from a test (docs/files.md §5, docs/runs.md): the `fly` fixture, which
+ronde's pytest plugin gives every test, and `Fly`, what it is.
 
     def test_the_robot_holds_at_the_dock(fly):
         flight = fly("be at dock during +0s-+10s")

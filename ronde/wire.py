@@ -1,6 +1,6 @@
 """The wire contract: every key expression and every message type ronde puts on zenoh.
 
-Keys are ``ronde/<robot>/<node>/<topic>`` (DESIGN §1). Messages are msgspec Structs sent
+Keys are ``ronde/<robot>/<node>/<topic>`` (docs/wire.md §1). Messages are msgspec Structs sent
 as JSON, each with a version field ``v``; times ``t`` are sim seconds, lengths metres,
 angles radians. Programs that do not import ronde read and send these by the same rules.
 Decoding refuses what is well formed but implausible the same way on every node: a negative

@@ -1,4 +1,4 @@
-"""Checking a user's YAML file (DESIGN §4): the reading and the field checks that the
+"""Checking a user's YAML file (docs/files.md §1): the reading and the field checks that the
 place-network, world-script and scenario loaders share, refusing anything wrong with every
 diagnostic at once, each naming file, line, column and the dotted field.
 

@@ -1,4 +1,4 @@
-"""YAML syntax errors told in a user's words (DESIGN §4): a tab, which YAML forbids where it
+"""YAML syntax errors told in a user's words (docs/files.md §1): a tab, which YAML forbids where it
 indents; a line whose indent breaks the block it is in, naming that block's key and the
 indent its keys have; a value holding ': ' unquoted. Any other syntax error keeps the
 parser's own words.

@@ -1,4 +1,4 @@
-"""The one angle wrap (DESIGN §3): radians into [-pi, pi), for a number or an array."""
+"""The one angle wrap (docs/design.md §3): radians into [-pi, pi), for a number or an array."""
 
 from __future__ import annotations
 

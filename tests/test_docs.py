@@ -209,3 +209,15 @@ def test_every_field_of_the_report_is_in_runs_md() -> None:
     assert set(report) | set(per_robot) <= rows
     named = set(re.findall(r"`(\w+)`", body))
     assert set(per_robot["localization"]) | set(per_robot["tasks"][0]) <= named
+
+
+def test_the_code_cites_the_docs_in_the_repository() -> None:
+    """No citation of a design file outside the repository is left."""
+    stale = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for path in [ROOT / "README.md", *(p for f in CITING for p in (ROOT / f).rglob("*"))]
+        if path.suffix in TEXT and path.is_file() and path != Path(__file__)
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if re.search(r"DESIGN\s*§", line)
+    ]
+    assert not stale, stale

@@ -1,5 +1,5 @@
 """The odometric filter is consistent with the simulated robot once `ronde calibrate` has
-measured it (DESIGN §3), and the criterion sees filters that are not.
+measured it (docs/design.md §3.1), and the criterion sees filters that are not.
 
 Robots 0..9 of the simulator (each seed its own wheel errors, sim.drive) are calibrated by
 ronde.calibrate's own code (the `calibrations` fixture). Each then drives a 3 m square

@@ -1,5 +1,5 @@
-"""Beacon corrections (§5.3, DESIGN §3): the equations, their pose-space form for CorrectPos,
-the vehicle applying them, and their consistency over Monte Carlo trials."""
+"""Beacon corrections (§5.3, docs/design.md §3.2): the equations, their pose-space form for
+CorrectPos, the vehicle applying them, and their consistency over Monte Carlo trials."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ from ronde.supervisor.rulebase import RuleBase
 
 CONTEXTS = ["MAIN", "REPORT", "EVALUATE", "SELECT", "EXPAND", "COMMIT", "DISPATCH"]
 
-# The building of DESIGN §4, less its walls.
+# After the example building of docs/files.md §2, less its walls.
 LAB = PlaceNetwork(
     name="lifia-lab",
     frame="lab",

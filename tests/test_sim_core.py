@@ -316,7 +316,7 @@ def test_turning_on_the_spot_slips_the_heading_and_the_wheel_axis_centre():
     assert np.var(errors[:, 2], ddof=1) / (2 * rate * rolled / w**2) == pytest.approx(1, abs=0.3)
     wander = np.var(errors[:, 0], ddof=1) + np.var(errors[:, 1], ddof=1)
     assert wander / (2 * rate * rolled / 4) == pytest.approx(1, abs=0.3)
-    # the same in the filter's form (DESIGN §3, ronde.robot), as calibration finds it
+    # the same in the filter's form (docs/design.md §3.1, ronde.robot), as calibration finds it
     form = filter_form(rate, w)
     assert form.k_rot * angle == pytest.approx(2 * rate * rolled / w**2)
     assert form.k_pivot * angle == pytest.approx(2 * rate * rolled / 4)

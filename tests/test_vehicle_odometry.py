@@ -17,8 +17,8 @@ NOISE = OdometryNoise(k_s=1e-3, k_pivot=4e-4, k_drift=2e-3, k_rot=3e-3)
 def reference_covariance(
     C: np.ndarray, theta: float, dS: float, dth: float, noise: OdometryNoise
 ) -> np.ndarray:
-    """DESIGN §3 written with matrices: Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw, var_S
-    with the turn's term k_pivot |dth| (ronde.robot)."""
+    """docs/design.md §3.1 written with matrices: Fx C Fx^T + Fu diag(var_S, var_th) Fu^T + Cw,
+    var_S with the turn's term k_pivot |dth| (ronde.robot)."""
     Fx = np.array([[1, 0, -dS * math.sin(theta)], [0, 1, dS * math.cos(theta)], [0, 0, 1]])
     Fu = np.array([[math.cos(theta), 0], [math.sin(theta), 0], [0, 1]])
     Q = np.diag([noise.k_s * abs(dS) + noise.k_pivot * abs(dth), noise.k_rot * abs(dth)])

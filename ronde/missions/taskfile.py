@@ -1,4 +1,4 @@
-"""Missions (DESIGN §4, paper §2.2): a task file read with the grammar in `taskfile.lark`,
+"""Missions (docs/files.md §3, paper §2.2): a task file read with the grammar in `taskfile.lark`,
 one task per line in the paper's phrasing, every mistake reported with its line and column:
 
     be at door-a during 00:01:00-00:02:00

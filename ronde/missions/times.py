@@ -1,4 +1,4 @@
-"""Mission times (DESIGN §4): seconds from the mission start, written as a clock time
+"""Mission times (docs/files.md §3): seconds from the mission start, written as a clock time
 (`00:01:30`, hours may pass 23) or an offset (`+90s`, `+2m`, `+1h30m`). Task files and world
 scripts read them with `parse_time`; plans, reports and rules write them with `format_time`.
 """

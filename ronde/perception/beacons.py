@@ -1,20 +1,20 @@
 """Position corrections from beacon sightings: range and bearing to a known landmark (§5.3).
 
 A sighting (D_o, a_o) of beacon B = (x_b, y_b) from the estimate X = (x_r, y_r, theta_r) with
-covariance C is compared with its prediction (DESIGN §3): dx = x_b - x_r, dy = y_b - y_r,
+covariance C is compared with its prediction (docs/design.md §3.2): dx = x_b - x_r, dy = y_b - y_r,
 D* = hypot(dx, dy), a* = atan2(dy, dx) - theta_r, H = [[-dx/D, -dy/D, 0], [dy/D^2, -dx/D^2, -1]],
 S = H C H^T + J_b C_b J_b^T + C_o, gated on nu^T S^-1 nu, K = C H^T S^-1.
 
 The vehicle takes corrections only in the pose-space form `CorrectPos Y, K` (§4.2):
 X += K Y, C := C - K C, with Y a 3-vector and K 3x3, so the covariance update is the simple
-form C := (I - K H) C of DESIGN §3, not Joseph's form (equal for the optimal K; the vehicle
-symmetrizes it and refuses it unless positive definite). One sighting becomes K3 = K H and
-Y3 = pinv(H) nu (H has full row rank, so K3 Y3 = K nu and C - K3 C = (I - K H) C). The
-sightings of one batch are applied in turn to a copy of (X, C) and sent as one command with
-K3 = (C - C_new) C^-1 and Y3 = K3^-1 (X_new - X), or one command per sighting when that K3 is
-too ill-conditioned. The protocol's `correct_pos` writes each command with its numbers exact,
-and the corrections are checked as the vehicle will check them (C - K C symmetric positive
-definite) before anything is sent.
+form C := (I - K H) C of docs/design.md §3.2, not Joseph's form (equal for the optimal K;
+the vehicle symmetrizes it and refuses it unless positive definite). One sighting becomes
+K3 = K H and Y3 = pinv(H) nu (H has full row rank, so K3 Y3 = K nu and C - K3 C =
+(I - K H) C). The sightings of one batch are applied in turn to a copy of (X, C) and sent as
+one command with K3 = (C - C_new) C^-1 and Y3 = K3^-1 (X_new - X), or one command per
+sighting when that K3 is too ill-conditioned. The protocol's `correct_pos` writes each
+command with its numbers exact, and the corrections are checked as the vehicle will check
+them (C - K C symmetric positive definite) before anything is sent.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from ronde.vehicle import protocol
 from ronde.vehicle.odometry import check_covariance, positive_definite
 from ronde.wire import BeaconSighting
 
-GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (DESIGN §3)
+GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (docs/design.md §3.2)
 MIN_VARIANCE = 1e-12  # below this smallest eigenvalue C is (near) zero: nothing to correct
 MAX_CONDITION = 1e6  # of a combined K3; beyond it, one command per sighting
 MIN_RANGE = 0.1  # m: nearer than this to a beacon, its bearing means nothing
@@ -85,7 +85,8 @@ class PoseCorrection:
 
 
 def predict(X: np.ndarray, beacon: Beacon) -> Prediction:
-    """z* = (D*, a*), H and J_b for a beacon seen from the estimate X (DESIGN §3, §5.3)."""
+    """z* = (D*, a*), H and J_b for a beacon seen from the estimate X (docs/design.md §3.2,
+    paper §5.3)."""
     dx, dy = beacon.x - X[0], beacon.y - X[1]
     D2 = dx * dx + dy * dy
     D = math.sqrt(D2)

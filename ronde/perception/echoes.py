@@ -1,4 +1,4 @@
-"""Unexpected sonar echoes: ranges the pre-stored map cannot explain (§2.4, DESIGN §3).
+"""Unexpected sonar echoes: ranges the pre-stored map cannot explain (§2.4, docs/design.md §3.4).
 
 The expected surfaces are the map's walls and the doors the map says are closed. A sonar
 hears a surface only specularly (the simulator's rule, sim.sonar): along the perpendicular
@@ -116,7 +116,7 @@ def predict(
         along = (sx - x0) * ux + (sy - y0) * uy
         if not -slack <= along <= length + slack:
             continue
-        h = np.array([nx, ny]) @ J  # d range / d X, through the sensor's position (DESIGN §3)
+        h = np.array([nx, ny]) @ J  # d range / d X via the sensor's position (docs/design.md §3.4)
         variance = float(h @ C @ h) + robot.sonar_sigma**2
         ranges.append(Predicted(range=distance, sigma=math.sqrt(max(variance, 0.0))))
     return sorted(ranges, key=lambda p: p.range)

@@ -1,4 +1,4 @@
-"""Tracks of unexpected echoes: obstacles and intruders (DESIGN §3, events).
+"""Tracks of unexpected echoes: obstacles and intruders (docs/design.md §3.5).
 
 A sonar echo says only that something lies at its range somewhere across the beam: on an arc
 of the range's radius about the sensor, within the beam's half-angle of its axis. Unexpected

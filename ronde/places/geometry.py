@@ -1,4 +1,4 @@
-"""Whether the robot fits the building (DESIGN §4): the geometry a place network is checked
+"""Whether the robot fits the building (docs/files.md §2): the geometry a place network is checked
 for once its structure is valid, as pure functions of the building and the robot's size.
 
 - A route's corridor, the segment between its places widened by the robot's half width

@@ -1,4 +1,4 @@
-"""Reading a place network from YAML (DESIGN §4), refusing anything wrong with every
+"""Reading a place network from YAML (docs/files.md §2), refusing anything wrong with every
 diagnostic at once, each naming file, line, column and the dotted field: the passes of
 ronde.yamlcheck (bounds, positions, the model's types, positive radii, speeds, lengths and
 sigmas), then the network's own rules: routes and regions name known places, walls of two

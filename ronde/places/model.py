@@ -1,4 +1,4 @@
-"""The place network (DESIGN §4): named places, routes between them, regions, the walls
+"""The place network (docs/files.md §2): named places, routes between them, regions, the walls
 and doors that bound free space, and beacons. Lengths in metres, headings in degrees as
 the user writes them."""
 

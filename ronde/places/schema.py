@@ -1,5 +1,5 @@
 """The JSON Schema of the place-network format, so that an editor's YAML language server
-can check and autocomplete building files (DESIGN §4)."""
+can check and autocomplete building files (docs/files.md §2)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The beacon sensor: range and bearing to every beacon in range and in sight (paper §5.3).
 
-Bearings are relative to the robot's heading, wrapped to [-pi, pi) as in DESIGN §3.
+Bearings are relative to the robot's heading, wrapped to [-pi, pi) as in docs/design.md §3.
 """
 
 from __future__ import annotations

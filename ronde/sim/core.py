@@ -250,7 +250,7 @@ class SimCore:
 
     def _velocity(self, ds: float, dtheta: float) -> tuple[float, float, float]:
         """The body velocity (vx, vy, omega) moving it by (ds, dtheta) in one physics step,
-        as DESIGN §3 integrates odometry: along the heading theta + dtheta/2."""
+        as docs/design.md §3.1 integrates odometry: along the heading theta + dtheta/2."""
         dt = self.config.physics_dt
         heading = self._pose[2] + dtheta / 2
         return ds / dt * math.cos(heading), ds / dt * math.sin(heading), dtheta / dt

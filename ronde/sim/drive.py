@@ -7,7 +7,7 @@ wheel's rotation, so a wheel whose true radius differs travels more or less than
 and its encoder, counting rotation, does not notice. Each wheel slips on its own: its
 ground travel differs from its rolled travel by a random amount whose variance grows with
 the distance that wheel rolls. That is this robot's slip, not the odometric filter's model
-(DESIGN §3), whose rates calibration has to find (ronde.calibrate).
+(docs/design.md §3.1), whose rates calibration has to find (ronde.calibrate).
 """
 
 from __future__ import annotations
@@ -121,7 +121,7 @@ class Wheels(msgspec.Struct, frozen=True, kw_only=True):
 
 def filter_form(slip_rate: float, wheel_base: float) -> OdometryNoise:
     """Each wheel's slip (variance `slip_rate` per metre rolled) in the odometric filter's
-    form (DESIGN §3), exact on a straight run and turning on the spot: k_s = rate / 2,
+    form (docs/design.md §3.1), exact on a straight run and turning on the spot: k_s = rate / 2,
     k_pivot = rate w / 4, k_drift = 2 rate / w^2, k_rot = rate / w. On an arc it differs."""
     w = wheel_base
     return OdometryNoise(

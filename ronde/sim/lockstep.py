@@ -1,4 +1,5 @@
-"""Conservative lockstep (DESIGN §1): who gets a batch on which tick, and when the sim may go on.
+"""Conservative lockstep (docs/design.md §1.2): who gets a batch on which tick, and when the
+sim may go on.
 
 Each member declares its cadence n (`every`) and its lag L. It gets a batch on ticks n, 2n,
 ... or, when its last acknowledgement asked for one (`wake`), on that tick, or on the first

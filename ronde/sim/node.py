@@ -2,8 +2,8 @@
 controller, on the bus.
 
 One sim process runs every robot of a run. Each robot's world (SimCore) advances one
-80 ms tick at a time. In lockstep the sim hosts each robot's vehicle controller (DESIGN
-§1, ronde.vehicle.hosted) and calls it once per tick with that tick's encoder counts; its
+80 ms tick at a time. In lockstep the sim hosts each robot's vehicle controller (docs/design.md
+§1.1, ronde.vehicle.hosted) and calls it once per tick with that tick's encoder counts; its
 wheel orders drive the world from the next tick. Its zenoh face is the stand-alone
 vehicle's: the `vehicle/cmd` queryable with the same text protocol and replies (an outside
 client's command is applied at once, between two cycles), its estimate on `vehicle/pose`.

@@ -1,4 +1,4 @@
-"""World scripts (DESIGN §4, scenarios): what the simulated world does on its own, at set
+"""World scripts (docs/files.md §4): what the simulated world does on its own, at set
 times, written as a YAML list of events:
 
     - {at: 30, door: d-vision, open: false}

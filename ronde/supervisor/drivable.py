@@ -1,4 +1,4 @@
-"""What the supervisor can drive in a building (DESIGN §4): the checks of a place network
+"""What the supervisor can drive in a building (docs/files.md §2): the checks of a place network
 that depend on how the robot is driven, on top of the building's own geometry
 (ronde.places.geometry), as pure functions; and `load_building`, the loader with both,
 which every command that reads a building uses.

@@ -29,7 +29,7 @@ from ronde.supervisor.core import SupervisorCore
 from ronde.vehicle import protocol
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
-EVERY = 2  # ticks: the behaviour cycle is 160 ms (DESIGN §1: behaviours 80-200 ms)
+EVERY = 2  # ticks: the behaviour cycle is 160 ms (docs/design.md §1.1: behaviours 80-200 ms)
 WANTS = ("pose", "percepts")
 SHOWN = 80  # characters of a bad request quoted back
 

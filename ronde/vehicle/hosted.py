@@ -1,4 +1,4 @@
-"""The vehicle controller as the simulator hosts it (DESIGN §1): one VehicleCore, stepped
+"""The vehicle controller as the simulator hosts it (docs/design.md §1.1): one VehicleCore, stepped
 once per tick with that tick's encoders, its commands taken at tick boundaries.
 
 A lockstep member's commands computed on tick k take effect at a later boundary, before

@@ -1,4 +1,5 @@
-"""Odometric pose and covariance (§4.4-4.5, DESIGN §3), with ResetPos and CorrectPos (§4.2).
+"""Odometric pose and covariance (§4.4-4.5, docs/design.md §3.1), with ResetPos and
+CorrectPos (§4.2).
 
 The pose X = (x, y, theta) is integrated from (dS, dtheta) each cycle; its covariance
 grows by the odometric error model of `ronde.robot.OdometryNoise`, whose rates calibration

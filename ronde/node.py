@@ -6,7 +6,8 @@ drives its core, so a core never sees two threads. SIGTERM and SIGINT end the lo
 subscriber, queryable and the session are closed before the process exits. A publisher
 knows whether anything subscribes to its key (a zenoh matching listener), so what nobody
 listens to need not be sent. A lockstep member joins the sim's lockstep, takes one Batch
-on each of its ticks and answers each with one Ack.
+on each of its ticks and answers each with one Ack; it says on stderr when it joins and
+leaves, and leaves when the sim's clock ends (the sim's liveliness token goes).
 """
 
 from __future__ import annotations
@@ -37,8 +38,14 @@ def _nothing(payload: bytes) -> None:
 class Node:
     """A node's session, its work queue and its stop flag."""
 
-    def __init__(self, name: str, robot: str, options: BusOptions) -> None:
+    def __init__(
+        self, name: str, robot: str, options: BusOptions, leave_with_clock: bool = True
+    ) -> None:
+        """`leave_with_clock`: a lockstep member stops when the sim's clock ends (by hand);
+        a run's members are stopped by the run instead, after it has asked them what it
+        needs (the supervisor's explanation)."""
         self.name = name
+        self.leave_with_clock = leave_with_clock
         self.keys = wire.Keys(robot)
         self.options = options
         self.stopping = threading.Event()
@@ -53,6 +60,8 @@ class Node:
         self.batches: deque[wire.Batch] = deque()
         self._batch_tick = -1  # the tick of the last batch taken
         self._check_batch: Callable[[wire.Batch], None] | None = None
+        self._clock_seen = False  # the sim's liveliness token was seen (its clock runs)
+        self.sim_ended = False  # the token went: the sim's clock ended
 
     def __enter__(self) -> Node:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -222,13 +231,43 @@ class Node:
                 reply = wire.decode(payload, wire.Reply)
                 if not reply.ok:
                     raise wire.WireError(f"the sim refused {self.name}'s join: {reply.error}")
+                self._watch_clock()
+                self._say("joined the sim's lockstep")
                 return True
             self.stopping.wait(0.01)
         return False
 
+    def _watch_clock(self) -> None:
+        """Stop the node when the sim's clock ends: its liveliness token (Keys.alive) goes
+        when its clock stops or its session closes, the sim's end either way."""
+
+        def on_token(sample: zenoh.Sample) -> None:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self._clock_seen = True
+            elif self._clock_seen and self.leave_with_clock:
+                self.sim_ended = True
+                self.stopping.set()
+                self.work.put(("sim-ended", _nothing, b""))
+
+        token = (
+            self._session().liveliness().declare_subscriber(self.keys.alive, on_token, history=True)
+        )
+        self._declared.append(token)
+
+    def token(self, key: str) -> zenoh.LivelinessToken:
+        """A liveliness token on `key`, held until undeclared or the session closes."""
+        return self._session().liveliness().declare_token(key)
+
     def leave_lockstep(self) -> None:
-        request = wire.encode(wire.LockstepRequest(op="leave", node=self.name))
-        self.get(self.keys.lockstep, request, timeout=0.25)
+        """Leave the sim's lockstep (there is nothing to tell a sim whose clock ended)."""
+        if not self.sim_ended:
+            request = wire.encode(wire.LockstepRequest(op="leave", node=self.name))
+            self.get(self.keys.lockstep, request, timeout=0.25)
+        self._say("left: the sim's clock ended" if self.sim_ended else "left the sim's lockstep")
+
+    def _say(self, what: str) -> None:
+        """One line on stderr about the node's life, naming it and its robot."""
+        print(f"{self.name} ({self.keys.robot}): {what}", file=sys.stderr, flush=True)
 
     def _on_batch(self, payload: bytes) -> None:
         batch = wire.decode(payload, wire.Batch)

@@ -369,13 +369,13 @@ def _fork_nodes(
             recording.file(Filed(clock=clock))
 
     def perception(robot: RobotRun) -> None:
-        perceive(network, robot.name, member)
+        perceive(network, robot.name, member, leave_with_clock=False)
 
     def supervisor(robot: RobotRun) -> None:
         core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)
         place = network.places[robot.start]
         pose = (place.x, place.y, math.radians(place.heading or 0.0))
-        supervise(core, pose, robot.name, member)
+        supervise(core, pose, robot.name, member, leave_with_clock=False)
 
     launch.fork("sim", sim)
     for robot in spec.robots:

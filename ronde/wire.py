@@ -52,6 +52,7 @@ class Keys:
         self.sim_events = f"{base}/sim/events"
         self.doors = f"{base}/sim/doors"
         self.lockstep = f"{base}/sim/lockstep"
+        self.alive = f"{base}/sim/alive"  # a liveliness token the sim holds while its clock runs
         self.acks = f"{base}/sim/ack/*"
         self.batches = f"{base}/sim/batch/*"
         self.cmd = f"{base}/vehicle/cmd"

@@ -74,7 +74,10 @@ class PerceptionNode:
             self.node.leave_lockstep()
 
 
-def serve(network: PlaceNetwork, robot: str, options: BusOptions) -> None:
-    """The perception node's life: its session open, it perceives until it stops."""
-    with Node("perception", robot, options) as node:
+def serve(
+    network: PlaceNetwork, robot: str, options: BusOptions, leave_with_clock: bool = True
+) -> None:
+    """The perception node's life: its session open, it perceives until it stops (or the
+    sim's clock ends, `leave_with_clock`)."""
+    with Node("perception", robot, options, leave_with_clock) as node:
         PerceptionNode(node, PerceptionCore(network)).run()

@@ -489,13 +489,32 @@ class SimNode:
         if not self._gather():
             return
         self.clock["first_tick"] = time.time()
-        if self.realtime is not None:
-            self._run_paced(self.realtime)
-        elif all(r.vehicle is not None for r in self.robots):
-            self._run_hosted()
-        else:
-            self._run_external()
+        tokens = [self.node.token(robot.keys.alive) for robot in self.robots]
+        for robot in self.robots:
+            members = ", ".join(sorted(robot.lockstep.members)) or "none"
+            self._say(f"{robot.keys.robot}'s clock started; lockstep members: {members}")
+        try:
+            if self.realtime is not None:
+                self._run_paced(self.realtime)
+            elif all(r.vehicle is not None for r in self.robots):
+                self._run_hosted()
+            else:
+                self._run_external()
+        finally:
+            for token in tokens:  # the members leave
+                token.undeclare()
         self.clock["ended"] = time.time()
+        self._say(f"clock ended at {self.now:.2f} s: {self._why_ended()}")
+
+    def _why_ended(self) -> str:
+        if self.node.stopping.is_set():
+            return "stopped"
+        if self.duration is not None and self.tick * self._dt() >= self.duration - 1e-9:
+            return f"its duration, {self.duration:g} s"
+        return "every mission finished"
+
+    def _say(self, what: str) -> None:
+        print(f"sim: {what}", file=sys.stderr, flush=True)
 
     def _run_hosted(self) -> None:
         while not self._done():

@@ -152,8 +152,13 @@ def plan_message(plan: Plan, t: float) -> wire.MissionPlan:
 
 
 def serve(
-    core: SupervisorCore, start: tuple[float, float, float], robot: str, options: BusOptions
+    core: SupervisorCore,
+    start: tuple[float, float, float],
+    robot: str,
+    options: BusOptions,
+    leave_with_clock: bool = True,
 ) -> None:
-    """The supervisor node's life: its session open, it flies the mission until it stops."""
-    with Node("supervisor", robot, options) as node:
+    """The supervisor node's life: its session open, it flies the mission until it stops
+    (or the sim's clock ends, `leave_with_clock`)."""
+    with Node("supervisor", robot, options, leave_with_clock) as node:
         SupervisorNode(node, core, start).run()

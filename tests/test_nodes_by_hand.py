@@ -1,0 +1,68 @@
+"""The nodes started by hand, as the README shows them: the sim waits for the members it is
+told to expect, each node says when it joins and leaves, and the mission's end ends the
+sim's clock, after which every node leaves on its own."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ronde.demo import DEMO_MISSION, DEMO_WORLD
+from tests.helpers import start_ronde
+
+pytestmark = pytest.mark.processes
+
+
+@pytest.mark.timeout(300)
+def test_the_readme_nodes_fly_the_night_round_and_leave_when_it_ends(
+    hub: str, tmp_path: Path
+) -> None:
+    logs = {name: (tmp_path / f"{name}.log").open("wb") for name in ("sim", "perc", "sup")}
+    sim_args = ["--start", "dock", "--world", DEMO_WORLD, "--listen", hub]
+    sim_args += ["--expect", "perception", "--expect", "supervisor"]
+    nodes = {
+        "sim": start_ronde("sim", *sim_args, stderr=logs["sim"]),
+        "perc": start_ronde("perception", "--connect", hub, stderr=logs["perc"]),
+        "sup": start_ronde(
+            "supervisor", "--mission", DEMO_MISSION, "--start", "dock", "--connect", hub,
+            stderr=logs["sup"],
+        ),
+    }  # fmt: skip
+    try:
+        codes = {name: process.wait(timeout=240) for name, process in nodes.items()}
+    finally:
+        for process in nodes.values():
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        for log in logs.values():
+            log.close()
+    text = {name: (tmp_path / f"{name}.log").read_text() for name in nodes}
+    assert codes == {"sim": 0, "perc": 0, "sup": 0}, text
+    assert text["sim"].splitlines() == [
+        "sim: r1's clock started; lockstep members: perception, supervisor",
+        "sim: clock ended at 480.16 s: every mission finished",
+    ]
+    for name, node in (("perc", "perception"), ("sup", "supervisor")):
+        assert text[name].splitlines() == [
+            f"{node} (r1): joined the sim's lockstep",
+            f"{node} (r1): left: the sim's clock ended",
+        ]
+
+
+def test_a_node_stopped_by_a_signal_says_it_left(hub: str) -> None:
+    sim = start_ronde("sim", "--listen", hub, stderr=subprocess.PIPE)
+    perception = start_ronde("perception", "--connect", hub, stderr=subprocess.PIPE)
+    try:
+        assert perception.stderr is not None
+        assert perception.stderr.readline() == b"perception (r1): joined the sim's lockstep\n"
+        perception.terminate()
+        assert perception.wait(timeout=10) == 0
+        assert perception.stderr.read() == b"perception (r1): left the sim's lockstep\n"
+    finally:
+        for process in (perception, sim):
+            if process.poll() is None:
+                process.terminate()
+            process.wait(timeout=10)

@@ -10,6 +10,12 @@ key's type goes on a second, raw channel of that key (so a JSON reader of the re
 never meets it), unless it is larger than any message may be: that is not recorded. Files
 the recording is given (a run's description) are attachments.
 
+Given the building, the recording also carries the traffic as Foxglove's well-known
+messages (ronde.foxglove.scene), on channels of their own topics (`/map`, `/tf`,
+`/<robot>/robot`, ...) in protobuf with their schemas, so that Foxglove shows the map and
+the robots as it opens the file: the map once at the start, poses and truths at most every
+few ticks. Reading a recording back gives ronde's own channels only.
+
 A recording is readable up to its last flushed chunk: a recorder killed before it finished
 the file loses what it had not flushed, and the reader stops at the cut.
 """
@@ -21,7 +27,7 @@ import time
 from collections.abc import Iterator
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 import msgspec
 from mcap.exceptions import McapError
@@ -31,6 +37,10 @@ from mcap.writer import MCAP0_MAGIC, Writer
 
 from ronde import wire
 
+if TYPE_CHECKING:
+    from ronde.foxglove.scene import Out
+    from ronde.places.model import PlaceNetwork
+
 JSON = "json"
 RAW = "application/octet-stream"  # the encoding of what was heard but is no message
 TIME = "ronde-time"  # the metadata that says when the recording started
@@ -38,9 +48,12 @@ TIME = "ronde-time"  # the metadata that says when the recording started
 
 class Recording:
     """An MCAP file being written, one channel per key; its log times count from `start`
-    (wall-clock ns since the epoch; by default, now)."""
+    (wall-clock ns since the epoch; by default, now). With `network`, the building, it
+    carries Foxglove's channels too."""
 
-    def __init__(self, path: Path, start: int | None = None) -> None:
+    def __init__(
+        self, path: Path, start: int | None = None, network: PlaceNetwork | None = None
+    ) -> None:
         self._file: BinaryIO = path.open("wb")
         self._writer = Writer(self._file)
         self._writer.start(profile="", library="ronde")
@@ -50,6 +63,13 @@ class Recording:
         self._channels: dict[tuple[str, str], int] = {}  # (key, encoding) -> channel
         self._schemas: dict[type, int] = {}
         self._sequence = 0
+        self._scene = None
+        self._foxglove: dict[str, int] = {}  # topic -> channel
+        if network is not None:
+            from ronde.foxglove.scene import Scene
+
+            self._scene = Scene(network, self.start)
+            self._add_foxglove(self._scene.map(), 0.0)
 
     def _channel(self, key: str, encoding: str) -> int:
         channel = self._channels.get((key, encoding))
@@ -75,6 +95,27 @@ class Recording:
         self._sequence += 1
         channel = self._channel(key, encoding)
         self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
+        if self._scene is not None and encoding == JSON:
+            self._add_foxglove(self._scene.take(key, payload, t), t)
+
+    def _add_foxglove(self, messages: list[Out], t: float) -> None:
+        """Record Foxglove messages at sim time t, each on its topic's channel."""
+        stamp = self.start + int(max(t, 0.0) * 1e9)
+        for topic, message in messages:
+            channel = self._foxglove.get(topic)
+            if channel is None:
+                schema = message.get_schema()
+                kind = type(message)
+                schema_id = self._schemas.get(kind, 0)
+                if not schema_id:
+                    schema_id = self._writer.register_schema(
+                        schema.name, schema.encoding, schema.data
+                    )
+                    self._schemas[kind] = schema_id
+                channel = self._writer.register_channel(topic, schema.encoding, schema_id)
+                self._foxglove[topic] = channel
+            self._sequence += 1
+            self._writer.add_message(channel, stamp, message.encode(), stamp, self._sequence)
 
     def attach(self, name: str, data: bytes, media_type: str) -> None:
         """Carry the file `name` in the recording."""
@@ -136,14 +177,16 @@ def _records(path: Path, emit_chunks: bool = False) -> Iterator[McapRecord]:
 
 
 def read_recording(path: Path) -> Iterator[tuple[str, bytes, int]]:
-    """(key, payload, ns since the recording's start) of every message, in the order they
-    were written: for a sim's recording, the sim time."""
+    """(key, payload, ns since the recording's start) of every message on ronde's own
+    channels (not Foxglove's), in the order they were written: for a sim's recording, the
+    sim time."""
     topics: dict[int, str] = {}
     start = 0
     for record in _records(path):
         if isinstance(record, Channel):
-            topics[record.id] = record.topic
-        elif isinstance(record, Message):
+            if record.message_encoding in (JSON, RAW):
+                topics[record.id] = record.topic
+        elif isinstance(record, Message) and record.channel_id in topics:
             yield topics[record.channel_id], record.data, record.log_time - start
         elif isinstance(record, Metadata) and record.name == TIME:
             start = int(record.metadata.get("start_ns", "0"))

@@ -213,8 +213,8 @@ class FilingRecording(Recording):
     length): the run reads those back at once, not the whole recording, and neither
     process holds them all in memory twice."""
 
-    def __init__(self, path: Path, filed: Path) -> None:
-        super().__init__(path)
+    def __init__(self, path: Path, filed: Path, network: PlaceNetwork | None = None) -> None:
+        super().__init__(path, network=network)
         self._filed = filed.open("wb")
         self._kept: list[tuple[str, bytes]] = []
 
@@ -363,7 +363,7 @@ def _fork_nodes(
     def sim() -> None:
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
         options = run_options(listen=sim_endpoint, connect=run)
-        with FilingRecording(record, filed) as recording:
+        with FilingRecording(record, filed, network) as recording:
             recording.attach(NAME, description, MEDIA_TYPE)
             clock = simulate(sims, options, spec.realtime, spec.timeout, recording, wire.RUN_PEERS)
             recording.file(Filed(clock=clock))

@@ -100,7 +100,7 @@ def sim(
         recording = None
         if record is not None:
             try:
-                recording = stack.enter_context(Recording(record))
+                recording = stack.enter_context(Recording(record, network=building))
             except OSError as exc:
                 raise CommandError(f"--record: cannot write {record}: {exc}") from None
             for path, data in attached:

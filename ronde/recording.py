@@ -69,7 +69,7 @@ class Recording:
             from ronde.foxglove.scene import Scene
 
             self._scene = Scene(network, self.start)
-            self._add_foxglove(self._scene.map(), 0.0)
+            self._add_foxglove(self._scene.map())
 
     def _channel(self, key: str, encoding: str) -> int:
         channel = self._channels.get((key, encoding))
@@ -96,12 +96,12 @@ class Recording:
         channel = self._channel(key, encoding)
         self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
         if self._scene is not None and encoding == JSON:
-            self._add_foxglove(self._scene.take(key, payload, t), t)
+            self._add_foxglove(self._scene.take(key, payload, t))
 
-    def _add_foxglove(self, messages: list[Out], t: float) -> None:
-        """Record Foxglove messages at sim time t, each on its topic's channel."""
-        stamp = self.start + int(max(t, 0.0) * 1e9)
-        for topic, message in messages:
+    def _add_foxglove(self, messages: list[Out]) -> None:
+        """Record Foxglove messages at their sim times, each on its topic's channel."""
+        for topic, message, t in messages:
+            stamp = self.start + int(max(t, 0.0) * 1e9)
             channel = self._foxglove.get(topic)
             if channel is None:
                 schema = message.get_schema()

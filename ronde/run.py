@@ -35,7 +35,7 @@ import networkx as nx
 import zenoh
 
 from ronde import wire
-from ronde.bus import member_options, open_session, run_options
+from ronde.bus import BusOptions, member_options, open_session, run_options
 from ronde.launch import Launch, free_port
 from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
@@ -89,6 +89,7 @@ class RunSpec:
     world: Path | None = None
     timeout: float | None = None  # sim s; default: the longest plan plus GRACE
     listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
+    foxglove: int | None = None  # the port of a live Foxglove WebSocket on localhost, if any
 
 
 class Estimate(msgspec.Struct, frozen=True):
@@ -267,9 +268,12 @@ def read_filed(path: Path, robots: list[str]) -> tuple[dict[str, RobotLog], dict
 
 class Progress:
     """The sims' clocks (asked for, not subscribed to: a subscriber would cost every tick a
-    delivery) and the supervisors' events as they come."""
+    delivery) and, as they come, the messages on the robots' `told` topics (the supervisors'
+    events always: they say when a mission has finished)."""
 
-    def __init__(self, session: zenoh.Session, robots: list[str]) -> None:
+    def __init__(
+        self, session: zenoh.Session, robots: list[str], told: tuple[str, ...] = ()
+    ) -> None:
         self.session = session
         self.t = {name: 0.0 for name in robots}
         self.finished: set[str] = set()
@@ -277,10 +281,13 @@ class Progress:
         # its deadline waits forever (CPython 3.11), and Ctrl-C comes while the run waits here
         self.events: queue.Queue[tuple[str, bytes]] = queue.Queue()
         self._status = wire.encode(wire.LockstepRequest(op="status", node="run"))
-        self._subscriber = session.declare_subscriber(
-            f"{wire.ROOT}/*/supervisor/events",
-            lambda s: self.events.put((str(s.key_expr), s.payload.to_bytes())),
-        )
+        self._subscribers = [
+            session.declare_subscriber(
+                f"{wire.ROOT}/*/{topic}",
+                lambda s: self.events.put((str(s.key_expr), s.payload.to_bytes())),
+            )
+            for topic in dict.fromkeys(("supervisor/events", *told))
+        ]
 
     def ask(self, timeout: float = 0.25) -> None:
         """Every sim's time, kept where a sim does not answer."""
@@ -294,25 +301,28 @@ class Progress:
                 if answer.ok and answer.t is not None:
                     self.t[name] = max(self.t[name], answer.t)
 
-    def news(self, wait: float) -> list[tuple[str, wire.SupervisorEvent]]:
-        """The supervisor events that came, waiting up to `wait` s for the first."""
+    def news(self, wait: float) -> list[tuple[str, bytes]]:
+        """The messages (key, payload) that came from the robots, waiting up to `wait` s for
+        the first."""
         found = []
         try:
             key, payload = self.events.get(timeout=wait)
             while True:
                 robot = key.split("/")[1]
                 if robot in self.t:
-                    event = wire.decode(payload, wire.SupervisorEvent)
-                    found.append((robot, event))
-                    self.t[robot] = max(self.t[robot], event.t)
-                    if event.kind == "mission-finished":
-                        self.finished.add(robot)
+                    found.append((key, payload))
+                    if key.endswith("/supervisor/events"):
+                        event = wire.decode(payload, wire.SupervisorEvent)
+                        self.t[robot] = max(self.t[robot], event.t)
+                        if event.kind == "mission-finished":
+                            self.finished.add(robot)
                 key, payload = self.events.get_nowait()
         except queue.Empty:
             return found
 
     def close(self) -> None:
-        self._subscriber.undeclare()
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
 
 
 def hosted_robots(spec: RunSpec) -> list[tuple[str, str, Calibration | None]]:
@@ -378,9 +388,19 @@ def _fork_nodes(
         supervise(core, pose, robot.name, member, leave_with_clock=False)
 
     launch.fork("sim", sim)
+    if spec.foxglove is not None:
+        launch.fork("foxglove", functools.partial(_show, spec, member, time.time_ns()))
     for robot in spec.robots:
         launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))
         launch.fork(f"{robot.name}-supervisor", functools.partial(supervisor, robot))
+
+
+def _show(spec: RunSpec, options: BusOptions, start_ns: int) -> None:
+    """The run's live Foxglove WebSocket (ronde.foxglove.node), a node of its own."""
+    from ronde.foxglove.node import serve
+
+    assert spec.foxglove is not None
+    serve(spec.network, [robot.name for robot in spec.robots], spec.foxglove, options, start_ns)
 
 
 def _status(session: zenoh.Session, robot: str) -> list[str]:
@@ -393,14 +413,17 @@ def _status(session: zenoh.Session, robot: str) -> list[str]:
 
 def run(
     spec: RunSpec,
-    on_event: Callable[[str, wire.SupervisorEvent], None] = lambda robot, event: None,
+    on_event: Callable[[str, bytes], None] = lambda key, payload: None,
     on_progress: Callable[[float, float], None] = lambda t, end: None,
     explain: bool = False,
     on_started: Callable[[], None] = lambda: None,
+    told: tuple[str, ...] = (),
 ) -> RunResult:
     """Plan (to refuse an infeasible mission before a process starts, and to know how long
     to wait), fork the nodes (then call `on_started`: the process may start threads from
-    then on), follow them until every mission finished or the time is up; then read what
+    then on), follow them until every mission finished or the time is up, telling
+    `on_event` the supervisors' events and the messages on the robots' `told` topics
+    (node/topic) as they come; then read what
     the sim filed into the robots' logs, the plan each supervisor announced among them. A
     SIGINT or SIGTERM stops the nodes and raises Interrupted, saying what the run left."""
     graph = build_graph(spec.network)
@@ -444,7 +467,7 @@ def run(
                 session.declare_queryable(
                     wire.RUN_PEERS, functools.partial(_peers, session, opened)
                 )
-                progress = Progress(session, names)
+                progress = Progress(session, names, told)
                 try:
                     stopped_by = _follow(
                         launch, progress, deadline, terminated, on_event, on_progress
@@ -474,7 +497,7 @@ def _follow(
     progress: Progress,
     deadline: float,
     terminated: threading.Event,
-    on_event: Callable[[str, wire.SupervisorEvent], None],
+    on_event: Callable[[str, bytes], None],
     on_progress: Callable[[float, float], None],
 ) -> str:
     """Tell the events as they come and the sim time every ASK s, until the sim stops
@@ -482,16 +505,16 @@ def _follow(
     terminated; which of those stopped it."""
     asked = 0.0
     while not terminated.is_set():
-        for name, event in progress.news(POLL):
-            on_event(name, event)
+        for key, payload in progress.news(POLL):
+            on_event(key, payload)
         if time.monotonic() >= asked + ASK:
             asked = time.monotonic()
             progress.ask()
             on_progress(min(progress.t.values()), deadline)
         failed = launch.failed()
         if failed:
-            for name, event in progress.news(POLL):  # the last events, sent as the sim ended
-                on_event(name, event)
+            for key, payload in progress.news(POLL):  # the last, sent as the sim ended
+                on_event(key, payload)
             if failed.get("sim") != 0:
                 return "a node exited"
             return "finished" if progress.finished >= set(progress.t) else "deadline"

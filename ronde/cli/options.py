@@ -3,12 +3,14 @@ takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command 
 NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
 the simulated world (`--seed`, `--world`, `--realtime`, whose factor may be left out),
 `--rules`, `--timeout`, `--explain`, `--calibration`, a run's `--listen`, the KEYEXPR a
-listener hears, and what a command makes of them."""
+listener hears, `--foxglove` (whose port may be left out), `--verbose` and `--quiet`, and
+what a command makes of them."""
 
 from __future__ import annotations
 
 import functools
 import inspect
+import socket
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +23,7 @@ from ronde.cli import CommandError
 from ronde.diagnostics import did_you_mean
 
 if TYPE_CHECKING:
+    from ronde.cli.console import Level
     from ronde.places.model import PlaceNetwork
     from ronde.wire import Keys
 
@@ -53,7 +56,24 @@ Realtime = Annotated[
         help="Pace on the wall clock (default factor 1); lockstep otherwise.",
     ),
 ]
-OPTIONAL_VALUES = {"--realtime": "1"}  # options whose value may be left out, and what it then is
+OPTIONAL_VALUES = {  # options whose value may be left out, and what it then is
+    "--realtime": "1",
+    "--foxglove": "8765",  # Foxglove's default connection string
+}
+Foxglove = Annotated[
+    int | None,
+    typer.Option(
+        "--foxglove",
+        metavar="[PORT]",
+        min=0,
+        max=65535,
+        help="Serve a live Foxglove WebSocket on localhost (default port 8765; 0: any free one).",
+    ),
+]
+Verbose = Annotated[
+    bool, typer.Option("--verbose", "-v", help="Tell every goal's lifecycle and the plan too.")
+]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but the verdicts.")]
 Rules = Annotated[
     list[Path] | None, typer.Option("--rules", help="A folder of your own .clp rule files.")
 ]
@@ -176,6 +196,34 @@ def mission_start(places: Path | None, network: PlaceNetwork, start: str | None)
     from ronde.demo import DEMO_BUILDING, default_start
 
     return start_place(network, start or default_start(places or DEMO_BUILDING, network.places))
+
+
+def console_level(verbose: bool, quiet: bool) -> Level:
+    """How much a command that flies or replays a run tells (ronde.cli.console)."""
+    from ronde.cli.console import Level
+
+    if verbose and quiet:
+        raise CommandError("--verbose and --quiet: give one of them, not both")
+    return Level.verbose if verbose else Level.quiet if quiet else Level.normal
+
+
+def foxglove_port(port: int | None) -> int | None:
+    """The port a live Foxglove WebSocket will listen on: `port`, or a free one for 0;
+    refused when something listens on it already."""
+    if port is None:
+        return None
+    from ronde.launch import free_port
+
+    port = port or free_port()
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise CommandError(
+                f"--foxglove: cannot listen on 127.0.0.1:{port}: {exc.strerror or exc}; "
+                "choose another port, or 0 for any free one"
+            ) from None
+    return port
 
 
 def with_optional_values(args: Sequence[str]) -> list[str]:

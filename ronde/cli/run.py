@@ -14,10 +14,10 @@ import msgspec
 import typer
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, Progress, TextColumn
 
 from ronde.bus import HUB_ENDPOINT, BusOptions
 from ronde.cli import CommandError, app, errors, options
+from ronde.cli.console import Level
 
 if TYPE_CHECKING:
     from ronde.picture import RunPicture
@@ -122,6 +122,9 @@ def run(
     calibration: options.CalibrationFile = None,
     robot: options.Robot = "r1",
     listen: options.RunListen = HUB_ENDPOINT,
+    foxglove: options.Foxglove = None,
+    verbose: options.Verbose = False,
+    quiet: options.Quiet = False,
 ) -> None:
     """Fly a mission: the sim (hosting the vehicle controller), perception and supervisor
     as processes on zenoh; exit 0 if and only if every task succeeded."""
@@ -131,6 +134,7 @@ def run(
     from ronde.run import RobotRun, RunSpec
     from ronde.sim.script import load_world
 
+    level = options.console_level(verbose, quiet)
     if mission is None and world is None:
         world = DEMO_WORLD
     places = places or DEMO_BUILDING
@@ -160,20 +164,20 @@ def run(
         rules=tuple(r.resolve() for r in rules or ()),
         world=world.resolve() if world else None,
         listen=hub_endpoint(listen),
+        foxglove=options.foxglove_port(foxglove),
     )
-    judged = fly(spec, explain)
+    judged = fly(spec, explain, level)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)
 
 
-def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
-    """Run with a progress bar and the event stream, then write and print the report;
-    every robot's verdicts."""
+def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
+    """Run with the progress display and the events `level` tells, then write and print the
+    report; every robot's verdicts."""
+    from ronde.cli.console import TOLD, RunConsole
     from ronde.missions.planner import Infeasible
-    from ronde.missions.times import format_time
     from ronde.run import Interrupted
     from ronde.run import run as run_mission
-    from ronde.wire import SupervisorEvent
 
     # The report draws with matplotlib, whose import and first drawing take most of a
     # second: the map is drawn while the nodes run (not before they are forked: no thread
@@ -187,30 +191,23 @@ def fly(spec: RunSpec, explain: bool) -> dict[str, list[Verdict]]:
 
     warm = threading.Thread(target=draw_the_map)
 
-    watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
-    hub = escape(str(spec.listen))
-    out.print(f"listening on {hub}: [bold]{escape(watch)}[/bold] shows the events")
-    with Progress(
-        TextColumn("[bold]sim[/bold] {task.fields[t]}"),
-        BarColumn(),
-        TextColumn("{task.percentage:>3.0f}%"),
-        console=out,
-        transient=True,
-        auto_refresh=False,  # no refresh thread: the nodes are forked from this process
-    ) as progress:
-        bar = progress.add_task("run", total=1.0, t="00:00:00")
-
-        def on_event(robot: str, event: SupervisorEvent) -> None:
-            task = f" {event.task}" if event.task else ""
-            detail = " ".join(f"{k}={v}" for k, v in event.detail.items())
-            line = f"{format_time(event.t)} {robot} {event.kind}{task} {detail}"
-            progress.console.print(escape(line))
-
-        def on_progress(t: float, end: float) -> None:
-            progress.update(bar, completed=min(t / end, 1.0), t=format_time(t), refresh=True)
-
+    if level is not Level.quiet:
+        watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
+        hub = escape(str(spec.listen))
+        out.print(f"listening on {hub}: [bold]{escape(watch)}[/bold] shows the events")
+        if spec.foxglove is not None:
+            out.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{spec.foxglove}[/bold]")
+    missions = {robot.name: robot.mission for robot in spec.robots}
+    with RunConsole(out, level, missions) as console:
         try:
-            result = run_mission(spec, on_event, on_progress, explain, on_started=warm.start)
+            result = run_mission(
+                spec,
+                console.heard,
+                console.progress,
+                explain,
+                on_started=warm.start,
+                told=TOLD if level is not Level.quiet else (),
+            )
         except Infeasible as exc:
             for reason in exc.reasons:
                 errors.print(f"[red]infeasible[/red]: {escape(reason)}")
@@ -241,11 +238,12 @@ def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
     errors.print(f"left in {escape(str(out_dir))}: {escape(left)}")
 
 
-def _outcomes(found: Scenario, seed: int, spec: RunSpec, explain: bool) -> list[dict]:
+def _outcomes(found: Scenario, seed: int, spec: RunSpec, explain: bool, level: Level) -> list[dict]:
     """Fly one seed of a scenario: every task's outcome, as plain data."""
     from ronde.flight import judged
 
-    return [dataclasses.asdict(outcome) for outcome in judged(found, seed, fly(spec, explain))]
+    flown = fly(spec, explain, level)
+    return [dataclasses.asdict(outcome) for outcome in judged(found, seed, flown)]
 
 
 @app.command()
@@ -256,6 +254,8 @@ def scenario(
     ),
     explain: options.Explain = False,
     listen: options.RunListen = None,
+    verbose: options.Verbose = False,
+    quiet: options.Quiet = False,
 ) -> None:
     """Run a scenario once per seed; exit 1 when a verdict differs from the expected one."""
     from dataclasses import replace
@@ -264,6 +264,7 @@ def scenario(
     from ronde.launch import hub_endpoint, in_child
     from ronde.scenario import load_scenario
 
+    level = options.console_level(verbose, quiet)
     found = load_scenario(file)
     mismatches = []
     hub = hub_endpoint(listen)
@@ -274,7 +275,8 @@ def scenario(
         if outcomes is None:
             # flown by a child forked from here, as `ronde run` would fly it: its nodes are
             # forked in turn, before any zenoh session (this process opens none)
-            code, told = in_child(functools.partial(_outcomes, found, seed, spec, explain))
+            flight = functools.partial(_outcomes, found, seed, spec, explain, level)
+            code, told = in_child(flight)
             if code:
                 raise typer.Exit(code)
             outcomes = [Outcome(**outcome) for outcome in told]

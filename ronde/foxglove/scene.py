@@ -22,7 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import msgspec
 from foxglove.messages import (
@@ -74,7 +74,14 @@ LEVELS = {  # the Log level of a line `ronde watch` prints in each style
     "bold yellow": LogLevel.Warning,
 }
 SPACED = {"vehicle/pose": "posed", "sim/truth": "truthed"}  # what POSE_EVERY spaces, and when last
-Out = tuple[str, Any]  # a topic and the Foxglove message for it
+
+
+class Out(NamedTuple):
+    """A Foxglove message, its topic and the sim time it is of."""
+
+    topic: str
+    message: Any
+    t: float
 
 
 class Segment(msgspec.Struct, kw_only=True):
@@ -231,7 +238,7 @@ class Scene:
             ),
         ]
         entities += [self._door(name, at) for name in network.doors]
-        return [(MAP, SceneUpdate(entities=entities))]
+        return [Out(MAP, SceneUpdate(entities=entities), 0.0)]
 
     def _entity(
         self, id: str, at: Timestamp, frame: str | None = None, **primitives: Any
@@ -319,8 +326,8 @@ class Scene:
             ],
         )
         return [
-            (TF, FrameTransforms(transforms=[moved])),
-            (f"/{robot.name}/robot", SceneUpdate(entities=[robot.body, covariance])),
+            Out(TF, FrameTransforms(transforms=[moved]), pose.t),
+            Out(f"/{robot.name}/robot", SceneUpdate(entities=[robot.body, covariance]), pose.t),
         ]
 
     def _body(self, robot: Robot, at: Timestamp) -> SceneEntity:
@@ -376,8 +383,8 @@ class Scene:
                 lines=[_line(corners, LinePrimitiveLineType.LineLoop, TRUTH, 0.02)],
             )
         return [
-            (TF, FrameTransforms(transforms=[moved])),
-            (f"/{robot.name}/robot", SceneUpdate(entities=[robot.outline])),
+            Out(TF, FrameTransforms(transforms=[moved]), truth.t),
+            Out(f"/{robot.name}/robot", SceneUpdate(entities=[robot.outline]), truth.t),
         ]
 
     def _scan(self, robot: Robot, batch: wire.SonarBatch) -> list[Out]:
@@ -398,7 +405,7 @@ class Scene:
             end_angle=2 * math.pi * (count - 1) / count,
             ranges=ranges,
         )
-        return [(f"/{robot.name}/sonar", scan)]
+        return [Out(f"/{robot.name}/sonar", scan, batch.t)]
 
     def _model(self, robot: Robot, model: Model) -> list[Out]:
         points, colours = [], []
@@ -421,7 +428,7 @@ class Scene:
             colors=colours,
         )
         entity = self._entity("model", self.stamp(model.t), lines=[segments])
-        return [(f"/{robot.name}/model", SceneUpdate(entities=[entity]))]
+        return [Out(f"/{robot.name}/model", SceneUpdate(entities=[entity]), model.t)]
 
     def _log(self, key: str, payload: bytes) -> list[Out]:
         sample = read(key, payload)
@@ -434,11 +441,12 @@ class Scene:
             case wire.SimEvent(kind="door", detail=detail) if detail.get("door") in self.doors:
                 self.doors[detail["door"]] = bool(detail.get("open"))
                 at = self.stamp(sample.message.t)
-                out.append((MAP, SceneUpdate(entities=[self._door(detail["door"], at)])))
+                door = self._door(detail["door"], at)
+                out.append(Out(MAP, SceneUpdate(entities=[door]), sample.message.t))
             case wire.SupervisorEvent(kind="goal"):
                 style = "debug"
         level = LogLevel.Debug if style == "debug" else LEVELS.get(style, LogLevel.Info)
         t = sample.t or 0.0
         name = f"{sample.key.robot}/{sample.key.node}"
-        out.append((LOG, Log(timestamp=self.stamp(t), level=level, message=text, name=name)))
+        out.append(Out(LOG, Log(timestamp=self.stamp(t), level=level, message=text, name=name), t))
         return out

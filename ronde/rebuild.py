@@ -41,8 +41,8 @@ def description(path: Path) -> wire.RunDescription:
         raise NotARun(f"{path}: {NAME}: {exc}") from None
 
 
-def rebuild(path: Path, out: Path) -> RunResult:
-    """The run a recording holds, as `ronde run` left it, its files to go in `out`."""
+def described(path: Path, out: Path) -> RunSpec:
+    """What the run a recording holds flew, its files to go in `out`."""
     told = description(path)
     network = parse_network(told.places.text, told.places.file)
     robots = tuple(
@@ -54,7 +54,7 @@ def rebuild(path: Path, out: Path) -> RunResult:
         )
         for robot in told.robots
     )
-    spec = RunSpec(
+    return RunSpec(
         places=Path(told.places.file),
         network=network,
         robots=robots,
@@ -62,6 +62,12 @@ def rebuild(path: Path, out: Path) -> RunResult:
         seed=told.seed,
         world=Path(told.world.file) if told.world is not None else None,
     )
+
+
+def rebuild(path: Path, out: Path) -> RunResult:
+    """The run a recording holds, as `ronde run` left it, its files to go in `out`."""
+    spec = described(path, out)
+    robots = spec.robots
     logs = read_logs(path, [robot.name for robot in robots])
     for name, log in logs.items():
         if any(b.t < a.t - NEW_RUN for a, b in pairwise(log.truths)):

@@ -3,12 +3,15 @@ watch`, a recorder or a viewer hear the run again. Each message goes out on its 
 as it was recorded, when its log time comes (divided by the rate; with no rate, as fast as
 the network takes them). The replay waits until something subscribes to ronde's keys
 before the first message, and until every session that was trying to connect has had its
-next try, so that the watchers started before it miss nothing."""
+next try, so that the watchers started before it miss nothing (or, when it shows the
+replay in Foxglove too, until a Foxglove client subscribes). Whoever else follows the replay
+(its console, its Foxglove server) is told each message as it goes out."""
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import zenoh
@@ -30,12 +33,14 @@ class Replay:
         self.opened = time.monotonic()  # about when the session began to listen
         self._publishers: dict[str, zenoh.Publisher] = {}
 
-    def wait_for_listener(self, stopping: threading.Event) -> bool:
-        """Wait until a subscriber hears some of ronde's keys, and JOINING s have passed
-        since the session opened; False if stopped first."""
+    def wait_for_listener(
+        self, stopping: threading.Event, viewer: threading.Event | None = None
+    ) -> bool:
+        """Wait until a subscriber hears some of ronde's keys (or `viewer` is set), and
+        JOINING s have passed since the session opened; False if stopped first."""
         probe = self.session.declare_publisher(f"{wire.ROOT}/**")
         try:
-            while not probe.matching_status.matching:
+            while not probe.matching_status.matching and not (viewer and viewer.is_set()):
                 if stopping.wait(0.05):
                     return False
         finally:
@@ -50,8 +55,14 @@ class Replay:
             )
         return publisher
 
-    def run(self, rate: float | None, stopping: threading.Event) -> int:
-        """Publish every message at its time (log time / rate; none: at once); how many
+    def run(
+        self,
+        rate: float | None,
+        stopping: threading.Event,
+        heard: Callable[[str, bytes, float], None] = lambda key, payload, t: None,
+    ) -> int:
+        """Publish every message at its time (log time / rate; none: at once), telling
+        `heard` each (key, payload, s since the recording's start) as it goes; how many
         were sent before the end or a stop."""
         sent = 0
         first: int | None = None
@@ -65,6 +76,7 @@ class Replay:
             elif stopping.is_set():
                 break
             self._publisher(key).put(payload)
+            heard(key, payload, stamp / 1e9)
             sent += 1
         stopping.wait(LINGER)
         return sent

@@ -35,7 +35,7 @@ import networkx as nx
 import zenoh
 
 from ronde import wire
-from ronde.bus import BusOptions, member_options, open_session, run_options
+from ronde.bus import BusOptions, member_options, open_session, peer_options, run_options
 from ronde.launch import Launch, free_port
 from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
@@ -388,8 +388,9 @@ def _fork_nodes(
         supervise(core, pose, robot.name, member, leave_with_clock=False)
 
     launch.fork("sim", sim)
-    if spec.foxglove is not None:
-        launch.fork("foxglove", functools.partial(_show, spec, member, time.time_ns()))
+    if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it
+        viewer = peer_options(connect=(*sim_endpoint, *run), eager=True)
+        launch.fork("foxglove", functools.partial(_show, spec, viewer, time.time_ns()))
     for robot in spec.robots:
         launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))
         launch.fork(f"{robot.name}-supervisor", functools.partial(supervisor, robot))

@@ -12,6 +12,8 @@ terminal gets the lines alone, with no control characters.
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import TYPE_CHECKING
@@ -28,6 +30,7 @@ if TYPE_CHECKING:
     from ronde.missions.taskfile import Mission, Task
 
 TOLD = ("supervisor/events", "supervisor/alarms", "perception/events", "sim/events")
+REDRAW = 0.1  # wall s between two redraws of the progress display
 VERBOSE_ONLY = {"goal", "rules"}  # supervisor event kinds told only when verbose
 
 
@@ -79,6 +82,7 @@ class RunConsole:
         self._progress: Progress | None = None
         self._bar = 0
         self._t = 0.0
+        self._drawn = -math.inf  # the monotonic time of the last redraw
 
     def __enter__(self) -> RunConsole:
         if self.console.is_terminal and self.level is not Level.quiet:
@@ -101,7 +105,10 @@ class RunConsole:
             self._progress = None
 
     def heard(self, key: str, payload: bytes) -> None:
-        """A message of the run: followed, and told if its level says so."""
+        """A message of the run: followed, and told if its level says so (a message on a
+        topic of none of TOLD is neither)."""
+        if key.split("/", 2)[-1] not in TOLD:
+            return
         sample = read(key, payload)
         robot = self.robots.get(sample.key.robot or "")
         message = sample.message
@@ -131,8 +138,9 @@ class RunConsole:
     def progress(self, t: float, end: float) -> None:
         """The sim time has come to t of the run's `end`: the display redrawn."""
         self._t = max(self._t, t)
-        if self._progress is None:
+        if self._progress is None or time.monotonic() < self._drawn + REDRAW:
             return
+        self._drawn = time.monotonic()
         tasks = "  ".join(self._robot_line(name, robot) for name, robot in self.robots.items())
         self._progress.update(
             self._bar,

@@ -216,6 +216,7 @@ def foxglove_port(port: int | None) -> int | None:
 
     port = port or free_port()
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server will
         try:
             probe.bind(("127.0.0.1", port))
         except OSError as exc:

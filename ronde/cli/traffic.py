@@ -249,32 +249,66 @@ def replay(
     listen: options.Listen = None,
     connect: options.Connect = None,
     zenoh_config: options.ZenohConfig = None,
+    foxglove: options.Foxglove = None,
+    verbose: options.Verbose = False,
+    quiet: options.Quiet = False,
 ) -> None:
     """Publish a recording back onto zenoh with its timing, listening where `ronde run` does,
-    so that `ronde watch` and viewers hear the run again."""
+    so that `ronde watch` and viewers hear the run again; with --foxglove, show it on a live
+    Foxglove WebSocket too. It tells the run's events and progress as `ronde run` did."""
     from ronde.bus import hub_options, open_session
-    from ronde.recording import RecordingError, check_recording
+    from ronde.cli.console import RunConsole
+    from ronde.rebuild import NotARun, described
+    from ronde.recording import RecordingError, check_recording, recording_start
     from ronde.replay import Replay
 
     pace = _rate(rate)
+    level = options.console_level(verbose, quiet)
+    port = options.foxglove_port(foxglove)
     try:
         check_recording(file)
     except RecordingError as exc:
         raise CommandError(str(exc)) from None
+    try:
+        spec = described(file, Path("."))
+    except NotARun as exc:
+        if port is not None:
+            raise CommandError(f"--foxglove: {exc}") from None
+        spec = None  # a recording of no run: its traffic alone
+    missions = {robot.name: robot.mission for robot in spec.robots} if spec else {}
+    end = max((t.window.end for m in missions.values() for t in m.tasks), default=0.0)
     bus = hub_options(tuple(listen or ()), tuple(connect or ()), zenoh_config)
     stopping = _stop_on_signals()
-    with open_session(bus) as session:
+    live = None
+    if port is not None and spec is not None:
+        from ronde.foxglove.node import FoxgloveServer
+
+        robots = [robot.name for robot in spec.robots]
+        start = recording_start(file) or time.time_ns()
+        live = FoxgloveServer(spec.network, robots, port, start)
+        errors.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{live.port}[/bold]")
+    with open_session(bus) as session, RunConsole(out, level, missions) as console:
         replaying = Replay(session, file)
+
+        def heard(key: str, payload: bytes, t: float) -> None:
+            console.heard(key, payload)
+            console.progress(t, end)
+            if live is not None:
+                live.take(key, payload)
+
         try:
             where = escape(_where(bus.listen))
             if wait:
-                errors.print(f"replaying {escape(str(file))} on {where}: waiting for a subscriber")
-                if not replaying.wait_for_listener(stopping):
+                waiting = "a subscriber" + (" or a Foxglove client" if live else "")
+                errors.print(f"replaying {escape(str(file))} on {where}: waiting for {waiting}")
+                if not replaying.wait_for_listener(stopping, live.subscribed if live else None):
                     return
             errors.print(f"replaying {escape(str(file))} on {where}", style="dim")
-            sent = replaying.run(pace, stopping)
+            sent = replaying.run(pace, stopping, heard)
         finally:
             replaying.close()
+            if live is not None:
+                live.stop()
     errors.print(f"replayed {sent} messages from {escape(str(file))}")
 
 

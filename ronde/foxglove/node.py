@@ -2,7 +2,7 @@
 `foxglove.websocket.v1`) on localhost, showing ronde's traffic as ronde.foxglove.scene
 draws it.
 
-`Live` is the server and the scene it is fed from: `take` logs what a key's payload makes,
+`FoxgloveServer` is the server and the scene it is fed from: `take` logs what a key's payload makes,
 each message stamped with the scene's start plus its sim time, the server's clock kept at
 the latest (its Time capability), so that Foxglove shows the run's own date. The map goes
 out as the server starts and again with the first message after a client subscribes to
@@ -17,11 +17,11 @@ import threading
 from typing import TYPE_CHECKING, Any
 
 import foxglove
-from foxglove.websocket import Capability, ChannelView, Client
+from foxglove.websocket import Capability, ChannelView, Client, ServerListener
 
 from ronde import wire
 from ronde.bus import BusOptions
-from ronde.foxglove.scene import MAP, Out, Scene
+from ronde.foxglove.scene import MAP, Out, Scene, topics
 from ronde.node import Node
 
 if TYPE_CHECKING:
@@ -42,11 +42,11 @@ HEARD = (  # what the viewer hears of each robot
 )
 
 
-class _Listener:
+class _Listener(ServerListener):
     """Marks the map due again when a client subscribes to it (it is sent from the feeding
     thread, not the server's), and says that a client subscribed."""
 
-    def __init__(self, live: Live) -> None:
+    def __init__(self, live: FoxgloveServer) -> None:
         self.live = live
 
     def on_subscribe(self, client: Client, channel: ChannelView) -> None:
@@ -55,11 +55,13 @@ class _Listener:
         self.live.subscribed.set()
 
 
-class Live:
+class FoxgloveServer:
     """A Foxglove WebSocket server on HOST:`port` (0: any free one) fed with the scene of
-    `network`, its sim times counted from `start_ns` (wall-clock ns since the epoch)."""
+    `network` and `robots`, its sim times counted from `start_ns` (wall-clock ns since the
+    epoch). Every channel is advertised from the start, so that a client subscribed before
+    the traffic comes misses none of it."""
 
-    def __init__(self, network: PlaceNetwork, port: int, start_ns: int) -> None:
+    def __init__(self, network: PlaceNetwork, robots: list[str], port: int, start_ns: int) -> None:
         self.scene = Scene(network, start_ns)
         self.subscribed = threading.Event()  # a client subscribed to a channel
         self.map_due = False
@@ -74,6 +76,8 @@ class Live:
             server_listener=_Listener(self),
             context=self._context,
         )
+        for topic, kind in topics(robots).items():
+            self._channels[topic] = self._channel(topic, kind)
         self.log(self.scene.map())
 
     @property
@@ -92,15 +96,15 @@ class Live:
         for topic, message, t in messages:
             channel = self._channels.get(topic)
             if channel is None:
-                channel = self._channels[topic] = self._channel(topic, message)
+                channel = self._channels[topic] = self._channel(topic, type(message))
             stamp = self.scene.start_ns + int(max(t, 0.0) * 1e9)
             channel.log(message.encode(), log_time=stamp)
             if stamp > self._latest:
                 self._latest = stamp
                 self.server.broadcast_time(stamp)
 
-    def _channel(self, topic: str, message: Any) -> foxglove.Channel:
-        schema = message.get_schema()
+    def _channel(self, topic: str, kind: Any) -> foxglove.Channel:
+        schema = kind.get_schema()
         return foxglove.Channel(
             topic, schema=schema, message_encoding=schema.encoding, context=self._context
         )
@@ -114,7 +118,7 @@ def serve(
 ) -> None:
     """The Foxglove node's life: its server up and its session open, the robots' traffic
     shown until SIGTERM or SIGINT."""
-    live = Live(network, port, start_ns)
+    live = FoxgloveServer(network, robots, port, start_ns)
     try:
         with Node("foxglove", robots[0], options) as node:
             for robot in robots:

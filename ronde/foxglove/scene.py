@@ -101,6 +101,18 @@ class Model(msgspec.Struct, kw_only=True):
     segments: list[Segment]
 
 
+def topics(robots: list[str]) -> dict[str, type]:
+    """Every topic a scene of these robots sends on, and its message type."""
+    kinds: dict[str, type] = {MAP: SceneUpdate, TF: FrameTransforms, LOG: Log}
+    for name in robots:
+        kinds |= {
+            f"/{name}/robot": SceneUpdate,
+            f"/{name}/sonar": LaserScan,
+            f"/{name}/model": SceneUpdate,
+        }
+    return kinds
+
+
 def timestamp(ns: int) -> Timestamp:
     sec, nsec = divmod(ns, 1_000_000_000)
     return Timestamp(sec, nsec)

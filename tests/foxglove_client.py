@@ -1,8 +1,9 @@
 """A Foxglove WebSocket client for the tests (the Foxglove WebSocket protocol, with the
 `websockets` package; the foxglove-sdk's server speaks it as the subprotocol
-`foxglove.sdk.v1`, the protocol's `foxglove.websocket.v1` renamed): it connects (trying again until the server is up), subscribes to
-every channel the server advertises as it advertises it, and decodes each message against
-the protobuf schema its channel was advertised with."""
+`foxglove.sdk.v1`, the protocol's `foxglove.websocket.v1` renamed): it connects (trying
+again until the server is up), subscribes to every channel the server advertises as it
+advertises it, and decodes each message against the protobuf schema its channel was
+advertised with."""
 
 from __future__ import annotations
 
@@ -61,7 +62,8 @@ async def _listen(url: str, until: Callable[[Heard], bool], timeout: float) -> H
                 subscriptions = []
                 for channel in said["channels"]:
                     data = base64.b64decode(channel["schema"])
-                    schema = Schema(id=channel["id"], name=channel["schemaName"], encoding="protobuf", data=data)
+                    name = channel["schemaName"]
+                    schema = Schema(id=channel["id"], name=name, encoding="protobuf", data=data)
                     decoder = factory.decoder_for(channel["encoding"], schema)
                     assert decoder is not None, channel
                     decoders[channel["id"]] = (channel["topic"], decoder)

@@ -66,8 +66,8 @@ BEACON = Color(r=1.0, g=0.5, b=0.05, a=1.0)
 BODY = Color(r=0.2, g=0.45, b=0.9, a=0.7)
 TRUTH = Color(r=0.1, g=0.1, b=0.1, a=0.9)
 ELLIPSE = Color(r=0.2, g=0.45, b=0.9, a=0.3)
-EXPLAINED = Color(r=0.5, g=0.5, b=0.5, a=1.0)  # a model segment the map explains
-UNEXPLAINED = Color(r=0.93, g=0.45, b=0.0, a=1.0)
+EXPLAINED = (0.5, 0.5, 0.5)  # a model segment the map explains, red green blue
+UNEXPLAINED = (0.93, 0.45, 0.0)
 LEVELS = {  # the Log level of a line `ronde watch` prints in each style
     "bold white on red": LogLevel.Warning,
     "bold red": LogLevel.Error,
@@ -422,10 +422,9 @@ class Scene:
     def _model(self, robot: Robot, model: Model) -> list[Out]:
         points, colours = [], []
         for segment in model.segments:
-            base = EXPLAINED if segment.explained else UNEXPLAINED
-            shade = Color(
-                r=base.r, g=base.g, b=base.b, a=0.3 + 0.7 * min(max(segment.confidence, 0), 5) / 5
-            )
+            r, g, b = EXPLAINED if segment.explained else UNEXPLAINED
+            confidence = min(max(segment.confidence, 0), 5)
+            shade = Color(r=r, g=g, b=b, a=0.3 + 0.7 * confidence / 5)
             points += [
                 Point3(x=segment.a[0], y=segment.a[1], z=0.05),
                 Point3(x=segment.b[0], y=segment.b[1], z=0.05),
@@ -436,7 +435,7 @@ class Scene:
             pose=placed(0.0, 0.0),
             thickness=0.05,
             points=points,
-            color=UNEXPLAINED,
+            color=Color(r=UNEXPLAINED[0], g=UNEXPLAINED[1], b=UNEXPLAINED[2], a=1.0),
             colors=colours,
         )
         entity = self._entity("model", self.stamp(model.t), lines=[segments])

@@ -29,7 +29,13 @@ from ronde.watch import Palette, clock, describe, read
 if TYPE_CHECKING:
     from ronde.missions.taskfile import Mission, Task
 
-TOLD = ("supervisor/events", "supervisor/alarms", "perception/events", "sim/events")
+TOLD = (
+    "supervisor/events",
+    "supervisor/alarms",
+    "supervisor/plan",
+    "perception/events",
+    "sim/events",
+)
 REDRAW = 0.1  # wall s between two redraws of the progress display
 VERBOSE_ONLY = {"goal", "rules"}  # supervisor event kinds told only when verbose
 

@@ -31,6 +31,9 @@ def test_a_run_leaves_its_report_picture_and_readable_mcap(tmp_path: Path) -> No
     with (run / "run.mcap").open("rb") as stream:
         for _, channel, message in make_reader(stream).iter_messages():
             topics[channel.topic] = topics.get(channel.topic, 0) + 1
+            if not channel.topic.startswith("ronde/"):  # Foxglove's channels, beside ronde's
+                assert channel.message_encoding == "protobuf", channel.topic
+                continue
             assert channel.message_encoding == "json"
             json.loads(message.data)
             if channel.topic == "ronde/r1/supervisor/plan":

@@ -113,8 +113,8 @@ def test_the_run_s_recording_carries_the_foxglove_channels_and_its_own_unchanged
             if channel.topic == "/r1/sonar":
                 assert len(found.ranges) == 24
     assert counted["/map"] == 2  # the map, and the door that closed
-    # the estimate and the truth, each at about the sonar reports' pace
-    assert counted["/r1/sonar"] > 60 and abs(counted["/tf"] - 2 * counted["/r1/sonar"]) <= 6
+    # the estimate (and the truth with it) at about the sonar reports' pace
+    assert counted["/r1/sonar"] > 60 and abs(counted["/tf"] - counted["/r1/sonar"]) <= 3
     assert counted["/log"] > 10
     keys = {key for key, _, _ in read_recording(out / "run.mcap")}
     assert all(key.startswith("ronde/r1/") for key in keys)

@@ -98,19 +98,28 @@ def test_the_ellipse_is_the_covariance_eigen_decomposition() -> None:
     assert angle == pytest.approx(0.7)
 
 
-def test_poses_and_truths_are_spaced_and_one_too_soon_is_not_even_decoded() -> None:
+def test_poses_are_spaced_and_one_too_soon_is_not_even_decoded() -> None:
     scene = Scene(NETWORK, START)
-    kept = [
-        t for t in (0.08 * k for k in range(1, 30)) if scene.take("ronde/r1/vehicle/pose", pose(t))
-    ]
+    times = [0.08 * k for k in range(1, 30)]
+    kept = [t for t in times if scene.take("ronde/r1/vehicle/pose", pose(t))]
     assert all(b - a >= POSE_EVERY - 1e-9 for a, b in itertools.pairwise(kept))
     assert len(kept) >= 29 * 0.08 / (POSE_EVERY + 0.08)
     assert scene.take("ronde/r1/vehicle/pose", b"not json", t=kept[-1] + 0.01) == []
-    truth = wire.encode(wire.Truth(t=5.0, x=3.0, y=4.0, theta=1.0))
-    found = by_topic(scene.take("ronde/r1/sim/truth", truth))
-    assert found["/tf"].transforms[0].child_frame_id == "r1/truth"
-    assert found["/r1/robot"].entities[0].frame_id == "r1/truth"
-    assert scene.take("ronde/r1/sim/truth", truth) == []
+
+
+def test_the_latest_truth_rides_with_the_next_pose() -> None:
+    scene = Scene(NETWORK, START)
+    found = by_topic(scene.take("ronde/r1/vehicle/pose", pose(1.0)))
+    assert [t.child_frame_id for t in found["/tf"].transforms] == ["r1"]  # no truth yet
+    for t, x in ((1.04, 3.0), (1.12, 3.5)):
+        truth = wire.encode(wire.Truth(t=t, x=x, y=4.0, theta=1.0))
+        assert scene.take("ronde/r1/sim/truth", truth) == []
+    found = by_topic(scene.take("ronde/r1/vehicle/pose", pose(1.2)))
+    estimate, true = found["/tf"].transforms
+    assert (estimate.child_frame_id, true.child_frame_id) == ("r1", "r1/truth")
+    assert (true.translation.x, true.translation.y) == (3.5, 4.0)
+    outline = {e.id: e for e in found["/r1/robot"].entities}["truth"]
+    assert outline.frame_id == "r1/truth" and len(outline.lines[0].points) == 4
 
 
 def test_a_sonar_report_is_a_scan_from_the_robot_origin() -> None:

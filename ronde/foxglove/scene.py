@@ -4,7 +4,7 @@ The topics, every one in the building's frame (`PlaceNetwork.frame`, "map") or a
 - `/map` (foxglove.SceneUpdate): walls, doors (green open, red closed, redrawn as the sim's
   door events come), places (their radius and name), routes and beacons;
 - `/tf` (foxglove.FrameTransforms): map -> `<robot>`, the vehicle's estimate, and
-  map -> `<robot>/truth`, the sim's ground truth;
+  map -> `<robot>/truth`, the sim's latest ground truth, in one message;
 - `/<robot>/robot` (SceneUpdate): the body on the estimate, the 2-sigma ellipse of its
   position covariance, the true body's outline;
 - `/<robot>/sonar` (foxglove.LaserScan): the ranges of one sonar report, from the robot's
@@ -12,8 +12,8 @@ The topics, every one in the building's frame (`PlaceNetwork.frame`, "map") or a
 - `/<robot>/model` (SceneUpdate): the composite local model's segments;
 - `/log` (foxglove.Log): the events `ronde watch` gives a line, goal changes as debug.
 
-Poses and truths are translated at most every POSE_EVERY s of sim time; the rest as it
-comes. Pure: `Scene` is given keys and payloads and gives (topic, message) pairs, each
+Poses (with the latest truth) are translated at most every POSE_EVERY s of sim time; the
+rest as it comes. Pure: `Scene` is given keys and payloads and gives (topic, message) pairs, each
 stamped with the scene's start (wall-clock ns since the epoch) plus its sim time.
 """
 
@@ -68,12 +68,19 @@ TRUTH = Color(r=0.1, g=0.1, b=0.1, a=0.9)
 ELLIPSE = Color(r=0.2, g=0.45, b=0.9, a=0.3)
 EXPLAINED = (0.5, 0.5, 0.5)  # a model segment the map explains, red green blue
 UNEXPLAINED = (0.93, 0.45, 0.0)
+LOGGED = {  # the topics of the events `/log` tells
+    "sim/events",
+    "supervisor/events",
+    "supervisor/alarms",
+    "supervisor/plan",
+    "perception/events",
+}
+DRAWN = {"vehicle/pose", "sim/truth", "sim/sonar", "perception/model", *LOGGED}
 LEVELS = {  # the Log level of a line `ronde watch` prints in each style
     "bold white on red": LogLevel.Warning,
     "bold red": LogLevel.Error,
     "bold yellow": LogLevel.Warning,
 }
-SPACED = {"vehicle/pose": "posed", "sim/truth": "truthed"}  # what POSE_EVERY spaces, and when last
 
 
 class Out(NamedTuple):
@@ -166,7 +173,7 @@ class Robot:
 
     name: str
     posed: float = -math.inf  # the sim time of its last pose translated
-    truthed: float = -math.inf  # and of its last truth
+    truth: bytes = b""  # its latest truth, as it came: decoded only with a pose translated
     body: SceneEntity | None = None  # on its estimate's frame: made once, sent with each pose
     outline: SceneEntity | None = None  # the true body's, on its true frame
 
@@ -276,37 +283,27 @@ class Scene:
         draw, a pose or truth that comes too soon, or a payload that is no message); `t`,
         when given, is the sim time the payload carries (a pose or truth too soon is then
         not even decoded)."""
-        parts = key.split("/")
-        if len(parts) != 4 or parts[0] != wire.ROOT:
+        root, _, rest = key.partition("/")
+        name, _, topic = rest.partition("/")
+        if topic not in DRAWN or root != wire.ROOT:
             return []
-        name, topic = parts[1], f"{parts[2]}/{parts[3]}"
         robot = self.robots.get(name)
         if robot is None:
             robot = self.robots[name] = Robot(name)
-        if (
-            t is not None
-            and topic in SPACED
-            and t < getattr(robot, SPACED[topic]) + POSE_EVERY - 1e-9
-        ):
+        if topic == "sim/truth":
+            robot.truth = payload
+            return []
+        if topic == "vehicle/pose" and t is not None and t < robot.posed + POSE_EVERY - 1e-9:
             return []
         try:
             match topic:
                 case "vehicle/pose":
                     return self._pose(robot, wire.decode(payload, wire.Pose))
-                case "sim/truth":
-                    truth = wire.decode(payload, wire.Truth)
-                    return self._truth(robot, truth)
                 case "sim/sonar":
                     return self._scan(robot, wire.decode(payload, wire.SonarBatch))
                 case "perception/model":
                     return self._model(robot, wire.decode(payload, Model))
-                case (
-                    "sim/events"
-                    | "supervisor/events"
-                    | "supervisor/alarms"
-                    | "perception/events"
-                    | "supervisor/plan"
-                ):
+                case _ if topic in LOGGED:
                     return self._log(key, payload)
         except wire.WireError:
             return []
@@ -337,9 +334,14 @@ class Scene:
                 )
             ],
         )
+        transforms, entities = [moved], [robot.body, covariance]
+        truth = self._truth(robot, at)
+        if truth is not None:
+            transforms.append(truth[0])
+            entities.append(truth[1])
         return [
-            Out(TF, FrameTransforms(transforms=[moved]), pose.t),
-            Out(f"/{robot.name}/robot", SceneUpdate(entities=[robot.body, covariance]), pose.t),
+            Out(TF, FrameTransforms(transforms=transforms), pose.t),
+            Out(f"/{robot.name}/robot", SceneUpdate(entities=entities), pose.t),
         ]
 
     def _body(self, robot: Robot, at: Timestamp) -> SceneEntity:
@@ -369,11 +371,15 @@ class Scene:
             ],
         )
 
-    def _truth(self, robot: Robot, truth: wire.Truth) -> list[Out]:
-        if truth.t < robot.truthed + POSE_EVERY - 1e-9:
-            return []
-        robot.truthed = truth.t
-        at = self.stamp(truth.t)
+    def _truth(self, robot: Robot, at: Timestamp) -> tuple[FrameTransform, SceneEntity] | None:
+        """The robot's latest truth, if it has one: its frame `<robot>/truth` moved, and the
+        true body's outline on it."""
+        try:
+            truth = wire.decode(robot.truth, wire.Truth) if robot.truth else None
+        except wire.WireError:
+            truth = None
+        if truth is None:
+            return None
         true_frame = f"{robot.name}/truth"
         moved = FrameTransform(
             timestamp=at,
@@ -394,10 +400,7 @@ class Scene:
                 frame_locked=True,
                 lines=[_line(corners, LinePrimitiveLineType.LineLoop, TRUTH, 0.02)],
             )
-        return [
-            Out(TF, FrameTransforms(transforms=[moved]), truth.t),
-            Out(f"/{robot.name}/robot", SceneUpdate(entities=[robot.outline]), truth.t),
-        ]
+        return moved, robot.outline
 
     def _scan(self, robot: Robot, batch: wire.SonarBatch) -> list[Out]:
         """One sonar report as a scan from the robot's origin: a sonar fired in it at its

@@ -10,11 +10,12 @@ key's type goes on a second, raw channel of that key (so a JSON reader of the re
 never meets it), unless it is larger than any message may be: that is not recorded. Files
 the recording is given (a run's description) are attachments.
 
-Given the building, the recording also carries the traffic as Foxglove's well-known
-messages (ronde.foxglove.scene), on channels of their own topics (`/map`, `/tf`,
-`/<robot>/robot`, ...) in protobuf with their schemas, so that Foxglove shows the map and
-the robots as it opens the file: the map once at the start, poses and truths at most every
-few ticks. Reading a recording back gives ronde's own channels only.
+A recording may also carry the traffic translated into messages of other schemas, on
+channels of their own topics beside ronde's: a `Beside` made for the recording's start
+(ronde.foxglove.scene's Scene: Foxglove's well-known messages, in protobuf, so that
+Foxglove shows the map and the robots as it opens the file) gives what the recording
+carries from its start and what each message it records makes. Reading a recording back
+gives ronde's own channels only.
 
 A recording is readable up to its last flushed chunk: a recorder killed before it finished
 the file loses what it had not flushed, and the reader stops at the cut.
@@ -24,10 +25,10 @@ from __future__ import annotations
 
 import struct
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO
+from typing import Any, BinaryIO, Protocol
 
 import msgspec
 from mcap.exceptions import McapError
@@ -37,9 +38,21 @@ from mcap.writer import MCAP0_MAGIC, Writer
 
 from ronde import wire
 
-if TYPE_CHECKING:
-    from ronde.foxglove.scene import Out
-    from ronde.places.model import PlaceNetwork
+Carried = tuple[str, Any, float]  # a topic, a message of its own schema, its sim time
+
+
+class Beside(Protocol):
+    """What a recording carries beside ronde's channels: messages with `get_schema()` (a
+    name, an encoding and the schema's bytes) and `encode()`."""
+
+    def map(self) -> list[Carried]:
+        """What the recording carries from its start."""
+        ...
+
+    def take(self, key: str, payload: bytes, t: float | None = None) -> list[Carried]:
+        """What one message the recording records, heard on `key` at sim time t, makes."""
+        ...
+
 
 JSON = "json"
 RAW = "application/octet-stream"  # the encoding of what was heard but is no message
@@ -48,11 +61,14 @@ TIME = "ronde-time"  # the metadata that says when the recording started
 
 class Recording:
     """An MCAP file being written, one channel per key; its log times count from `start`
-    (wall-clock ns since the epoch; by default, now). With `network`, the building, it
-    carries Foxglove's channels too."""
+    (wall-clock ns since the epoch; by default, now). With `beside` (made for the start),
+    it carries the channels that gives too."""
 
     def __init__(
-        self, path: Path, start: int | None = None, network: PlaceNetwork | None = None
+        self,
+        path: Path,
+        start: int | None = None,
+        beside: Callable[[int], Beside] | None = None,
     ) -> None:
         self._file: BinaryIO = path.open("wb")
         self._writer = Writer(self._file)
@@ -63,13 +79,10 @@ class Recording:
         self._channels: dict[tuple[str, str], int] = {}  # (key, encoding) -> channel
         self._schemas: dict[type, int] = {}
         self._sequence = 0
-        self._scene = None
-        self._foxglove: dict[str, int] = {}  # topic -> channel
-        if network is not None:
-            from ronde.foxglove.scene import Scene
-
-            self._scene = Scene(network, self.start)
-            self._add_foxglove(self._scene.map())
+        self._beside = beside(self.start) if beside is not None else None
+        self._carried: dict[str, int] = {}  # topic -> channel
+        if self._beside is not None:
+            self._carry(self._beside.map())
 
     def _channel(self, key: str, encoding: str) -> int:
         channel = self._channels.get((key, encoding))
@@ -95,14 +108,15 @@ class Recording:
         self._sequence += 1
         channel = self._channel(key, encoding)
         self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
-        if self._scene is not None and encoding == JSON:
-            self._add_foxglove(self._scene.take(key, payload, t))
+        if self._beside is not None and encoding == JSON:
+            self._carry(self._beside.take(key, payload, t))
 
-    def _add_foxglove(self, messages: list[Out]) -> None:
-        """Record Foxglove messages at their sim times, each on its topic's channel."""
+    def _carry(self, messages: list[Carried]) -> None:
+        """Record messages of their own schemas at their sim times, each on its topic's
+        channel."""
         for topic, message, t in messages:
             stamp = self.start + int(max(t, 0.0) * 1e9)
-            channel = self._foxglove.get(topic)
+            channel = self._carried.get(topic)
             if channel is None:
                 schema = message.get_schema()
                 kind = type(message)
@@ -113,7 +127,7 @@ class Recording:
                     )
                     self._schemas[kind] = schema_id
                 channel = self._writer.register_channel(topic, schema.encoding, schema_id)
-                self._foxglove[topic] = channel
+                self._carried[topic] = channel
             self._sequence += 1
             self._writer.add_message(channel, stamp, message.encode(), stamp, self._sequence)
 

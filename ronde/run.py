@@ -41,7 +41,7 @@ from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
-from ronde.recording import Recording, read_recording
+from ronde.recording import Beside, Recording, read_recording
 from ronde.runfile import MEDIA_TYPE, NAME, describe
 
 if TYPE_CHECKING:
@@ -214,8 +214,10 @@ class FilingRecording(Recording):
     length): the run reads those back at once, not the whole recording, and neither
     process holds them all in memory twice."""
 
-    def __init__(self, path: Path, filed: Path, network: PlaceNetwork | None = None) -> None:
-        super().__init__(path, network=network)
+    def __init__(
+        self, path: Path, filed: Path, beside: Callable[[int], Beside] | None = None
+    ) -> None:
+        super().__init__(path, beside=beside)
         self._filed = filed.open("wb")
         self._kept: list[tuple[str, bytes]] = []
 
@@ -356,6 +358,7 @@ def _fork_nodes(
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
     supervisor. Their modules are imported here first, once for all of them."""
+    from ronde.foxglove.scene import Scene
     from ronde.perception.node import serve as perceive
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve as simulate
@@ -373,7 +376,8 @@ def _fork_nodes(
     def sim() -> None:
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
         options = run_options(listen=sim_endpoint, connect=run)
-        with FilingRecording(record, filed, network) as recording:
+        scene = functools.partial(Scene, network)  # Foxglove's messages beside ronde's
+        with FilingRecording(record, filed, scene) as recording:
             recording.attach(NAME, description, MEDIA_TYPE)
             clock = simulate(sims, options, spec.realtime, spec.timeout, recording, wire.RUN_PEERS)
             recording.file(Filed(clock=clock))

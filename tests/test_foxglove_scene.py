@@ -4,6 +4,7 @@ and the recording that carries them beside ronde's own channels."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import Counter
@@ -231,7 +232,7 @@ def test_a_recording_of_a_building_carries_foxglove_channels_beside_ronde_s(tmp_
         ("ronde/r1/vehicle/pose", pose(0.32), 0.32),
         ("ronde/r1/supervisor/events", wire.encode(finished), 0.4),
     ]
-    with Recording(path, start=START, network=NETWORK) as recording:
+    with Recording(path, start=START, beside=functools.partial(Scene, NETWORK)) as recording:
         for key, payload, t in ours:
             recording.add(key, payload, t, checked=True)
     assert [(k, p) for k, p, _ in read_recording(path)] == [(k, p) for k, p, _ in ours]

@@ -24,15 +24,16 @@ LAYERS = [
         "calibration",
         "consistency",
     },
-    {"recording", "recorder", "tap", "launch", "demo"},
+    {"recording", "recorder", "tap", "watch", "launch", "demo"},
     {"places"},
+    {"foxglove"},
     {"vehicle"},
     {"motion"},
     {"missions"},
     {"sim", "perception"},
     {"supervisor"},
     {"run", "runfile", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
-    {"rebuild", "replay", "watch"},
+    {"rebuild", "replay"},
     {"cli", "__main__", "testing", "pytest_plugin"},
 ]
 LAYER = {part: level for level, parts in enumerate(LAYERS) for part in parts}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import math
 import mimetypes
@@ -67,6 +68,7 @@ def sim(
 ) -> None:
     """Run the simulated robot and its building, its vehicle controller hosted (listens on
     the hub endpoint)."""
+    from ronde.foxglove.scene import Scene
     from ronde.recording import Recording
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve, simulated
@@ -100,7 +102,8 @@ def sim(
         recording = None
         if record is not None:
             try:
-                recording = stack.enter_context(Recording(record, network=building))
+                scene = functools.partial(Scene, building)  # Foxglove's messages beside ronde's
+                recording = stack.enter_context(Recording(record, beside=scene))
             except OSError as exc:
                 raise CommandError(f"--record: cannot write {record}: {exc}") from None
             for path, data in attached:

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 from ronde.demo import DEMO_MISSION, DEMO_WORLD
-from tests.helpers import start_ronde
+
+from helpers import start_ronde
 
 pytestmark = pytest.mark.processes
 

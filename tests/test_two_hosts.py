@@ -20,7 +20,8 @@ import pytest
 
 from ronde import wire
 from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
-from tests.helpers import RONDE
+
+from helpers import RONDE
 
 pytestmark = pytest.mark.processes
 

@@ -142,6 +142,24 @@ def test_the_model_is_carried_along_with_the_estimates_error() -> None:
     assert grown[1, 1] == pytest.approx(math.radians(0.05) ** 2 + 1e-4, rel=1e-6)
 
 
+def test_the_model_moves_with_a_correction_of_the_estimate() -> None:
+    """A correction turning the estimate 0.1 rad about the robot and moving it 0.2 m east:
+    a segment keeps its place relative to the robot (its range and bearing from the robot
+    as before), its covariance and extent unchanged."""
+    model = CompositeModel(ROBOT)
+    p = primitive((-1.0, 3.0), (1.0, 3.0))
+    model.primitives = [p]
+    before, after = np.array([0.0, 1.0, 0.3]), np.array([0.2, 1.0, 0.4])
+    ends = [e - before[:2] for e in p.segment.ends]
+    C, s0, s1 = p.line.C.copy(), p.s0, p.s1
+    model.move(before, after)
+    c, s = math.cos(0.1), math.sin(0.1)
+    turned = [np.array([c * e[0] - s * e[1], s * e[0] + c * e[1]]) for e in ends]
+    for moved, expected in zip(p.segment.ends, turned, strict=True):
+        assert moved - after[:2] == pytest.approx(expected, abs=1e-12)
+    assert np.array_equal(p.line.C, C) and (p.s0, p.s1) == (s0, s1)
+
+
 def test_free_distance_is_what_the_body_can_drive_before_a_segment() -> None:
     box = primitive((3.0, -0.3), (3.0, 0.3))
     beside = primitive((1.0, 0.6), (5.0, 0.6))  # parallel, outside the 0.8 m corridor

@@ -111,6 +111,18 @@ def test_readings_from_one_place_find_the_direction_from_the_beams_alone() -> No
     assert not segments.coherent(segments.fit(deeper, HALF, SIGMA_R), SIGMA_R)
 
 
+def test_readings_driving_straight_at_a_wall_find_the_direction_from_the_beams_alone() -> None:
+    """The front sensor driving north at a wall across its path, the depth changing 3 cm
+    less than the 0.72 m travel (two sigmas of the ranges' noise): a normal tilted 16 deg
+    to either side fits both readings exactly, so the fit is square-on, its normal the beam's
+    axis."""
+    window = window_of(drive(dS=0.04, dth=0.0, X0=(0.0, 0.0, math.pi / 2)))
+    heard = [h for h in firings(window, wall(0.0, y=4.0), until=3.0) if h[1] == 0][:2]
+    found = segments.fit(readings(window, heard, np.array([0.0, 0.03])), HALF, SIGMA_R)
+    assert found.square_on and math.degrees(found.line.alpha) == pytest.approx(90.0)
+    assert found.C_ranges[1, 1] == pytest.approx((2 * HALF) ** 2 / 12)
+
+
 def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() -> None:
     line = Line(c=np.array([1.0, 2.0]), rho=0.3, alpha=0.7, C=np.zeros((2, 2)))
     c2 = np.array([-0.5, 3.0])

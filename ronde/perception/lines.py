@@ -79,6 +79,14 @@ class Line:
             c=c, rho=self.rho + float(self.n @ (self.c - c)), alpha=self.alpha, C=J @ self.C @ J.T
         )
 
+    def moved(self, pivot: np.ndarray, to: np.ndarray, dtheta: float) -> Line:
+        """The line carried by a rigid motion: turned by dtheta about `pivot`, which goes
+        to `to`. Its reference point goes along, so rho and the covariance stay."""
+        c, s = math.cos(dtheta), math.sin(dtheta)
+        d = self.c - np.asarray(pivot)
+        moved = np.asarray(to) + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+        return Line(c=moved, rho=self.rho, alpha=wrap(self.alpha + dtheta), C=self.C)
+
     def facing(self, alpha: float) -> Line:
         """The same line with its normal the one of (alpha, alpha + pi) nearer to alpha."""
         if math.cos(self.alpha - alpha) >= 0:

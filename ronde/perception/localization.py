@@ -38,6 +38,7 @@ CONFIDENT = 3  # the confidence a model segment needs for its readings to correc
 SPAN = 0.3  # m between feet along the surface for a segment observation
 HOLD = 1.5  # s a reading waits for partners
 ALPHA_SIGMA = math.radians(3.0)  # a segment's normal known to within this, or ranges instead
+SIGMAS_2ND = 3.0  # direction errors up to this many sigma keep a segment's rho linear
 FOOT_SIGMAS = 3.0  # a foot within this many sigma (range and pose) of a surface's line
 FOOT_SLACK = 0.15  # m, beyond those sigmas (a floor, as walls.POSE_FLOOR)
 COLLINEAR = (1e-3, 1e-4)  # m, rad: surfaces in line with each other
@@ -121,8 +122,8 @@ class WallReadings:
     def _form(self, readings: list[Reading], t: float) -> str | None:
         """ "segment", "range", or None while the readings should wait. A segment needs its
         readings SPAN apart along the surface and its normal found by them to within
-        ALPHA_SIGMA: with less, its direction is a flat fit's noise, not the Gaussian its
-        covariance describes."""
+        ALPHA_SIGMA, and linear enough (`_linear`): with less, its direction is a flat
+        fit's noise, not the Gaussian its covariance describes."""
         if not readings:
             return None
         fitted = self._fit(readings)
@@ -131,8 +132,20 @@ class WallReadings:
             and not fitted.square_on
             and 2 * fitted.segment.half_length >= SPAN
             and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA
+            and _linear(fitted, readings)
         ):
             return "segment"
         if t - min(r.t for r in readings) >= HOLD:
             return "range"
         return None
+
+
+def _linear(fitted: segments.Fit, readings: list[Reading]) -> bool:
+    """Whether the fit's rho is the Gaussian its covariance says: a direction error d moves
+    the tangent condition of a reading of range r by r (1 - cos d) ~ r d^2 / 2, which the
+    first-order covariance leaves out; at d = SIGMAS_2ND sigma of the direction and the
+    longest range, that must stay within the rho's own sigma. Readings of a far surface
+    spread little across the beam (the robot driving at it) fail, and go as ranges."""
+    sigma_rho, sigma_alpha = np.sqrt(np.diag(fitted.C_ranges))
+    longest = max(r.range for r in readings)
+    return longest * (SIGMAS_2ND * sigma_alpha) ** 2 / 2 <= sigma_rho

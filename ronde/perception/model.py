@@ -8,7 +8,9 @@ estimates it was built from. Prediction (§3.5) therefore carries the model alon
 vehicle's motion: a static world, whose segments take a small process noise per second
 and, through J = d (rho, alpha) / d (rigid motion about the robot), the covariance the
 estimate's error gained since the last prediction (odometry's growth, and the changes of
-the estimate that corrections made).
+the estimate that corrections made). A correction moves the estimate itself, and the model
+moves with it (`move`): left where the uncorrected estimate placed it, it would stand off
+the readings placed from the corrected one by the whole correction.
 
 Each reading (ronde.perception.readings) is a partial observation of a segment (§3.3,
 principle 3): the range to a line n . (p - c) = rho from a sensor at s is
@@ -113,6 +115,29 @@ class CompositeModel:
             J = rigid_jacobian(p.line, pivot)
             C = p.line.C + STATIC_NOISE * dt + J @ Q @ J.T
             p.line = Line(p.line.c, p.line.rho, p.line.alpha, C)
+
+    def move(self, before: np.ndarray, after: np.ndarray) -> None:
+        """Carry the model with a correction of the estimate it was placed from, from pose
+        `before` to `after`: the segments (and where their readings fell) turn and shift
+        rigidly with the robot, so that the model keeps its place relative to the robot,
+        as the readings that built it, placed again from the corrected estimates, would."""
+        dtheta = wrap(float(after[2] - before[2]))
+        pivot, to = before[:2], after[:2]
+        c, s = math.cos(dtheta), math.sin(dtheta)
+        for p in self.primitives:
+            p.line = p.line.moved(pivot, to, dtheta)
+            feet = [np.asarray(u.foot) - pivot for u in p.support]
+            p.support = deque(
+                (
+                    Support(
+                        u.t,
+                        (float(to[0] + c * d[0] - s * d[1]), float(to[1] + s * d[0] + c * d[1])),
+                        u.sensor,
+                    )
+                    for u, d in zip(p.support, feet, strict=True)
+                ),
+                maxlen=SUPPORT,
+            )
 
     def match(self, reading: Reading) -> tuple[Primitive, float] | None:
         """The segment the reading matches best (§3.6) and its squared Mahalanobis distance."""

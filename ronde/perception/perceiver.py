@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,7 +117,7 @@ class Perceiver:
         instant = self.window.instant(batch.t)
         if instant is None or instant.index != self.window.last or instant.dS or instant.dth:
             return []
-        return corrections.apply(self.window, self._sightings(batch))
+        return self._correct(self._sightings(batch))
 
     def _sightings(self, batch: wire.BeaconBatch) -> Iterator[Observation]:
         """Each sighting of a known beacon as an observation of the current estimate, made
@@ -161,7 +161,7 @@ class Perceiver:
         self.model.pair(batch.t, self.window)
         if self.settings.walls:
             due = self.wall_readings.due(batch.t, self.window)
-            percepts.corrections += corrections.apply(self.window, due)
+            percepts.corrections += self._correct(due)
         cycle = math.floor(batch.t / self.ring + 1e-9)
         if self._cycle is not None and cycle != self._cycle:
             self._end_cycle()
@@ -171,6 +171,15 @@ class Perceiver:
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
         self.window.retain(self._needed())
         return percepts
+
+    def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
+        """Test the observations against the window (ronde.perception.corrections), and
+        carry the model with the estimate that the accepted ones moved."""
+        before = self.window.now[0]
+        tested = corrections.apply(self.window, observations)
+        if any(c.accepted for c in tested):
+            self.model.move(before, self.window.now[0])
+        return tested
 
     def _fired(self, r: wire.SonarRange) -> None:
         """Every firing, heard or not, placed from the estimate of its instant, for the

@@ -23,6 +23,11 @@ Readings taken from places in line along the normal (one sensor as the robot dri
 straight at a surface, or stands) say nothing of the direction beyond the beams: their fit
 is `square_on`, its normal the middle of the beams' common window with the variance of a
 uniform spread over it, and only rho fitted (rho = the mean of the tangent conditions).
+They are found in line along the fitted normal or along the beams' middle: from places in
+line along the beam, a normal tilted by phi to either side fits as well wherever
+cos phi = -dr / |ds| (a depth change 2 cm short of 0.7 m of travel is a 14 deg tilt), so
+the fitted direction there is the ranges' noise taken to second order, not the Gaussian
+its first-order covariance describes.
 
 Readings are coherent when the fitted normal lies within all their beams (allowing
 SIGMAS standard deviations of its own and a slack for the heading's), and when their
@@ -120,7 +125,8 @@ def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit |
     reach = max(hi - lo, 0.0) / 2 + WIDEN
     alpha = best_normal(readings, middle - reach, middle + reach)
     s = np.array([r.s for r in readings])
-    if float(np.std((s - s.mean(axis=0)) @ tangent(alpha))) < MIN_SPREAD:
+    u = s - s.mean(axis=0)
+    if min(float(np.std(u @ tangent(a))) for a in (alpha, middle)) < MIN_SPREAD:
         if lo > hi:
             return None
         return _square_on(readings, wrap(middle), (hi - lo) ** 2 / 12, sigma_r)

@@ -27,6 +27,7 @@ import numpy as np
 from ronde import wire
 from ronde.angles import wrap
 from ronde.calibration import Calibration
+from ronde.perception import detection
 from ronde.perception.corrections import Correction
 from ronde.perception.perceiver import Perceiver, Settings
 from ronde.places.model import PlaceNetwork, Point
@@ -201,7 +202,7 @@ class ClosedLoop:
         (ax, ay), (bx, by) = door.segment
         travelled = 0.0
         for p, q in itertools.pairwise(path):
-            if _crosses(p, q, (ax, ay), (bx, by)):
+            if detection.crosses(p, q, (ax, ay), (bx, by)):
                 return True
             travelled += math.dist(p, q)
             if travelled > (self.guard or 0.0):
@@ -229,15 +230,6 @@ class ClosedLoop:
             reply = self.vehicle.command(text)
             if not reply.ok:
                 raise RuntimeError(f"the vehicle refused {text!r}: {reply.error}")
-
-
-def _crosses(p: Point, q: Point, a: Point, b: Point) -> bool:
-    """Whether the segments p-q and a-b cross."""
-
-    def side(u: Point, v: Point, w: Point) -> float:
-        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
-
-    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
 
 
 def without_beacons(network: PlaceNetwork) -> PlaceNetwork:

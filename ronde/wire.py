@@ -231,7 +231,9 @@ class PerceptionModel(Message, kw_only=True):
 class FreeDistanceQuery(Message, kw_only=True, omit_defaults=True):
     """Asked of `perception/free` (§2.4's interface procedure): how far is free along the
     ray from (x, y) in direction theta (rad) for a body `width` m wide, up to `reach` m;
-    `obstacles_only` ignores model segments that a map surface explains."""
+    `obstacles_only` ignores model segments that a map surface explains. Answered from
+    the model after the latest perception cycle, or, given `at` (sim s), the latest at or
+    before it: a lockstep member naming its tick's time gets a reproducible answer."""
 
     x: float
     y: float
@@ -239,6 +241,7 @@ class FreeDistanceQuery(Message, kw_only=True, omit_defaults=True):
     width: float
     reach: float
     obstacles_only: bool = False
+    at: Time | None = None
 
 
 class FreeDistance(Message, kw_only=True, omit_defaults=True):
@@ -252,12 +255,14 @@ class FreeDistance(Message, kw_only=True, omit_defaults=True):
     explained: str | None = None
 
 
-class NearQuery(Message, kw_only=True):
-    """Asked of `perception/near`: the model segments within `radius` m of (x, y)."""
+class NearQuery(Message, kw_only=True, omit_defaults=True):
+    """Asked of `perception/near`: the model segments within `radius` m of (x, y), from
+    the model of the latest perception cycle (at or before sim time `at`, when given)."""
 
     x: float
     y: float
     radius: float
+    at: Time | None = None
 
 
 class NearSegments(Message, kw_only=True):
@@ -377,8 +382,9 @@ class Ack(Message, kw_only=True, omit_defaults=True):
     """A lockstep member's answer to its batch of `tick` (or, bare, a tick acknowledged):
     the vehicle text commands it computed on that tick, in order, and what it reports to
     the sim: perception events (forwarded to the members that want them), supervisor
-    events, alarms and its mission's plan (recorded), the tick it next needs a batch at
-    (`wake`; None: by its cadence), and `done` when it has nothing more to do."""
+    events, alarms and its mission's plan (recorded), perception's composite model (recorded
+    on `perception/model`), the tick it next needs a batch at (`wake`; None: by its
+    cadence), and `done` when it has nothing more to do."""
 
     node: Word
     tick: Tick
@@ -387,6 +393,7 @@ class Ack(Message, kw_only=True, omit_defaults=True):
     events: list[SupervisorEvent] = []
     alarms: list[Alarm] = []
     plan: MissionPlan | None = None
+    model: PerceptionModel | None = None
     wake: Tick | None = None
     done: bool = False
 

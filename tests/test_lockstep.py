@@ -71,4 +71,5 @@ def test_the_same_run_records_the_same_traffic_bit_for_bit(tmp_path: Path) -> No
     keys = Counter(key for key, _, _ in first)
     for key in ("sim/batch/perception", "sim/ack/perception", "sim/ack/supervisor"):
         assert keys[f"ronde/r1/{key}"] > 100, key
+    assert keys["ronde/r1/perception/model"] > 30  # one a ring turn (1.44 s)
     assert keys["ronde/r1/supervisor/events"] > 3 and keys["ronde/r1/supervisor/plan"] == 1

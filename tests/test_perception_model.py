@@ -18,7 +18,7 @@ from ronde.perception.model import (
     Primitive,
     Support,
 )
-from ronde.places.model import Door, Place, PlaceNetwork
+from ronde.places.model import Door, Place, PlaceNetwork, Route
 
 from perception_scenes import ROBOT, drive, firings, readings, wall, window_of
 
@@ -194,18 +194,40 @@ def test_an_unexplained_segment_across_the_route_ahead_blocks_it() -> None:
     assert detection.route_blocked([box], path, 0.8, ahead=5.0) is None
 
 
+def test_routes_of_the_map_blocked_are_reported_once_each() -> None:
+    """A box across the route a-b (and not the route a-c beside it): reported once with
+    the route, the segment and how far along; again only once the model has lost it."""
+    network = PlaceNetwork(
+        name="r",
+        places={"a": Place(x=0.0, y=0.0), "b": Place(x=6.0, y=0.0), "c": Place(x=0.0, y=5.0)},
+        routes=[Route(from_="a", to="b"), Route(from_="a", to="c")],
+    )
+    watch = detection.RouteWatch(network, width=0.8)
+    box = primitive((4.0, -0.5), (4.0, 0.5))
+    (event,) = watch.update([box], now=1.0)
+    assert event.kind == "route-blocked" and event.detail["route"] == ["a", "b"]
+    assert event.detail["segment"] == box.id and event.detail["along"] == pytest.approx(4.0)
+    assert (event.x, event.y) == pytest.approx((4.0, 0.0))
+    assert watch.update([box], now=2.0) == []
+    assert watch.update([], now=3.0) == []
+    assert len(watch.update([box], now=4.0)) == 1
+
+
 def test_a_door_heard_closed_where_the_map_says_open_is_reported_once() -> None:
+    """Reported with the route through it (here one ending on the door)."""
     network = PlaceNetwork(
         name="d",
-        places={"p": Place(x=0.0, y=0.0)},
+        places={"p": Place(x=1.8, y=0.0), "door": Place(x=1.8, y=2.0)},
+        routes=[Route(from_="p", to="door")],
         doors={"d1": Door(segment=((1.0, 2.0), (2.6, 2.0)), open=True)},
     )
-    watch = detection.DoorWatch(walls.surfaces(network))
+    watch = detection.DoorWatch(walls.surfaces(network), network)
     p = primitive((0.5, 2.0), (3.0, 2.0), confidence=3)
     p.support.extend(Support(t, (x, 2.0), 6) for t, x in [(1.0, 0.7), (2.0, 1.5), (3.0, 2.1)])
     C = np.diag([1e-4, 1e-4, 1e-5])
     (event,) = watch.update([p], np.array([1.8, 0.5]), C, now=3.5)
     assert event.kind == "door-closed" and event.detail["door"] == "d1"
+    assert event.detail["route"] == ["p", "door"]
     assert watch.update([p], np.array([1.8, 0.5]), C, now=4.0) == []
     assert watch.update([], np.array([1.8, 0.5]), C, now=5.0) == []
     assert len(watch.update([p], np.array([1.8, 0.5]), C, now=5.5)) == 1  # lost, then seen again

@@ -50,8 +50,12 @@ def _log(launch: Launch, name: str) -> str:
     return (launch.log_dir / f"{name}.log").read_text(errors="replace")
 
 
-def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
+def test_events_the_model_and_corrections_reach_the_bus(robot: Launch) -> None:
+    """The box across the route from the centre east is reported blocked, the model (once
+    every ring turn) holds it unexplained beside the walls, and a plain zenoh session's
+    free-distance query finds it."""
     events: list[wire.PerceptionEvent] = []
+    models: list[wire.PerceptionModel] = []
     acks: list[bytes] = []
     with Node("listener", "r1", peer_options(connect=(robot.hub,))) as listener:
         keys = listener.keys
@@ -61,6 +65,7 @@ def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
                 keys.perception_events: lambda p: events.append(
                     wire.decode(p, wire.PerceptionEvent)
                 ),
+                keys.model: lambda p: models.append(wire.decode(p, wire.PerceptionModel)),
                 keys.ack("perception"): acks.append,
             },
         )
@@ -71,8 +76,18 @@ def test_events_and_corrections_reach_the_bus(robot: Launch) -> None:
         listener.drain()
     assert watched.truth is not None and watched.truth.t >= 8.0
     assert events, f"no perception events; perception log:\n{_log(robot, 'perception')}"
-    assert {e.kind for e in events} == {"obstacle"}
-    assert (events[-1].x, events[-1].y) == pytest.approx((12.35, 10.1), abs=0.2)
+    blocked = [e for e in events if e.kind == "route-blocked"]
+    assert blocked and blocked[0].detail["route"] == ["centre", "east"]
+    assert (blocked[0].x, blocked[0].y) == pytest.approx((12.35, 10.0), abs=0.2)
+    assert len(models) >= 4  # one a ring turn (1.44 s) of the 8 s
+    assert [m.t for m in models] == sorted(m.t for m in models)
+    box = [s for s in models[-1].segments if s.explained is None and s.confidence >= 3]
+    assert any(abs(s.a[0] - 12.35) < 0.1 and abs(s.b[0] - 12.35) < 0.1 for s in box)
+
+    query = wire.FreeDistanceQuery(x=10.0, y=10.1, theta=0.0, width=0.8, reach=5.0)
+    with open_session(peer_options(connect=(robot.hub,))) as session:
+        free = wire.decode(_ask(session, keys.free, wire.encode(query)), wire.FreeDistance)
+    assert free.distance == pytest.approx(2.35, abs=0.1) and free.explained is None
 
     # north, far from the beacon at (0, 10): odometry alone
     north = drive(robot, "t 90, 45, 45", "m 5, 0.5, 0.5", "GetEstPos")
@@ -131,6 +146,48 @@ def test_garbage_batches_are_dropped_and_perception_goes_on(robot: Launch) -> No
     for why in ("sensor: 99", "$.tick", "expected after", "exceeds", "poses[0].cov"):
         assert why in log, why
     assert "Traceback" not in log
+
+
+def _ask(session, key: str, payload: bytes) -> bytes:
+    """The one answer to a query, asked again until the new session has found the
+    queryable (for up to 10 s)."""
+    for _ in range(40):
+        replies = [r.ok.payload.to_bytes() for r in session.get(key, payload=payload, timeout=2.0)]
+        if replies:
+            (answer,) = replies
+            return answer
+        time.sleep(0.25)
+    raise AssertionError(f"no answer on {key} in 10 s")
+
+
+def _bad_queries() -> list[tuple[str, bytes, str]]:
+    """(queryable, payload, what the refusal names) for queries perception must refuse."""
+    keys = wire.Keys("r1")
+    free = {"v": 1, "x": 10.0, "y": 10.0, "theta": 0.0, "width": 0.8, "reach": 5.0}
+    near = {"v": 1, "x": 10.0, "y": 10.0, "radius": 2.0}
+    return [
+        (keys.free, b"", "FreeDistanceQuery"),
+        (keys.free, b"[1, 2]", "FreeDistanceQuery"),
+        (keys.free, json.dumps(free | {"width": -1.0}).encode(), "FreeDistanceQuery.width"),
+        (keys.free, json.dumps(free | {"reach": 1e6}).encode(), "FreeDistanceQuery.reach"),
+        (keys.free, json.dumps(free).replace('"x": 10.0', '"x": 1e999').encode(), "$.x"),
+        (keys.free, json.dumps(free | {"theta": "east"}).encode(), "theta"),
+        (keys.near, json.dumps(near | {"radius": 0.0}).encode(), "NearQuery.radius"),
+        (keys.near, json.dumps({"v": 1, "x": 1.0}).encode(), "NearQuery"),
+        (keys.near, b"x" * 70_000, "exceeds"),
+    ]
+
+
+def test_garbage_queries_are_refused_and_perception_goes_on(robot: Launch) -> None:
+    with open_session(peer_options(connect=(robot.hub,))) as session:
+        for key, payload, named in _bad_queries():
+            reply = wire.decode(_ask(session, key, payload), wire.Reply)
+            assert not reply.ok and reply.error is not None and named in reply.error, reply
+        near = wire.NearQuery(x=10.0, y=10.0, radius=20.0)  # the arena
+        answer = _ask(session, wire.Keys("r1").near, wire.encode(near))
+    assert wire.decode(answer, wire.NearSegments).segments
+    assert robot.failed() == {}
+    assert "Traceback" not in _log(robot, "perception")
 
 
 def test_perception_exits_within_a_second_of_sigterm(robot: Launch) -> None:

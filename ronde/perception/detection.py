@@ -7,7 +7,13 @@ does not say.
 - "door-closed": a door the map says is open is heard closed: a confident segment in line
   with the door (within the explanation gate of ronde.perception.walls) has at least
   DOOR_FEET recent readings whose feet lie on the door itself, clear of its jambs. Reported
-  when it is first heard so, again when heard so after being lost from the model.
+  when it is first heard so, again when heard so after being lost from the model, once for
+  every route of the map through the door (detail "route" [from, to]; without it when no
+  route goes through).
+
+`RouteWatch` looks along every route of the map (the straight line between its places) for
+a blocking segment, for a body ROUTE_MARGIN wider each side than the robot, and reports
+each segment across each route once, while the model keeps it.
 """
 
 from __future__ import annotations
@@ -24,13 +30,14 @@ from ronde.perception import walls
 from ronde.perception.model import Primitive
 from ronde.perception.queries import crossing
 from ronde.perception.walls import Surface
-from ronde.places.model import Point
+from ronde.places.model import PlaceNetwork, Point
 
 CONFIDENT = 3  # the confidence a segment needs to be an event
 DOOR_FEET = 2  # readings on a door that show it closed
 RECENT = 10.0  # s: how old those readings may be
 JAMB = 0.15  # m: feet this close to a door's ends may be the wall's beside it
 ON_DOOR = 0.15  # m from the door's line
+ROUTE_MARGIN = 0.1  # m each side of the body that a route is looked along
 
 
 @dataclass(frozen=True)
@@ -68,7 +75,7 @@ def route_blocked(
                 best = (u, p)
         if best is not None and travelled + best[0] <= ahead:
             u, p = best
-            return Blocking(p.id, ax + c * u, ay + s * u, travelled + u)
+            return Blocking(p.id, float(ax + c * u), float(ay + s * u), float(travelled + u))
         travelled += length
         if travelled > ahead:
             break
@@ -107,12 +114,65 @@ def closed_doors(
     return found
 
 
-class DoorWatch:
-    """Reports each door heard closed once, until the model loses the segment showing it."""
+def route_ends(network: PlaceNetwork) -> list[tuple[tuple[str, str], Point, Point]]:
+    """Every route of the map as (from, to) and the positions of its two places."""
+    places = network.places
+    return [
+        ((r.from_, r.to), (places[r.from_].x, places[r.from_].y), (places[r.to].x, places[r.to].y))
+        for r in network.routes
+        if r.from_ in places and r.to in places
+    ]
 
-    def __init__(self, surfaces: Sequence[Surface]) -> None:
+
+def crosses(p: Point, q: Point, a: Point, b: Point) -> bool:
+    """Whether the segments p-q and a-b cross or touch (a route may end on a door)."""
+
+    def side(u: Point, v: Point, w: Point) -> float:
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+
+    return side(p, q, a) * side(p, q, b) <= 0 and side(a, b, p) * side(a, b, q) <= 0
+
+
+class RouteWatch:
+    """Reports each confident unexplained segment across a route of the map once per
+    route, until the model loses it."""
+
+    def __init__(self, network: PlaceNetwork, width: float) -> None:
+        self.routes = route_ends(network)
+        self.width = width + 2 * ROUTE_MARGIN
+        self.reported: set[tuple[tuple[str, str], int]] = set()
+
+    def update(self, primitives: list[Primitive], now: float) -> list[wire.PerceptionEvent]:
+        alive = {p.id for p in primitives}
+        self.reported = {(route, i) for route, i in self.reported if i in alive}
+        events = []
+        for route, a, b in self.routes:
+            found = route_blocked(primitives, [a, b], self.width, math.dist(a, b))
+            if found is None or (route, found.primitive) in self.reported:
+                continue
+            self.reported.add((route, found.primitive))
+            detail = {"route": list(route), "segment": found.primitive, "along": found.along}
+            events.append(
+                wire.PerceptionEvent(
+                    t=now, kind="route-blocked", x=found.x, y=found.y, detail=detail
+                )
+            )
+        return events
+
+
+class DoorWatch:
+    """Reports each door heard closed once, until the model loses the segment showing it,
+    for each route of the map through it."""
+
+    def __init__(self, surfaces: Sequence[Surface], network: PlaceNetwork) -> None:
         self.doors = [s for s in surfaces if s.door is not None and s.open]
         self.reported: dict[str, int] = {}  # door -> the segment that showed it closed
+        self.routes: dict[str, list[tuple[str, str]]] = {}  # door -> the routes through it
+        for door in self.doors:
+            ends = [tuple(map(float, e)) for e in door.segment.ends]
+            self.routes[door.door or ""] = [
+                route for route, a, b in route_ends(network) if crosses(a, b, *ends)
+            ]
 
     def update(
         self, primitives: list[Primitive], robot_xy: np.ndarray, C_pose: np.ndarray, now: float
@@ -125,10 +185,12 @@ class DoorWatch:
                 continue
             self.reported[door] = p.id
             x, y = p.segment.midpoint
-            detail = {"door": door, "segment": p.id, "confidence": p.confidence}
-            events.append(
-                wire.PerceptionEvent(
-                    t=now, kind="door-closed", x=float(x), y=float(y), detail=detail
+            base = {"door": door, "segment": p.id, "confidence": p.confidence}
+            routes = self.routes.get(door, [])
+            for detail in [base | {"route": list(r)} for r in routes] if routes else [base]:
+                events.append(
+                    wire.PerceptionEvent(
+                        t=now, kind="door-closed", x=float(x), y=float(y), detail=detail
+                    )
                 )
-            )
         return events

@@ -25,7 +25,7 @@ from ronde.perception import corrections, detection, echoes, queries, walls
 from ronde.perception.beacons import MIN_RANGE
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
-from ronde.perception.detection import DoorWatch
+from ronde.perception.detection import DoorWatch, RouteWatch
 from ronde.perception.localization import CONFIDENT, WallReadings
 from ronde.perception.model import CompositeModel, Primitive
 from ronde.perception.readings import Reading, again, place
@@ -60,6 +60,7 @@ class Percepts:
 
     corrections: list[Correction] = field(default_factory=list)
     events: list[wire.PerceptionEvent] = field(default_factory=list)
+    cycle: bool = False  # a turn of the sonar ring, the model's cycle, ended with it
 
 
 class Perceiver:
@@ -82,7 +83,8 @@ class Perceiver:
         self.wall_readings = WallReadings(self.expected, robot)
         self.echo_surfaces = echoes.expected_surfaces(network)
         self.tracker = Tracker(robot.sonar_half_angle)
-        self.doors = DoorWatch(self.surfaces)
+        self.doors = DoorWatch(self.surfaces, network)
+        self.routes = RouteWatch(network, robot.width)
         self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
         self._cycle: int | None = None
         self._predicted_at: int | None = None  # the window estimate the model was carried to
@@ -167,6 +169,8 @@ class Perceiver:
             self._end_cycle()
             X, C = self.window.now
             percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
+            percepts.events += self.routes.update(self.model.primitives, batch.t)
+            percepts.cycle = True
         self._cycle = cycle
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
         self.window.retain(self._needed())
@@ -236,6 +240,11 @@ class Perceiver:
         if obstacles_only:
             primitives = [p for p in primitives if p.explained is None]
         return queries.free_distance(primitives, pose, width, reach)
+
+    def view(self) -> queries.ModelView:
+        """The model as it is now, frozen for the interface procedures to answer from."""
+        t = self.window.times[-1] if len(self.window) else 0.0
+        return queries.ModelView.of(t, self.model.primitives)
 
     def model_message(self) -> wire.PerceptionModel:
         """The composite model as it is published on `perception/model`."""

@@ -7,7 +7,9 @@ other parts of the system ask it questions and get geometry and names back.
 - `segments_near`: the model segments passing within a radius of a point.
 
 Both look only at segments of at least the confidence asked (the model's new segments are
-often noise, §3.8).
+often noise, §3.8). They take the model's segments, or a `ModelView`'s: the model frozen
+at one instant, which a node answers its queries from while the model goes on. `checked_free`
+and `checked_near` refuse a query no robot could mean (a WireError naming the field).
 """
 
 from __future__ import annotations
@@ -18,10 +20,70 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ronde.perception.lines import point_segment_distance
+from ronde import wire
+from ronde.perception.lines import Segment, point_segment_distance
 from ronde.perception.model import Primitive
 
 MIN_CONFIDENCE = 2  # a segment seen in two ring turns at least
+MAX_REACH = 50.0  # m: a ray or radius longer than any building the model can hold
+MAX_WIDTH = 10.0  # m: a body wider than this is no robot's
+
+
+@dataclass(frozen=True)
+class Seen:
+    """What the interface procedures read of a model segment."""
+
+    id: int
+    segment: Segment
+    confidence: int
+    explained: str | None
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """The model's segments at time t, frozen."""
+
+    t: float
+    segments: tuple[Seen, ...]
+
+    @classmethod
+    def of(cls, t: float, primitives: Iterable[Primitive]) -> ModelView:
+        return cls(t, tuple(Seen(p.id, p.segment, p.confidence, p.explained) for p in primitives))
+
+
+Surveyed = Primitive | Seen
+
+
+def _finite(query: wire.Message, names: tuple[str, ...]) -> None:
+    for name in names:
+        value = getattr(query, name)
+        if not math.isfinite(value):
+            raise wire.WireError(
+                f"{type(query).__name__}.{name}: expected a finite number, got {value!r}"
+            )
+
+
+def _within(query: wire.Message, name: str, high: float) -> None:
+    value = getattr(query, name)
+    if not 0.0 < value <= high:
+        raise wire.WireError(
+            f"{type(query).__name__}.{name}: expected a value within (0, {high:g}] m, got {value!r}"
+        )
+
+
+def checked_free(query: wire.FreeDistanceQuery) -> wire.FreeDistanceQuery:
+    """The query, or WireError naming the field no robot could mean."""
+    _finite(query, ("x", "y", "theta", "width", "reach"))
+    _within(query, "width", MAX_WIDTH)
+    _within(query, "reach", MAX_REACH)
+    return query
+
+
+def checked_near(query: wire.NearQuery) -> wire.NearQuery:
+    """The query, or WireError naming the field no robot could mean."""
+    _finite(query, ("x", "y", "radius"))
+    _within(query, "radius", MAX_REACH)
+    return query
 
 
 @dataclass(frozen=True)
@@ -54,7 +116,7 @@ def crossing(a: np.ndarray, b: np.ndarray, half_width: float) -> float | None:
 
 
 def free_distance(
-    primitives: Iterable[Primitive],
+    primitives: Iterable[Surveyed],
     pose: tuple[float, float, float],
     width: float,
     reach: float,
@@ -74,16 +136,16 @@ def free_distance(
         if u is not None and u < best:
             best, hit = u, p
     return FreeDistance(
-        best, None if hit is None else hit.id, None if hit is None else hit.explained
+        float(best), None if hit is None else hit.id, None if hit is None else hit.explained
     )
 
 
 def segments_near(
-    primitives: Iterable[Primitive],
+    primitives: Iterable[Surveyed],
     point: tuple[float, float],
     radius: float,
     min_confidence: int = MIN_CONFIDENCE,
-) -> list[Primitive]:
+) -> list[Surveyed]:
     """The segments passing within `radius` of the point, nearest first."""
     q = np.asarray(point, dtype=float)
     found = []

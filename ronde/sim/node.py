@@ -59,7 +59,13 @@ from ronde.sim.script import WorldScript
 from ronde.vehicle.core import VehicleCore
 from ronde.vehicle.hosted import HostedVehicle
 
-REPORTED = ("perception/events", "supervisor/events", "supervisor/alarms", "supervisor/plan")
+REPORTED = (
+    "perception/events",
+    "perception/model",
+    "supervisor/events",
+    "supervisor/alarms",
+    "supervisor/plan",
+)
 MAX_EVERY = 1000  # ticks
 LINK_WAIT = 1.0  # s the first tick may wait for the watchers of a run to link to the sim
 HUB_SETTLE = 3 * EAGER_RETRY  # s a run's hub is open before those waiting for it are in
@@ -286,6 +292,8 @@ class SimNode:
                 self._record(keys.alarms, wire.encode(alarm))
             if ack.plan is not None:
                 self._record(keys.plan, wire.encode(ack.plan))
+            if ack.model is not None:
+                self._record(keys.model, wire.encode(ack.model))
 
     def _batches(self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None) -> None:
         """The tick's batch to every member due, with the parts it wants."""

@@ -63,6 +63,7 @@ FILED = {  # what the run's report is made from
     wire.Alarm,
     wire.PerceptionEvent,
     wire.MissionPlan,
+    wire.PerceptionModel,
 }
 
 
@@ -113,6 +114,7 @@ class RobotLog:
     alarms: list[wire.Alarm] = field(default_factory=list)
     percepts: list[wire.PerceptionEvent] = field(default_factory=list)
     plan: wire.MissionPlan | None = None  # as the supervisor announced it
+    model: wire.PerceptionModel | None = None  # perception's last composite model
     t: float = 0.0
     finished: bool = False
 
@@ -181,6 +183,8 @@ def _file_message(log: RobotLog, key: str, payload: bytes) -> None:
             log.percepts.append(percept)
         case wire.MissionPlan() as plan:
             log.plan = plan
+        case wire.PerceptionModel() as model:
+            log.model = model
 
 
 def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:

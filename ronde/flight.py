@@ -1,12 +1,14 @@
 """Runs flown without a terminal, for `ronde scenario` and for tests (DESIGN §4-5): a
 scenario's run for each seed, a run flown quietly into its report, and what each task came
-to against what its scenario expected."""
+to against what its scenario expected (and, for a robot whose localization it bounds,
+whether the estimate stayed within the bound)."""
 
 from __future__ import annotations
 
 import base64
 import dataclasses
 import functools
+import math
 import pickle
 import signal
 from dataclasses import dataclass
@@ -18,11 +20,13 @@ import msgspec
 from ronde.launch import in_child
 from ronde.missions.planner import Infeasible
 from ronde.run import Interrupted, RobotRun, RunSpec, plan_robots, run
-from ronde.scenario import Scenario
+from ronde.scenario import Bound, Scenario
 from ronde.scoring import Verdict
 
 INFEASIBLE = "infeasible"  # what a task comes to when the planner refuses its mission
 FEASIBLE = "feasible"  # what missions expected infeasible come to when it does not
+LOCALIZATION = "localization"  # the outcome of a robot's localization bound, beside its tasks'
+WITHIN, BEYOND = "within", "beyond"  # what it comes to
 
 
 @dataclass(frozen=True)
@@ -101,17 +105,24 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
     """The run of `scenario` for each of its seeds, each into out/seed-N; the robots'
     missions and the world script are written into `out`, for the nodes to read."""
     out.mkdir(parents=True, exist_ok=True)
-    robots = []
+    missions = {}
     for robot in scenario.robots:
         mission_file = out / f"{robot.name}.mission"
         mission_file.write_text(robot.mission_text)
-        robots.append(RobotRun(robot.name, robot.start, robot.mission, mission_file.resolve()))
+        missions[robot.name] = mission_file.resolve()
     world = None
     if scenario.world.events:
         world = (out / "world.yaml").resolve()
         world.write_bytes(msgspec.json.encode(list(scenario.world.events)))
-    return {
-        seed: RunSpec(
+    runs = {}
+    for seed in scenario.seeds:
+        robots = []
+        for robot in scenario.robots:
+            calibration = _calibrated(out, seed) if robot.calibrated else None
+            robots.append(
+                RobotRun(robot.name, robot.start, robot.mission, missions[robot.name], calibration)
+            )
+        runs[seed] = RunSpec(
             places=scenario.places,
             network=scenario.network,
             robots=tuple(robots),
@@ -120,8 +131,21 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
             world=world,
             timeout=scenario.timeout,
         )
-        for seed in scenario.seeds
-    }
+    return runs
+
+
+def _calibrated(out: Path, seed: int) -> Path:
+    """The calibration file of the robot the sim builds for `seed`, measured as `ronde
+    calibrate` measures it, written into `out` once."""
+    from ronde.calibrate import calibrate
+    from ronde.calibration import dump_calibration
+    from ronde.robot import RobotConfig
+
+    path = (out / f"seed-{seed}.calibration.yaml").resolve()
+    if not path.is_file():
+        measured = calibrate(RobotConfig(), seed).calibration()
+        path.write_text(dump_calibration(measured))
+    return path
 
 
 @dataclass(frozen=True)
@@ -165,9 +189,15 @@ def planned(scenario: Scenario, spec: RunSpec) -> list[Outcome] | None:
     return None
 
 
-def judged(scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]]) -> list[Outcome]:
-    """Every task's outcome in a run that flew."""
-    return [
+def judged(
+    scenario: Scenario,
+    seed: int,
+    verdicts: dict[str, list[Verdict]],
+    report: dict[str, Any] | None = None,
+) -> list[Outcome]:
+    """Every task's outcome in a run that flew, and (from its report) the localization's of
+    every robot the scenario bounds."""
+    outcomes = [
         Outcome(
             seed,
             robot.name,
@@ -179,3 +209,20 @@ def judged(scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]]) ->
         for robot in scenario.robots
         for verdict in verdicts[robot.name]
     ]
+    for robot in scenario.robots:
+        if robot.localization is not None and report is not None:
+            found = report["robots"][robot.name]["localization"]
+            outcomes.append(localized(seed, robot.name, robot.localization, found))
+    return outcomes
+
+
+def localized(seed: int, robot: str, bound: Bound, found: dict[str, float]) -> Outcome:
+    """Whether the robot's estimate stayed within the bound (report.json's localization)."""
+    rms, largest = found.get("rms_m", math.inf), found.get("max_m", math.inf)
+    within = rms <= bound.rms and largest <= bound.max
+    detail = (
+        f"position error rms {rms:.3f} m (at most {bound.rms:g}), "
+        f"max {largest:.3f} m (at most {bound.max:g}), "
+        f"over {found.get('samples', 0)} estimates"
+    )
+    return Outcome(seed, robot, LOCALIZATION, WITHIN, WITHIN if within else BEYOND, detail)

@@ -9,6 +9,9 @@ expected of each task, a scripted world and the seeds to run, in one YAML file:
         mission: |            # the task file's text, or `mission_file: PATH`
           be at lab-vision during 00:04:00-00:05:00
         expect: {t1: success} # tasks not named are expected to succeed
+        calibrated: false     # true: each seed's robot is calibrated (`ronde calibrate`'s
+                              # own measurement) and its vehicle takes that calibration
+        localization: {rms: 0.05, max: 0.15}  # optional: m the estimate may be off truth
     seeds: [1, 2]             # one run per seed (default [0])
     world:                    # the world script every robot's sim plays (sim.script)
       - {at: 5, door: d-vision, open: false}
@@ -22,6 +25,7 @@ mission point at their line in the scenario file.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -50,6 +54,14 @@ class Verdict(StrEnum):
     failure = "failure"
 
 
+class Bound(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """How far a robot's estimate may be from the truth over a run (m): the rms and the
+    largest position error, as report.json gives them."""
+
+    rms: float
+    max: float
+
+
 class RobotEntry(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
     """One robot as a scenario file gives it."""
 
@@ -58,6 +70,8 @@ class RobotEntry(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_field
     mission: str | None = None
     mission_file: str | None = None
     expect: dict[str, Verdict] = {}
+    calibrated: bool = False
+    localization: Bound | None = None
 
 
 class ScenarioFile(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
@@ -81,6 +95,8 @@ class RobotSpec:
     mission: Mission
     mission_text: str  # the task file's text, to hand to a supervisor
     expect: dict[str, Verdict]  # every task's verdict; empty when the planner must refuse
+    calibrated: bool = False  # its vehicle takes the calibration of each seed's robot
+    localization: Bound | None = None  # the estimate's error the run must stay within
 
 
 @dataclass(frozen=True)
@@ -237,7 +253,24 @@ class _Reader:
         expect = {task.id: entry.expect.get(task.id, Verdict.success) for task in mission.tasks}
         if self.data.get("expect_infeasible") is True:
             expect = {}
-        self.robots.append(RobotSpec(entry.name, entry.start, mission, text, expect))
+        if entry.localization is not None:
+            for field in ("rms", "max"):
+                value = getattr(entry.localization, field)
+                if not (math.isfinite(value) and value > 0):
+                    source.report(
+                        (*path, "localization", field), f"must be a positive m, got {value!r}"
+                    )
+        self.robots.append(
+            RobotSpec(
+                entry.name,
+                entry.start,
+                mission,
+                text,
+                expect,
+                entry.calibrated,
+                entry.localization,
+            )
+        )
 
     def _mission(self, index: int, robot: dict) -> tuple[Mission, str] | None:
         """The robot's mission, parsed and checked against the building, and its text."""

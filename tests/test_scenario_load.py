@@ -214,7 +214,8 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
                 "s.yaml:2:28: robots[0].start: unknown place 'dok' in lifia-lab"
                 " (did you mean 'dock'?)",
                 "s.yaml:2:33: robots[0].mision: unknown field 'mision' in a robot entry"
-                " (did you mean 'mission'?); allowed: name, start, mission, mission_file, expect",
+                " (did you mean 'mission'?); allowed: name, start, mission, mission_file, expect,"
+                " calibrated, localization",
             ],
         ),
         (
@@ -286,6 +287,19 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
 )
 def test_refusals_name_the_line_column_and_field(text: str, expected: list[str]):
     assert errors(text) == expected
+
+
+def test_a_robot_may_be_calibrated_and_its_localization_bounded():
+    robot = "  - {name: r1, start: dock, mission: be at dock during +1m-+2m, calibrated: true,\n"
+    text = "name: x\nrobots:\n" + robot + "     localization: {rms: 0.05, max: 0.15}}\n"
+    (r1,) = parse_scenario(text, str(FILE)).robots
+    assert r1.calibrated and (r1.localization.rms, r1.localization.max) == (0.05, 0.15)
+    wrong = text.replace("rms: 0.05", "rms: -1").replace("max: 0.15", "max: lots")
+    found = errors(wrong)
+    assert len(found) == 1 and "localization" in found[0] and "$.max" in found[0]
+    assert any(
+        "localization.rms: must be a positive m" in e for e in errors(text.replace("0.05", "0"))
+    )
 
 
 def test_mistakes_in_the_files_a_scenario_names_are_reported_in_those_files():

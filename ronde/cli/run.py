@@ -245,7 +245,9 @@ def _outcomes(found: Scenario, seed: int, spec: RunSpec, explain: bool) -> list[
     """Fly one seed of a scenario: every task's outcome, as plain data."""
     from ronde.flight import judged
 
-    return [dataclasses.asdict(outcome) for outcome in judged(found, seed, fly(spec, explain))]
+    verdicts = fly(spec, explain)
+    report = json.loads((spec.out / "report.json").read_text())
+    return [dataclasses.asdict(o) for o in judged(found, seed, verdicts, report)]
 
 
 @app.command()

@@ -3,10 +3,14 @@ without beacons, beside odometry alone on the same seeds; NEES over a patrol; an
 sonar report, beside the beacon-and-tracks perception core (ronde.perception.core) in the
 same run.
 
-Run: .venv/bin/python bench/bench_perception.py [--seeds N] [--minutes M]
-(defaults 10 seeds of 10 minutes; the figures of issue 8 are --seeds 50). The rounds are the
-closed-loop tests' (tests/test_perception_closed_loop.py): the demo floor with its beacons
-taken away, and the museum floor of tests/data/places.
+Then the same figures of `ronde run`'s demo night round, as processes, on the demo and on
+a copy without beacons: walls on and off, the robot uncalibrated (as a user first runs it)
+and calibrated (as `ronde calibrate` measures each seed's robot).
+
+Run: .venv/bin/python bench/bench_perception.py [--seeds N] [--minutes M] [--runs R]
+(defaults 10 seeds of 10 minutes and 3 runs; the figures of issue 8 are --seeds 50). The
+rounds are the closed-loop tests' (tests/test_perception_closed_loop.py): the demo floor
+with its beacons taken away, and the museum floor of tests/data/places.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 from statistics import NormalDist
@@ -22,10 +27,15 @@ import numpy as np
 
 from ronde import wire
 from ronde.closed_loop import ClosedLoop, rms
+from ronde.demo import DEMO_BUILDING, DEMO_MISSION
+from ronde.flight import calibration_file, fly
+from ronde.missions.taskfile import parse_mission
 from ronde.perception.core import PerceptionCore
 from ronde.perception.corrections import Correction
 from ronde.perception.perceiver import Perceiver, Percepts
+from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork
+from ronde.run import RobotRun, RunSpec
 from ronde.sim.core import SimConfig
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -151,10 +161,44 @@ def cpu_per_report(seconds: float) -> None:
     )
 
 
+def real_runs(seeds: int) -> None:
+    """`ronde run`'s demo night round (its nodes as processes) on the demo and on a copy
+    without its beacons, perception correcting from the walls or not, the robot calibrated
+    or not: localization rms and max from report.json."""
+    text = DEMO_BUILDING.read_text()
+    beaconless = text[: text.index("\nbeacons:")] + "\n"
+    with tempfile.TemporaryDirectory() as folder:
+        copy = Path(folder) / "lab-no-beacons.yaml"
+        copy.write_text(beaconless)
+        for name, places in (("demo", DEMO_BUILDING), ("demo without beacons", copy)):
+            network = load_network(places)
+            mission = parse_mission(DEMO_MISSION.read_text(), str(DEMO_MISSION), network)
+            for walls, calibrated in ((True, False), (True, True), (False, True)):
+                found = []
+                for seed in range(seeds):
+                    out = Path(folder) / f"{name}-{walls}-{calibrated}-{seed}"
+                    file = calibration_file(Path(folder), seed) if calibrated else None
+                    robot = RobotRun("r1", "dock", mission, DEMO_MISSION, file)
+                    spec = RunSpec(places, network, (robot,), out, seed=seed, walls=walls)
+                    flown = fly(spec)
+                    where = flown.report["robots"]["r1"]["localization"]
+                    found.append((where["rms_m"], where["max_m"], flown.success))
+                rms_cm = 100 * math.sqrt(np.mean([f[0] ** 2 for f in found]))
+                worst = 100 * max(f[1] for f in found)
+                done = sum(f[2] for f in found)
+                how = f"walls {'on ' if walls else 'off'}, {'' if calibrated else 'un'}calibrated"
+                print(
+                    f"  ronde run, {name:20s} {how:23s}: position rms "
+                    f"{rms_cm:5.1f} cm, max {worst:5.1f} cm over seeds 0-{seeds - 1}; "
+                    f"{done} of {seeds} rounds succeeded"
+                )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--runs", type=int, default=3, help="seeds of `ronde run` (0: none)")
     args = parser.parse_args()
     seconds = 60.0 * args.minutes
     print(f"perception, first {args.seeds} seeds of a {args.minutes:g}-minute round, no beacons")
@@ -163,6 +207,8 @@ def main() -> None:
     localization("museum", args.seeds, seconds)
     nees(demo, seconds)
     cpu_per_report(min(seconds, 300.0))
+    if args.runs:
+        real_runs(args.runs)
     print(f"  ({time.perf_counter() - start:.0f} s)")
 
 

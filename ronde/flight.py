@@ -118,7 +118,7 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
     for seed in scenario.seeds:
         robots = []
         for robot in scenario.robots:
-            calibration = _calibrated(out, seed) if robot.calibrated else None
+            calibration = calibration_file(out, seed) if robot.calibrated else None
             robots.append(
                 RobotRun(robot.name, robot.start, robot.mission, missions[robot.name], calibration)
             )
@@ -134,7 +134,7 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
     return runs
 
 
-def _calibrated(out: Path, seed: int) -> Path:
+def calibration_file(out: Path, seed: int) -> Path:
     """The calibration file of the robot the sim builds for `seed`, measured as `ronde
     calibrate` measures it, written into `out` once."""
     from ronde.calibrate import calibrate

@@ -90,6 +90,7 @@ class RunSpec:
     world: Path | None = None
     timeout: float | None = None  # sim s; default: the longest plan plus GRACE
     listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
+    walls: bool = True  # perception corrects the pose from the walls (False: beacons alone)
 
 
 class Estimate(msgspec.Struct, frozen=True):
@@ -351,6 +352,7 @@ def _fork_nodes(
     files what the report is made from into `filed`), then each robot's perception and
     supervisor. Their modules are imported here first, once for all of them."""
     from ronde.perception.node import serve as perceive
+    from ronde.perception.perceiver import Settings
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve as simulate
     from ronde.sim.node import simulated
@@ -373,7 +375,7 @@ def _fork_nodes(
             recording.file(Filed(clock=clock))
 
     def perception(robot: RobotRun) -> None:
-        perceive(network, robot.name, member)
+        perceive(network, robot.name, member, Settings(walls=spec.walls))
 
     def supervisor(robot: RobotRun) -> None:
         core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)

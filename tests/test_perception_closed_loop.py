@@ -27,6 +27,7 @@ from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig
 from ronde.sim.script import Box, BoxEvent, DoorEvent, WorldScript
 
+pytestmark = pytest.mark.timeout(900)  # the 50-seed Monte Carlo takes about 80 s alone
 DEMO = load_network(DEMO_BUILDING)
 MUSEUM = load_network(Path(__file__).parent / "data" / "places" / "museum.yaml")
 NO_BEACONS = SimConfig(beacons_on=False)

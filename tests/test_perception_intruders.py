@@ -18,6 +18,7 @@ from ronde.sim.script import Box, BoxEvent, Intruder, IntruderEvent, WorldScript
 
 from test_perception_closed_loop import ROUNDS, patrol
 
+pytestmark = pytest.mark.timeout(900)  # the 50 walks take about a minute alone
 WALKS = 25  # per building
 WALK_TIME = 6.0  # s each walk lasts, its closest approach half-way
 SIGNAL_DELAY = 2.0  # s from first heard (ronde.scoring)

@@ -63,6 +63,7 @@ FILED = {  # what the run's report is made from
     wire.Alarm,
     wire.PerceptionEvent,
     wire.MissionPlan,
+    wire.PerceptionModel,
 }
 
 
@@ -90,6 +91,7 @@ class RunSpec:
     timeout: float | None = None  # sim s; default: the longest plan plus GRACE
     listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
     foxglove: int | None = None  # the port of a live Foxglove WebSocket on localhost, if any
+    walls: bool = True  # perception corrects the pose from the walls (False: beacons alone)
 
 
 class Estimate(msgspec.Struct, frozen=True):
@@ -114,6 +116,7 @@ class RobotLog:
     alarms: list[wire.Alarm] = field(default_factory=list)
     percepts: list[wire.PerceptionEvent] = field(default_factory=list)
     plan: wire.MissionPlan | None = None  # as the supervisor announced it
+    model: wire.PerceptionModel | None = None  # perception's last composite model
     t: float = 0.0
     finished: bool = False
 
@@ -182,6 +185,8 @@ def _file_message(log: RobotLog, key: str, payload: bytes) -> None:
             log.percepts.append(percept)
         case wire.MissionPlan() as plan:
             log.plan = plan
+        case wire.PerceptionModel() as model:
+            log.model = model
 
 
 def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:
@@ -360,6 +365,7 @@ def _fork_nodes(
     supervisor. Their modules are imported here first, once for all of them."""
     from ronde.foxglove.scene import Scene
     from ronde.perception.node import serve as perceive
+    from ronde.perception.perceiver import Settings
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve as simulate
     from ronde.sim.node import simulated
@@ -383,7 +389,7 @@ def _fork_nodes(
             recording.file(Filed(clock=clock))
 
     def perception(robot: RobotRun) -> None:
-        perceive(network, robot.name, member, leave_with_clock=False)
+        perceive(network, robot.name, member, Settings(walls=spec.walls), leave_with_clock=False)
 
     def supervisor(robot: RobotRun) -> None:
         core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)

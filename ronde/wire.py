@@ -29,6 +29,8 @@ Period = Annotated[float, msgspec.Meta(gt=0.0, le=10.0)]  # s of one tick
 Word = Annotated[str, msgspec.Meta(min_length=1, max_length=64)]  # a kind, node, task, name
 Row = Annotated[list[float], msgspec.Meta(min_length=3, max_length=3)]
 Covariance = Annotated[list[Row], msgspec.Meta(min_length=3, max_length=3)]  # of (x, y, theta)
+Row2 = Annotated[list[float], msgspec.Meta(min_length=2, max_length=2)]
+Covariance2 = Annotated[list[Row2], msgspec.Meta(min_length=2, max_length=2)]  # of (rho, alpha)
 
 
 class WireError(ValueError):
@@ -59,6 +61,9 @@ class Keys:
         self.pose = f"{base}/vehicle/pose"
         self.motors = f"{base}/vehicle/motors"
         self.perception_events = f"{base}/perception/events"
+        self.model = f"{base}/perception/model"
+        self.free = f"{base}/perception/free"
+        self.near = f"{base}/perception/near"
         self.supervisor_events = f"{base}/supervisor/events"
         self.alarms = f"{base}/supervisor/alarms"
         self.mission = f"{base}/supervisor/mission"
@@ -189,14 +194,85 @@ class LockstepRequest(Message, kw_only=True):
 
 
 class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
-    """Something perception noticed: an unexpected object ("obstacle"), a moving one
-    ("intruder"), at (x, y) in the building's frame, from the estimated pose."""
+    """Something perception noticed, at (x, y) in the building's frame, from the estimated
+    pose: an unexpected object ("obstacle"), a moving one ("intruder"), a confident
+    unexplained segment across a route of the map ("route-blocked", detail: "route" [from,
+    to], "segment" id, "along" m from the route's start), a door the model sees closed where
+    the map says open ("door-closed", detail: "door" name, "route" [from, to])."""
 
     t: Time
     kind: Word
     x: float
     y: float
     detail: dict[str, Any] = {}
+
+
+class ModelSegment(msgspec.Struct, kw_only=True, omit_defaults=True):
+    """One segment of the composite local model (paper §3, docs/design.md §3.6): its line
+    n . (p - c) = rho, n = (cos alpha, sin alpha) pointing away from where it was heard
+    from, the covariance of (rho, alpha), its ends, and its confidence 0..5; `explained`
+    names the map surface that explains it ("wall:<i>.<j>", "door:<name>"), if any."""
+
+    id: Tick
+    c: tuple[float, float]
+    rho: float
+    alpha: float
+    cov: Covariance2
+    a: tuple[float, float]
+    b: tuple[float, float]
+    confidence: Annotated[int, msgspec.Meta(ge=0, le=5)]
+    explained: str | None = None
+
+
+class PerceptionModel(Message, kw_only=True):
+    """The composite local model at time t."""
+
+    t: Time
+    segments: list[ModelSegment]
+
+
+class FreeDistanceQuery(Message, kw_only=True, omit_defaults=True):
+    """Asked of `perception/free` (§2.4's interface procedure): how far is free along the
+    ray from (x, y) in direction theta (rad) for a body `width` m wide, up to `reach` m;
+    `obstacles_only` ignores model segments that a map surface explains. Answered from
+    the model after the latest perception cycle, or, given `at` (sim s), the latest at or
+    before it: a lockstep member naming its tick's time gets a reproducible answer."""
+
+    x: float
+    y: float
+    theta: float
+    width: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)]
+    reach: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)]
+    obstacles_only: bool = False
+    at: Time | None = None
+
+
+class FreeDistance(Message, kw_only=True, omit_defaults=True):
+    """The answer of `perception/free` at model time t: the free `distance` (m), the model
+    segment met first (`blocked_by`, None when free to reach) and the map surface that
+    explains it, if any."""
+
+    t: Time
+    distance: Annotated[float, msgspec.Meta(ge=0.0)]
+    blocked_by: int | None = None
+    explained: str | None = None
+
+
+class NearQuery(Message, kw_only=True, omit_defaults=True):
+    """Asked of `perception/near`: the model segments within `radius` m of (x, y), from
+    the model of the latest perception cycle (at or before sim time `at`, when given)."""
+
+    x: float
+    y: float
+    radius: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)]
+    at: Time | None = None
+
+
+class NearSegments(Message, kw_only=True):
+    """The answer of `perception/near` at model time t, nearest first."""
+
+    t: Time
+    segments: list[ModelSegment]
 
 
 class Reply(Message, kw_only=True, omit_defaults=True):
@@ -309,8 +385,9 @@ class Ack(Message, kw_only=True, omit_defaults=True):
     """A lockstep member's answer to its batch of `tick` (or, bare, a tick acknowledged):
     the vehicle text commands it computed on that tick, in order, and what it reports to
     the sim: perception events (forwarded to the members that want them), supervisor
-    events, alarms and its mission's plan (recorded), the tick it next needs a batch at
-    (`wake`; None: by its cadence), and `done` when it has nothing more to do."""
+    events, alarms and its mission's plan (recorded), perception's composite model (recorded
+    on `perception/model`), the tick it next needs a batch at (`wake`; None: by its
+    cadence), and `done` when it has nothing more to do."""
 
     node: Word
     tick: Tick
@@ -319,6 +396,7 @@ class Ack(Message, kw_only=True, omit_defaults=True):
     events: list[SupervisorEvent] = []
     alarms: list[Alarm] = []
     plan: MissionPlan | None = None
+    model: PerceptionModel | None = None
     wake: Tick | None = None
     done: bool = False
 
@@ -334,6 +412,7 @@ TOPIC_TYPES: dict[str, type[Message]] = {
     "vehicle/pose": Pose,
     "vehicle/motors": Motors,
     "perception/events": PerceptionEvent,
+    "perception/model": PerceptionModel,
     "supervisor/events": SupervisorEvent,
     "supervisor/alarms": Alarm,
     "supervisor/plan": MissionPlan,

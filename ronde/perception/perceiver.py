@@ -1,0 +1,319 @@
+"""One robot's perception with the composite local model (§2.4, §3, §5); pure and
+deterministic.
+
+Fed in time order the vehicle's estimates (every cycle), sonar batches and beacon batches,
+it keeps the pose window (ronde.perception.window), places every reading from the estimate
+of its instant, maintains the composite model (ronde.perception.model) and turns readings of
+pre-stored surfaces and beacon sightings into corrections of the current estimate
+(ronde.perception.localization, ronde.perception.corrections). What it returns for a batch
+are typed values: the corrections tested, in order, each accepted one with the
+`CorrectPos Y, K` the vehicle is to apply before the next cycle, and perception events.
+The vehicle's answer to each correction goes back through `on_correction`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ronde import wire
+from ronde.perception import corrections, detection, echoes, queries, walls
+from ronde.perception.beacons import MIN_RANGE
+from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
+from ronde.perception.corrections import Correction, Observation
+from ronde.perception.detection import DoorWatch, RouteWatch
+from ronde.perception.localization import CONFIDENT, WallReadings
+from ronde.perception.model import CompositeModel, Primitive
+from ronde.perception.readings import Reading, again, place
+from ronde.perception.tracks import Firing, Tracker
+from ronde.perception.window import PoseWindow, step
+from ronde.places.model import PlaceNetwork, Point
+from ronde.robot import RobotConfig
+
+DEFAULT_ROBOT = RobotConfig()
+TRACK_SIGMA = 0.02  # m: how far the estimate drifts, relative to itself, over a track's echoes
+TRACK_MARGIN = 0.1  # m short of the map's ranges, beyond 3 sigma, that an echo is unexpected
+WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits for a partner in
+# the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
+# localization.HOLD
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What perception uses: which sources correct the pose, and the beacon sensor's form."""
+
+    walls: bool = True
+    beacons: bool = True
+    beacon_form: str = "range-bearing"  # or "bearing", "range" (ronde.perception.beacons)
+
+
+DEFAULT_SETTINGS = Settings()
+
+
+@dataclass
+class Percepts:
+    """What one batch gave: every correction tested, and events."""
+
+    corrections: list[Correction] = field(default_factory=list)
+    events: list[wire.PerceptionEvent] = field(default_factory=list)
+    cycle: bool = False  # a turn of the sonar ring, the model's cycle, ended with it
+
+
+class Perceiver:
+    """Perception for one robot in one building."""
+
+    def __init__(
+        self,
+        network: PlaceNetwork,
+        robot: RobotConfig = DEFAULT_ROBOT,
+        settings: Settings = DEFAULT_SETTINGS,
+    ) -> None:
+        self.network = network
+        self.robot = robot
+        self.settings = settings
+        self.surfaces = walls.surfaces(network)
+        self.expected = [s for s in self.surfaces if s.expected]
+        self._expected = {s.name: s for s in self.expected}
+        self.window = PoseWindow(WINDOW)
+        self.model = CompositeModel(robot)
+        self.wall_readings = WallReadings(self.expected, robot)
+        self.echo_surfaces = echoes.expected_surfaces(network)
+        self.tracker = Tracker(robot.sonar_half_angle)
+        self.doors = DoorWatch(self.surfaces, network)
+        self.routes = RouteWatch(network, robot.width)
+        self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
+        self._cycle: int | None = None
+        self._predicted_at: int | None = None  # the window estimate the model was carried to
+
+    def check_sonar(self, batch: wire.SonarBatch) -> None:
+        check_sonar(batch, len(self.robot.sonars), REACH * self.robot.sonar_max_range)
+
+    def check_beacons(self, batch: wire.BeaconBatch) -> None:
+        check_beacons(batch, REACH * self.robot.beacon_max_range)
+
+    def on_pose(self, pose: wire.Pose) -> None:
+        """The vehicle's estimate at pose.t (WireError when malformed)."""
+        check_pose(pose)
+        self.window.add(pose)
+
+    def on_correction(self, reply: wire.Reply) -> None:
+        """The vehicle's answer to a CorrectPos: taken, its figures replace the window's
+        current estimate (they differ by rounding); refused, the next estimate restarts
+        the window."""
+        if not len(self.window) or reply.x is None or reply.y is None or reply.theta is None:
+            return
+        if not reply.ok or reply.cov is None:
+            return
+        X = np.array([reply.x, reply.y, reply.theta])
+        self.window.sync(X, np.array(reply.cov))
+
+    def on_beacons(self, batch: wire.BeaconBatch) -> list[Correction]:
+        """The corrections from a batch of beacon sightings at the current estimate."""
+        self.check_beacons(batch)
+        if not (self.settings.beacons and len(self.window)):
+            return []
+        instant = self.window.instant(batch.t)
+        if instant is None or instant.index != self.window.last or instant.dS or instant.dth:
+            return []
+        return self._correct(self._sightings(batch))
+
+    def _sightings(self, batch: wire.BeaconBatch) -> Iterator[Observation]:
+        """Each sighting of a known beacon as an observation of the current estimate, made
+        from the estimate as the sightings before it left it."""
+        for sighting in batch.sightings:
+            landmark = self.network.beacons.get(sighting.beacon)
+            X = self.window.now[0]
+            if landmark is None or math.hypot(landmark.x - X[0], landmark.y - X[1]) < MIN_RANGE:
+                continue
+            yield corrections.beacon(
+                X,
+                self.window.last,
+                batch.t,
+                sighting,
+                landmark,
+                self.robot,
+                self.settings.beacon_form,
+            )
+
+    def on_sonar(self, batch: wire.SonarBatch) -> Percepts:
+        """Interpret a batch of sonar ranges: the model updated, the corrections of the
+        current estimate from readings of pre-stored surfaces, and events."""
+        self.check_sonar(batch)
+        percepts = Percepts()
+        if not len(self.window):
+            return percepts
+        self._carry()
+        C = self.window.now[1]
+        for r in sorted(batch.ranges, key=lambda r: r.t):
+            self._fired(r)
+            if r.range is None:
+                continue
+            reading = place(self.window, r.t, r.sensor, r.range, self.robot)
+            if reading is None:
+                continue
+            matched = self.model.observe(reading)
+            if matched is not None and self.settings.walls:
+                self._wall_reading(reading, matched, C)
+            if matched is None or matched.explained is None:
+                self._track(reading)
+        self.model.pair(batch.t, self.window)
+        if self.settings.walls:
+            due = self.wall_readings.due(batch.t, self.window)
+            percepts.corrections += self._correct(due)
+        cycle = math.floor(batch.t / self.ring + 1e-9)
+        if self._cycle is not None and cycle != self._cycle:
+            self._end_cycle()
+            X, C = self.window.now
+            percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
+            percepts.events += self.routes.update(self.model.primitives, batch.t)
+            percepts.cycle = True
+        self._cycle = cycle
+        percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
+        self.window.retain(self._needed())
+        return percepts
+
+    def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
+        """Test the observations against the window (ronde.perception.corrections), and
+        carry the model with the estimate that the accepted ones moved."""
+        before = self.window.now[0]
+        tested = corrections.apply(self.window, observations)
+        if any(c.accepted for c in tested):
+            self.model.move(before, self.window.now[0])
+        return tested
+
+    def _fired(self, r: wire.SonarRange) -> None:
+        """Every firing, heard or not, placed from the estimate of its instant, for the
+        tracks' misses."""
+        instant = self.window.instant(r.t)
+        if instant is None:
+            return
+        X = step(self.window.estimate(instant.index), instant.dS, instant.dth)
+        sx, sy, axis = echoes.sensor_pose(tuple(float(v) for v in X), self.robot.sonars[r.sensor])
+        self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
+
+    def _track(self, reading: Reading) -> None:
+        """An echo the map does not expect goes to the tracks of moving things. The model
+        has already kept back those of segments the map explains, so the margin beyond the
+        map's predicted ranges is small (echoes.ECHO_MARGIN is for an echo judged alone)."""
+        X = step(self.window.estimate(reading.index), reading.dS, reading.dth)
+        C = self.window.covariance([reading.index])
+        pose = (float(X[0]), float(X[1]), float(X[2]))
+        echo = echoes.interpret(
+            reading.t,
+            reading.sensor,
+            reading.range,
+            pose,
+            C,
+            self.echo_surfaces,
+            self.robot,
+            TRACK_MARGIN,
+        )
+        if echo.unexpected:  # its sigma, the pose's relative error over a track's seconds
+            self.tracker.add(dataclasses.replace(echo, sigma=TRACK_SIGMA))
+
+    def route_blocked(
+        self, path: list[Point], width: float, ahead: float
+    ) -> wire.PerceptionEvent | None:
+        """ "route-blocked" when a confident unexplained model segment lies across `path`
+        (from the robot onward) within `ahead` metres, for a body `width` wide."""
+        found = detection.route_blocked(self.model.primitives, path, width, ahead)
+        if found is None:
+            return None
+        detail = {"segment": found.primitive, "along": found.along}
+        t = self.window.times[-1] if len(self.window) else 0.0
+        return wire.PerceptionEvent(t=t, kind="route-blocked", x=found.x, y=found.y, detail=detail)
+
+    def free_distance(
+        self,
+        pose: tuple[float, float, float],
+        width: float,
+        reach: float,
+        obstacles_only: bool = False,
+    ) -> queries.FreeDistance:
+        """The interface procedure: free distance along a ray (ronde.perception.queries),
+        to any model segment or, `obstacles_only`, to one no map surface explains."""
+        primitives = self.model.primitives
+        if obstacles_only:
+            primitives = [p for p in primitives if p.explained is None]
+        return queries.free_distance(primitives, pose, width, reach)
+
+    def view(self) -> queries.ModelView:
+        """The model as it is now, frozen for the interface procedures to answer from."""
+        t = self.window.times[-1] if len(self.window) else 0.0
+        return queries.ModelView.of(t, self.model.primitives)
+
+    def model_message(self) -> wire.PerceptionModel:
+        """The composite model as it is published on `perception/model`."""
+        t = self.window.times[-1] if len(self.window) else 0.0
+        segments = []
+        for p in self.model.primitives:
+            a, b = p.segment.ends
+            segments.append(
+                wire.ModelSegment(
+                    id=p.id,
+                    c=(float(p.line.c[0]), float(p.line.c[1])),
+                    rho=p.line.rho,
+                    alpha=p.line.alpha,
+                    cov=p.line.C.tolist(),
+                    a=(float(a[0]), float(a[1])),
+                    b=(float(b[0]), float(b[1])),
+                    confidence=p.confidence,
+                    explained=p.explained,
+                )
+            )
+        return wire.PerceptionModel(t=t, segments=segments)
+
+    def _needed(self) -> set[int]:
+        """The estimates that readings still waiting were placed from."""
+        waiting = [r for p in self.model.primitives for r in p.waiting]
+        waiting += self.model.pool
+        waiting += [r for readings in self.wall_readings.pending.values() for r in readings]
+        return {r.index for r in waiting}
+
+    def _carry(self) -> None:
+        """Carry the model along with the estimate's error gained since it was last carried."""
+        last = self.window.last
+        Q = (
+            self.window.gained(self._predicted_at)
+            if self._predicted_at is not None
+            else np.zeros((3, 3))
+        )
+        X, _ = self.window.now
+        self.model.predict(self.window.times[-1], X[:2], Q)
+        self._predicted_at = last
+
+    def _wall_reading(self, reading: Reading, matched: Primitive, C: np.ndarray) -> None:
+        """A reading of a model segment: one of a pre-stored surface when the segment is
+        confident and explained by one, else it waits with the segment until it is."""
+        if matched.confidence < CONFIDENT or matched.explained is None:
+            matched.waiting.append(reading)
+            return
+        self._wall_readings(matched, [reading], C)
+
+    def _wall_readings(self, matched: Primitive, readings: list[Reading], C: np.ndarray) -> None:
+        explaining = self._expected.get(matched.explained or "")
+        if explaining is None:
+            return
+        for reading in readings:
+            if not self.window.holds(reading.index):
+                continue
+            reading = again(reading, self.window, self.robot)
+            surface = self.wall_readings.surface_of(reading, explaining, C)
+            if surface is not None:
+                self.wall_readings.add(reading, surface)
+
+    def _end_cycle(self) -> None:
+        X, C = self.window.now
+        self.model.end_cycle(X[:2])
+        for p in self.model.primitives:
+            C_match = p.line.C + walls.pose_covariance(p.line, X[:2], C)
+            found = walls.explaining(p.segment, C_match, self.surfaces)
+            p.explained = None if found is None else found.name
+            p.waiting = [r for r in p.waiting if self.window.holds(r.index)]
+            if self.settings.walls and p.confidence >= CONFIDENT and p.explained is not None:
+                waiting, p.waiting = p.waiting, []
+                self._wall_readings(p, waiting, C)

@@ -1,9 +1,13 @@
-"""Position corrections from beacon sightings: range and bearing to a known landmark (§5.3).
+"""Position corrections from beacon sightings: range and bearing to a known landmark (§5.3),
+or either alone (§5.4 bearing, §5.5 range).
 
 A sighting (D_o, a_o) of beacon B = (x_b, y_b) from the estimate X = (x_r, y_r, theta_r) with
 covariance C is compared with its prediction (docs/design.md §3.2): dx = x_b - x_r, dy = y_b - y_r,
 D* = hypot(dx, dy), a* = atan2(dy, dx) - theta_r, H = [[-dx/D, -dy/D, 0], [dy/D^2, -dx/D^2, -1]],
-S = H C H^T + J_b C_b J_b^T + C_o, gated on nu^T S^-1 nu, K = C H^T S^-1.
+S = H C H^T + J_b C_b J_b^T + C_o, gated on nu^T S^-1 nu, K = C H^T S^-1. A sensor that
+measures only the bearing (a camera, §5.4) or only the range (a radio beacon, §5.5) gives the
+matching row of z*, H and J_b and its own variance: a 1-D observation, gated on its own
+chi-square bound.
 
 The vehicle takes corrections only in the pose-space form `CorrectPos Y, K` (§4.2):
 X += K Y, C := C - K C, with Y a 3-vector and K 3x3, so the covariance update is the simple
@@ -34,6 +38,7 @@ from ronde.vehicle.odometry import check_covariance, positive_definite
 from ronde.wire import BeaconSighting
 
 GATE_2D = 5.99  # chi-square, 2 degrees of freedom, 95 % (docs/design.md §3.2)
+FORMS = {"range-bearing": [0, 1], "bearing": [1], "range": [0]}  # rows of (D*, a*) observed
 MIN_VARIANCE = 1e-12  # below this smallest eigenvalue C is (near) zero: nothing to correct
 MAX_CONDITION = 1e6  # of a combined K3; beyond it, one command per sighting
 MIN_RANGE = 0.1  # m: nearer than this to a beacon, its bearing means nothing
@@ -103,6 +108,14 @@ def observation_noise(robot: RobotConfig) -> np.ndarray:
     noise = np.diag([robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2])
     noise.flags.writeable = False
     return noise
+
+
+def partial(prediction: Prediction, form: str) -> Prediction:
+    """The prediction of the rows a sensor of `form` observes (FORMS): the bearing alone
+    a* = atan2(dy, dx) - theta_r, H = [dy/D^2, -dx/D^2, -1] (§5.4); the range alone
+    D* = D, H = [-dx/D, -dy/D, 0] (§5.5)."""
+    rows = FORMS[form]
+    return Prediction(z=prediction.z[rows], H=prediction.H[rows], J_b=prediction.J_b[rows])
 
 
 def update(

@@ -1,0 +1,178 @@
+"""Corrections of the estimated pose from observations of the environment (§5, DESIGN §3).
+
+Every observation is an innovation nu of dimension m with its noise C_o, linearised in the
+pose estimates of the instants it was taken at (Jacobian blocks G over the pose window,
+ronde.perception.window):
+
+- "wall" (§5, 2-D): a segment fitted to sonar readings of one pre-stored wall or closed
+  door, against that surface's line, both as (rho, alpha) about the segment's centroid:
+  nu = (rho_w - rho, alpha_w - alpha), G = d (rho, alpha) / d X from the fit
+  (ronde.perception.segments), C_o = the fit's range noise.
+- "wall-range" (1-D): one sonar reading against a known surface's line
+  n . (p - c) = rho, n pointing away from the sensor at p_s: r* = rho - n . (p_s - c),
+  H = d r* / d X = -n^T d p_s / d X (DESIGN §3, the sonar form), C_o = sigma_r^2.
+- "beacon" (2-D, §5.3), "beacon-bearing" (1-D, §5.4), "beacon-range" (1-D, §5.5): a beacon
+  sighting at the current instant (ronde.perception.beacons): nu = z - z*, G = H, C_o =
+  J_b C_b J_b^T + the sensor's variances.
+
+Each is gated on nu^T S^-1 nu against the chi-square bound of its own dimension (95 %:
+3.84 for one, 5.99 for two), S = G Sigma G^T + C_o, and an accepted one conditions the
+window. Its effect on the current pose, X += dX, C := C - dC with dX = P S^-1 nu and
+dC = P S^-1 P^T (P = Cov(X_now, z)), is what the vehicle applies through
+`CorrectPos Y, K` (X += K Y, C := C - K C): with H_eff = P^T C^-1, K = P S^-1 H_eff and
+Y = pinv(H_eff) nu, so that K Y = dX (H_eff has full row rank, m <= 3) and K C = dC. For an
+observation of the current pose alone, H_eff is its H, K the usual C H^T S^-1 H.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ronde.perception import beacons
+from ronde.perception.beacons import PoseCorrection
+from ronde.perception.lines import Line, difference
+from ronde.perception.readings import Reading
+from ronde.perception.segments import Fit
+from ronde.perception.window import PoseWindow
+from ronde.places.model import Beacon
+from ronde.robot import RobotConfig
+from ronde.vehicle.odometry import check_covariance, wrap
+from ronde.wire import BeaconSighting
+
+GATES = {1: 3.84, 2: 5.99}  # chi-square, 95 %, by dimension (DESIGN §3)
+KINDS = ("wall", "wall-range", "beacon", "beacon-bearing", "beacon-range")
+BEACON_KINDS = {"range-bearing": "beacon", "bearing": "beacon-bearing", "range": "beacon-range"}
+REPRODUCE = 1e-9  # relative: how closely K Y and K C must give dX and dC
+
+
+@dataclass(frozen=True)
+class Observation:
+    """An innovation with its noise, linearised in the window's estimates."""
+
+    kind: str  # one of KINDS
+    source: str  # the surface or beacon observed
+    t: float  # when it was observed (its last reading)
+    nu: np.ndarray  # m
+    G: dict[int, np.ndarray]  # window index -> m x 3
+    R: np.ndarray  # m x m
+    readings: tuple[Reading, ...] = ()
+
+    @property
+    def dim(self) -> int:
+        return len(self.nu)
+
+    @property
+    def gate(self) -> float:
+        return GATES[self.dim]
+
+
+@dataclass(frozen=True)
+class Correction:
+    """One observation's test and, when accepted, the pose-space correction it gave."""
+
+    observation: Observation
+    S: np.ndarray
+    nis: float  # nu^T S^-1 nu
+    accepted: bool
+    pose: PoseCorrection | None = None  # X += K Y, C := C - K C on the current estimate
+    reason: str = field(default="")
+
+    @property
+    def kind(self) -> str:
+        return self.observation.kind
+
+
+def wall_segment(fitted: Fit, surface: Line, t: float, name: str) -> Observation:
+    """A segment's (rho, alpha) against the surface's line about the segment's centroid."""
+    nu = -difference(fitted.line, surface)  # nu = z_w - z, the surface facing the segment
+    return Observation("wall", name, t, nu, dict(fitted.G), fitted.C_ranges, fitted.readings)
+
+
+def wall_range(reading: Reading, surface: Line, sigma_r: float, name: str) -> Observation:
+    """One reading's range against the surface's line (the sonar form of DESIGN §3)."""
+    line = surface.facing(math.atan2(math.sin(reading.axis), math.cos(reading.axis)))
+    n = line.n
+    predicted = line.rho - float(n @ (reading.s - line.c))  # r* = rho - n . (p_s - c)
+    H = -(n @ reading.Js).reshape(1, 3)
+    nu = np.array([reading.range - predicted])
+    return Observation(
+        "wall-range", name, reading.t, nu, {reading.index: H}, np.array([[sigma_r**2]]), (reading,)
+    )
+
+
+def beacon(
+    X: np.ndarray,
+    index: int,
+    t: float,
+    sighting: BeaconSighting,
+    landmark: Beacon,
+    robot: RobotConfig,
+    form: str = "range-bearing",
+) -> Observation:
+    """A sighting of a beacon from the current estimate, in the sensor's form."""
+    rows = beacons.FORMS[form]
+    p = beacons.partial(beacons.predict(X, landmark), form)
+    z = np.array([sighting.range, sighting.bearing])[rows]
+    nu = z - p.z
+    if form != "range":
+        nu[-1] = wrap(nu[-1])
+    C_b = landmark.sigma**2 * np.eye(2)
+    R = p.J_b @ C_b @ p.J_b.T + beacons.observation_noise(robot)[np.ix_(rows, rows)]
+    return Observation(BEACON_KINDS[form], sighting.beacon, t, nu, {index: p.H}, R)
+
+
+def pose_space(
+    C: np.ndarray, P: np.ndarray, S: np.ndarray, nu: np.ndarray
+) -> PoseCorrection | None:
+    """`CorrectPos Y, K` for a correction dX = P S^-1 nu, dC = P S^-1 P^T of the current
+    estimate (covariance C): K = P S^-1 H_eff, Y = pinv(H_eff) nu, H_eff = P^T C^-1; None
+    when it does not reproduce dX and dC or the vehicle would refuse it."""
+    gain = np.linalg.solve(S, P.T).T  # P S^-1
+    dX = gain @ nu
+    dC = gain @ P.T
+    H_eff = np.linalg.lstsq(C, P, rcond=None)[0].T  # P^T C^-1 (C symmetric)
+    K = gain @ H_eff
+    Y = np.linalg.pinv(H_eff) @ nu
+    scale = max(float(np.max(np.abs(C))), 1e-300)
+    if not (
+        np.allclose(K @ Y, dX, rtol=REPRODUCE, atol=REPRODUCE * math.sqrt(scale))
+        and np.allclose(K @ C, dC, rtol=REPRODUCE, atol=REPRODUCE * scale)
+    ):
+        return None
+    try:
+        check_covariance(C - K @ C, "C - K C")
+    except ValueError:
+        return None
+    return PoseCorrection(Y=Y, K=K)
+
+
+def apply(window: PoseWindow, observations: Sequence[Observation]) -> list[Correction]:
+    """Test the observations one after another against the window and condition it on
+    each one accepted, recording the pose-space correction of each; one whose correction
+    the vehicle could not take (its C near zero, or rounding) is refused and leaves the
+    window alone."""
+    done = []
+    for obs in observations:
+        if not all(window.holds(i) for i in obs.G):
+            continue
+        S = window.innovation_covariance(obs.G, obs.R)
+        nis = float(obs.nu @ np.linalg.solve(S, obs.nu))
+        if nis > obs.gate:
+            done.append(Correction(obs, S, nis, False, reason="gate"))
+            continue
+        _, C = window.now
+        if not beacons.usable(C):
+            done.append(Correction(obs, S, nis, False, reason="no uncertainty to correct"))
+            continue
+        P = window.cross_covariance(obs.G)
+        correction = pose_space(C, P, S, obs.nu)
+        if correction is None:
+            done.append(Correction(obs, S, nis, False, reason="not in pose space"))
+            continue
+        window.condition(obs.G, obs.R, obs.nu)
+        done.append(Correction(obs, S, nis, True, correction))
+    return done

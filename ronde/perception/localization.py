@@ -1,0 +1,117 @@
+"""Localization from walls (§5): sonar readings of pre-stored surfaces, turned into
+corrections of the pose, each reading used once.
+
+A reading counts as one of a pre-stored surface when the composite model matched it to a
+confident segment (confidence >= CONFIDENT) that a map surface explains, and its foot lies
+on that surface or on an expected surface in line with it. Such readings wait, per surface,
+until they make a good observation: two or more whose feet lie SPAN apart along the surface
+give a segment whose (rho, alpha) is compared with the surface's ("wall", 2-D); once the
+oldest has waited HOLD (long enough for its sensor to fire again, one ring turn), the
+readings go as they are: a segment when their normal is found to within ALPHA_SIGMA, else
+each reading's range ("wall-range", 1-D). The readings of one observation come from
+several instants, and the pose window (ronde.perception.window) holds the joint covariance
+of the estimates at those instants and now, so the correction of the current estimate
+counts the odometric error between them and the corrections made meanwhile; no reading
+goes into two observations, so none is counted twice. The fused model segments are never
+the observation: their parameters mix readings from many past poses, whose errors are
+correlated with the current one in a way no covariance here describes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde.perception import segments
+from ronde.perception.corrections import Observation, wall_range, wall_segment
+from ronde.perception.lines import difference
+from ronde.perception.readings import Reading, again
+from ronde.perception.walls import Surface, on_surface
+from ronde.perception.window import PoseWindow
+from ronde.robot import RobotConfig
+
+CONFIDENT = 3  # the confidence a model segment needs for its readings to correct the pose
+SPAN = 0.3  # m between feet along the surface for a segment observation
+HOLD = 1.5  # s a reading waits for partners
+ALPHA_SIGMA = math.radians(3.0)  # a segment's normal known to within this, or ranges instead
+FOOT_SIGMAS = 3.0  # a foot within this many sigma (range and pose) of a surface's line
+FOOT_SLACK = 0.05  # m, beyond those sigmas
+COLLINEAR = (1e-3, 1e-4)  # m, rad: surfaces in line with each other
+
+
+@dataclass(frozen=True)
+class WallReading:
+    reading: Reading
+    surface: Surface
+
+
+def in_line(a: Surface, b: Surface) -> bool:
+    """Whether two surfaces lie on one line."""
+    rho, alpha = np.abs(difference(a.segment.line, b.segment.line))
+    return bool(rho <= COLLINEAR[0] and alpha <= COLLINEAR[1])
+
+
+class WallReadings:
+    """The readings of pre-stored surfaces waiting to correct the pose."""
+
+    def __init__(self, expected: list[Surface], robot: RobotConfig) -> None:
+        self.robot = robot
+        self.expected = expected
+        self.lines = {s.name: [o for o in expected if in_line(s, o)] for s in expected}
+        self.pending: dict[str, list[Reading]] = {}
+
+    def surface_of(
+        self, reading: Reading, explaining: Surface, C_pose: np.ndarray
+    ) -> Surface | None:
+        """The expected surface in line with `explaining` that the reading's foot lies on."""
+        line = explaining.segment.line.facing(reading.axis)
+        foot = reading.foot(line.n)
+        n = line.n
+        sigma = math.sqrt(
+            float(n @ reading.Js @ C_pose @ reading.Js.T @ n) + self.robot.sonar_sigma**2
+        )
+        tolerance = FOOT_SIGMAS * sigma + FOOT_SLACK
+        for surface in self.lines.get(explaining.name, []):
+            if on_surface(foot, surface, tolerance):
+                return surface
+        return None
+
+    def add(self, reading: Reading, surface: Surface) -> None:
+        self.pending.setdefault(surface.name, []).append(reading)
+
+    def due(self, t: float, window: PoseWindow) -> list[Observation]:
+        """The observations the waiting readings make by time t."""
+        observations = []
+        for name in sorted(self.pending):
+            readings = [
+                again(r, window, self.robot) for r in self.pending[name] if window.holds(r.index)
+            ]
+            surface = next(s for s in self.expected if s.name == name)
+            made = self._observe(readings, surface, t)
+            if made is None:
+                self.pending[name] = readings
+                continue
+            observations += made
+            del self.pending[name]
+        return observations
+
+    def _observe(
+        self, readings: list[Reading], surface: Surface, t: float
+    ) -> list[Observation] | None:
+        """The readings' observations, or None while they should wait."""
+        if not readings:
+            return []
+        robot = self.robot
+        fitted = segments.fit(readings, robot.sonar_half_angle, robot.sonar_sigma)
+        spread = fitted is not None and 2 * fitted.segment.half_length >= SPAN
+        waited = t - min(r.t for r in readings) >= HOLD
+        if not (spread or waited):
+            return None
+        line = surface.segment.line
+        if fitted is not None and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA:
+            return [wall_segment(fitted, line, max(r.t for r in readings), surface.name)]
+        if not waited:
+            return None
+        return [wall_range(r, line, robot.sonar_sigma, surface.name) for r in readings]

@@ -1,0 +1,188 @@
+"""One robot's perception with the composite local model (§2.4, §3, §5); pure and
+deterministic.
+
+Fed in time order the vehicle's estimates (every cycle), sonar batches and beacon batches,
+it keeps the pose window (ronde.perception.window), places every reading from the estimate
+of its instant, maintains the composite model (ronde.perception.model) and turns readings of
+pre-stored surfaces and beacon sightings into corrections of the current estimate
+(ronde.perception.localization, ronde.perception.corrections). What it returns for a batch
+are typed values: the corrections tested, in order, each accepted one with the
+`CorrectPos Y, K` the vehicle is to apply before the next cycle, and perception events.
+The vehicle's answer to each correction goes back through `on_correction`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ronde import wire
+from ronde.perception import corrections, walls
+from ronde.perception.beacons import PoseCorrection
+from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
+from ronde.perception.corrections import Correction, Observation
+from ronde.perception.localization import CONFIDENT, WallReadings
+from ronde.perception.model import CompositeModel, Primitive
+from ronde.perception.readings import place
+from ronde.perception.window import PoseWindow
+from ronde.places.model import PlaceNetwork
+from ronde.robot import RobotConfig
+
+DEFAULT_ROBOT = RobotConfig()
+WINDOW = 2.5  # s of estimates kept: a reading waits at most localization.HOLD plus a batch
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What perception uses: which sources correct the pose, and the beacon sensor's form."""
+
+    walls: bool = True
+    beacons: bool = True
+    beacon_form: str = "range-bearing"  # or "bearing", "range" (ronde.perception.beacons)
+
+
+DEFAULT_SETTINGS = Settings()
+
+
+@dataclass
+class Percepts:
+    """What one batch gave: every correction tested, and events."""
+
+    corrections: list[Correction] = field(default_factory=list)
+    events: list[wire.PerceptionEvent] = field(default_factory=list)
+
+    @property
+    def commands(self) -> list[PoseCorrection]:
+        """The accepted corrections, to send in order as `CorrectPos Y, K`."""
+        return [c.pose for c in self.corrections if c.accepted and c.pose is not None]
+
+
+class Perceiver:
+    """Perception for one robot in one building."""
+
+    def __init__(
+        self,
+        network: PlaceNetwork,
+        robot: RobotConfig = DEFAULT_ROBOT,
+        settings: Settings = DEFAULT_SETTINGS,
+    ) -> None:
+        self.network = network
+        self.robot = robot
+        self.settings = settings
+        self.surfaces = walls.surfaces(network)
+        self.expected = [s for s in self.surfaces if s.expected]
+        self.window = PoseWindow(WINDOW)
+        self.model = CompositeModel(robot)
+        self.wall_readings = WallReadings(self.expected, robot)
+        self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
+        self._cycle: int | None = None
+        self._predicted_at: int | None = None  # the window estimate the model was carried to
+
+    def check_sonar(self, batch: wire.SonarBatch) -> None:
+        check_sonar(batch, len(self.robot.sonars), REACH * self.robot.sonar_max_range)
+
+    def check_beacons(self, batch: wire.BeaconBatch) -> None:
+        check_beacons(batch, REACH * self.robot.beacon_max_range)
+
+    def on_pose(self, pose: wire.Pose) -> None:
+        """The vehicle's estimate at pose.t (WireError when malformed)."""
+        check_pose(pose)
+        self.window.add(pose)
+
+    def on_correction(self, reply: wire.Reply) -> None:
+        """The vehicle's answer to a CorrectPos: taken, its figures replace the window's
+        current estimate (they differ by rounding); refused, the next estimate restarts
+        the window."""
+        if not len(self.window) or reply.x is None or reply.y is None or reply.theta is None:
+            return
+        if not reply.ok or reply.cov is None:
+            return
+        X = np.array([reply.x, reply.y, reply.theta])
+        self.window.sync(X, np.array(reply.cov))
+
+    def on_beacons(self, batch: wire.BeaconBatch) -> list[Correction]:
+        """The corrections from a batch of beacon sightings at the current estimate."""
+        self.check_beacons(batch)
+        if not (self.settings.beacons and len(self.window)):
+            return []
+        instant = self.window.instant(batch.t)
+        if instant is None or instant.index != self.window.last:
+            return []
+        X = self.window.now[0]
+        found: list[Observation] = []
+        for sighting in batch.sightings:
+            landmark = self.network.beacons.get(sighting.beacon)
+            if landmark is None or math.hypot(landmark.x - X[0], landmark.y - X[1]) < 0.1:
+                continue
+            found.append(
+                corrections.beacon(
+                    X,
+                    instant.index,
+                    batch.t,
+                    sighting,
+                    landmark,
+                    self.robot,
+                    self.settings.beacon_form,
+                )
+            )
+        return corrections.apply(self.window, found)
+
+    def on_sonar(self, batch: wire.SonarBatch) -> Percepts:
+        """Interpret a batch of sonar ranges: the model updated, the corrections of the
+        current estimate from readings of pre-stored surfaces, and events."""
+        self.check_sonar(batch)
+        percepts = Percepts()
+        if not len(self.window):
+            return percepts
+        self._carry()
+        C = self.window.now[1]
+        for r in sorted(batch.ranges, key=lambda r: r.t):
+            if r.range is None:
+                continue
+            reading = place(self.window, r.t, r.sensor, r.range, self.robot)
+            if reading is None:
+                continue
+            matched = self.model.observe(reading)
+            if matched is not None and self.settings.walls:
+                self._wall_reading(reading, matched, C)
+        self.model.pair(batch.t, self.window)
+        if self.settings.walls:
+            due = self.wall_readings.due(batch.t, self.window)
+            percepts.corrections += corrections.apply(self.window, due)
+        cycle = math.floor(batch.t / self.ring + 1e-9)
+        if self._cycle is not None and cycle != self._cycle:
+            self._end_cycle()
+        self._cycle = cycle
+        return percepts
+
+    def _carry(self) -> None:
+        """Carry the model along with the estimate's error gained since it was last carried."""
+        last = self.window.last
+        Q = (
+            self.window.gained(self._predicted_at)
+            if self._predicted_at is not None
+            else np.zeros((3, 3))
+        )
+        X, _ = self.window.now
+        self.model.predict(self.window.times[-1], X[:2], Q)
+        self._predicted_at = last
+
+    def _wall_reading(self, reading, matched: Primitive, C: np.ndarray) -> None:
+        if matched.confidence < CONFIDENT or matched.explained is None:
+            return
+        explaining = next((s for s in self.expected if s.name == matched.explained), None)
+        if explaining is None:
+            return
+        surface = self.wall_readings.surface_of(reading, explaining, C)
+        if surface is not None:
+            self.wall_readings.add(reading, surface)
+
+    def _end_cycle(self) -> None:
+        X, C = self.window.now
+        self.model.end_cycle(X[:2])
+        for p in self.model.primitives:
+            C_match = p.line.C + walls.pose_covariance(p.line, X[:2], C)
+            found = walls.explaining(p.segment, C_match, self.surfaces)
+            p.explained = None if found is None else found.name

@@ -1,0 +1,154 @@
+"""Segments from sonar (§3.1-3.3): coherent readings fitted into a segment with covariance.
+
+Readings of one surface are tangent to it: for a line n . (p - c) = rho with n pointing
+away from the sensors, reading k (sensor at s_k, range r_k) has the residual
+g_k = n . (s_k - c) + r_k - rho, zero when its circle touches the line; its foot
+s_k + r_k n lies on the line. The fit minimises sum g_k^2 (total least squares on the feet
+of the perpendiculars, the feet moving with n), Newton's method polishing the best of a grid
+of normals across the beams' common window widened by WIDEN. About the feet's centroid c,
+rho = 0 at the optimum. The window is not imposed on the optimum: the reading exists only
+if the true normal lies within its beam, but clamping the estimate to the window would bias
+it wherever the true normal lies near a beam's edge (the estimate is then no longer the
+Gaussian its covariance describes); the window is a coherence test instead.
+
+Its covariance is propagated to first order: with J the m x 2 Jacobian of g in (rho,
+alpha), rows [-1, t . (s_k - c)], the fit moves by d(rho, alpha) = L dg, L = -(J^T J)^-1
+J^T, where dg_k = dr_k + n . ds_k: range noise sigma_r on every reading, and the sensor's
+position error ds_k = Js_k dX_k from the pose estimate of its instant, whose joint
+covariance over the readings' instants the pose window holds. So
+C = L (sigma_r^2 I) L^T + sum_ij G_i Sigma_ij G_j^T, G_i = sum over readings placed from
+estimate i of L_k n^T Js_k.
+
+Readings are coherent when the fitted normal lies within all their beams (allowing
+SIGMAS standard deviations of its own and a slack for the heading's), and when their
+residuals are those of range noise (chi-square of m - 2 degrees of freedom).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde.perception.lines import Line, Segment, normal, tangent
+from ronde.perception.readings import Reading
+from ronde.perception.window import PoseWindow
+from ronde.vehicle.odometry import wrap
+
+GRID = 16  # normals tried across the beams' common window before Newton's polish
+WIDEN = math.radians(10.0)  # the search goes this far beyond the beams' common window
+SIGMAS = 3.0
+NEWTON_STEPS = 8
+# chi-square 99 % quantiles for 1..10 degrees of freedom (scipy.stats.chi2.ppf(0.99, k))
+CHI2_99 = (6.635, 9.210, 11.345, 13.277, 15.086, 16.812, 18.475, 20.090, 21.666, 23.209)
+
+
+@dataclass(frozen=True)
+class Fit:
+    """A segment fitted to readings: the line about the feet's centroid, the extent of the
+    feet, and how (rho, alpha) depends on the ranges (L) and on the window's poses (G)."""
+
+    segment: Segment
+    readings: tuple[Reading, ...]
+    outside: float  # rad: how far the normal lies beyond the beams' common window
+    residuals: np.ndarray  # g_k at the optimum
+    L: np.ndarray  # 2 x m: d (rho, alpha) / d g
+    G: dict[int, np.ndarray]  # window index -> 2 x 3: d (rho, alpha) / d X_index
+    C_ranges: np.ndarray  # L sigma_r^2 L^T
+
+    @property
+    def line(self) -> Line:
+        return self.segment.line
+
+    def chi2(self, sigma_r: float) -> float:
+        return float(self.residuals @ self.residuals) / sigma_r**2
+
+
+def window_of_normals(readings: Sequence[Reading], half_angle: float) -> tuple[float, float]:
+    """The normals within every beam, [lo, hi] unwrapped about the first reading's axis;
+    lo > hi when the beams share none."""
+    reference = readings[0].axis
+    offsets = [wrap(r.axis - reference) for r in readings]
+    return reference + max(offsets) - half_angle, reference + min(offsets) + half_angle
+
+
+def _energy(alpha: float, u: np.ndarray, dr: np.ndarray) -> tuple[float, float, float]:
+    """E(alpha) = sum (n . u_k + dr_k)^2 and its first two derivatives."""
+    n, t = normal(alpha), tangent(alpha)
+    g = u @ n + dr
+    tu = u @ t
+    nu = u @ n
+    return float(g @ g), float(2 * g @ tu), float(2 * (tu @ tu - g @ nu))
+
+
+def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
+    """The normal in [lo, hi] minimising sum g_k^2 (rho eliminated)."""
+    s = np.array([r.s for r in readings])
+    ranges = np.array([r.range for r in readings])
+    u = s - s.mean(axis=0)
+    dr = ranges - ranges.mean()
+    grid = np.linspace(lo, hi, GRID) if hi > lo else np.array([lo])
+    alpha = float(min(grid, key=lambda a: _energy(float(a), u, dr)[0]))
+    for _ in range(NEWTON_STEPS):
+        _, d1, d2 = _energy(alpha, u, dr)
+        if d2 <= 0:
+            break
+        moved = min(max(alpha - d1 / d2, lo), hi)
+        if abs(moved - alpha) < 1e-12:
+            break
+        alpha = moved
+    return alpha
+
+
+def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit | None:
+    """The segment the readings are tangent to; None unless at least two readings, from
+    sensors far enough apart along it for its direction to be found."""
+    if len(readings) < 2:
+        return None
+    lo, hi = window_of_normals(readings, half_angle)
+    middle = (lo + hi) / 2
+    reach = max(hi - lo, 0.0) / 2 + WIDEN
+    alpha = best_normal(readings, middle - reach, middle + reach)
+    outside = max(lo - alpha, alpha - hi, 0.0)
+    alpha = wrap(alpha)
+    n, t = normal(alpha), tangent(alpha)
+    feet = np.array([r.foot(n) for r in readings])
+    c = feet.mean(axis=0)
+    s = np.array([r.s for r in readings])
+    ranges = np.array([r.range for r in readings])
+    residuals = (s - c) @ n + ranges  # rho = 0 about the feet's centroid
+    J = np.column_stack([-np.ones(len(readings)), (s - c) @ t])
+    info = J.T @ J
+    if np.linalg.cond(info) > 1e12:
+        return None
+    L = -np.linalg.solve(info, J.T)
+    G: dict[int, np.ndarray] = {}
+    for k, r in enumerate(readings):
+        block = np.outer(L[:, k], n @ r.Js)
+        G[r.index] = G[r.index] + block if r.index in G else block
+    along = (feet - c) @ t
+    line = Line(c=c, rho=0.0, alpha=alpha, C=sigma_r**2 * (L @ L.T))
+    segment = Segment(line, float(along.min()), float(along.max()))
+    return Fit(segment, tuple(readings), outside, residuals, L, G, line.C)
+
+
+def covariance(fitted: Fit, window: PoseWindow) -> np.ndarray:
+    """The fit's covariance with the pose estimates' uncertainty: C_ranges + G Sigma G^T."""
+    indices = sorted(fitted.G)
+    G = np.hstack([fitted.G[i] for i in indices])
+    return fitted.C_ranges + G @ window.covariance(indices) @ G.T
+
+
+def coherent(fitted: Fit, sigma_r: float, slack: float = 0.0) -> bool:
+    """Whether one surface explains the readings: its normal within every beam, give or
+    take SIGMAS sigma of its direction and `slack`, and the residuals those of range noise
+    (chi-square of m - 2 degrees of freedom within its 99 % quantile; two readings always
+    fit exactly)."""
+    if fitted.outside > SIGMAS * math.sqrt(fitted.C_ranges[1, 1]) + slack:
+        return False
+    dof = len(fitted.readings) - 2
+    if dof <= 0:
+        return True
+    return fitted.chi2(sigma_r) <= CHI2_99[min(dof, len(CHI2_99)) - 1]

@@ -1,0 +1,101 @@
+"""The pre-stored map's surfaces as segments (§2.4): every wall piece and every door, and
+what among them explains a segment the robot perceives.
+
+A perceived segment is explained by a surface the map expects (a wall piece, or a door the
+map says is closed) when their lines agree within the chi-square gate of two degrees of
+freedom, counting the segment's own covariance and the pose estimate's (the segment was
+placed from it: a small rigid motion dX of the estimate moves the line by J dX, J from
+ronde.perception.lines.rigid_jacobian about the robot), and when the segment lies along the
+surface (its extent overlaps the surface's, give or take OVERLAP_MARGIN). Doors the map
+says are open are kept apart: a segment explained by one of them is a door closed.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde.perception.lines import Line, Segment, difference, rigid_jacobian, segment_between
+from ronde.places.model import PlaceNetwork
+
+GATE_2D_99 = 9.21  # chi-square, 2 degrees of freedom, 99 %
+OVERLAP_MARGIN = 0.15  # m
+ON_MARGIN = 0.1  # m beyond a surface's ends that a foot still counts as on it
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One straight piece of the map: a wall piece or a door."""
+
+    name: str  # "wall:<i>.<j>" or "door:<name>"
+    segment: Segment
+    door: str | None = None
+    open: bool = False  # doors only: what the map says
+
+    @property
+    def expected(self) -> bool:
+        """Whether the map says the robot hears it: a wall, or a door it says is closed."""
+        return not self.open
+
+
+def surfaces(network: PlaceNetwork) -> list[Surface]:
+    """Every wall piece and every door of the map."""
+    found = []
+    for i, wall in enumerate(network.walls):
+        for j, (a, b) in enumerate(itertools.pairwise(wall)):
+            if tuple(a) != tuple(b):
+                found.append(Surface(f"wall:{i}.{j}", segment_between(np.array(a), np.array(b))))
+    for name, door in network.doors.items():
+        a, b = (np.array(p, dtype=float) for p in door.segment)
+        if tuple(a) != tuple(b):
+            found.append(Surface(f"door:{name}", segment_between(a, b), door=name, open=door.open))
+    return found
+
+
+def mahalanobis(segment: Segment, C: np.ndarray, surface: Surface) -> float:
+    """The squared Mahalanobis distance between a segment's line (covariance C, pose
+    uncertainty included) and a surface's exact line."""
+    d = difference(segment.line, surface.segment.line)
+    return float(d @ np.linalg.solve(C, d))
+
+
+def overlap(segment: Segment, surface: Surface, margin: float = OVERLAP_MARGIN) -> float:
+    """How far the segment's extent, projected on the surface's line, overlaps the
+    surface's (negative: the gap between them)."""
+    line = surface.segment.line
+    a, b = (line.along(p) for p in segment.ends)
+    lo, hi = min(a, b), max(a, b)
+    return min(hi, surface.segment.s1 + margin) - max(lo, surface.segment.s0 - margin)
+
+
+def pose_covariance(line: Line, robot_xy: np.ndarray, C_pose: np.ndarray) -> np.ndarray:
+    """What the pose estimate's covariance adds to a line placed from it: J C J^T."""
+    J = rigid_jacobian(line, robot_xy)
+    return J @ C_pose @ J.T
+
+
+def explaining(
+    segment: Segment, C: np.ndarray, candidates: list[Surface], gate: float = GATE_2D_99
+) -> Surface | None:
+    """The surface among `candidates` whose line agrees best with the segment's within the
+    gate, and along which it lies; None when none does."""
+    best, best_d2 = None, gate
+    for surface in candidates:
+        if overlap(segment, surface) <= 0.0:
+            continue
+        d2 = mahalanobis(segment, C, surface)
+        if d2 <= best_d2:
+            best, best_d2 = surface, d2
+    return best
+
+
+def on_surface(foot: np.ndarray, surface: Surface, tolerance: float) -> bool:
+    """Whether a foot lies on the surface: within `tolerance` of its line and along it
+    between its ends, give or take ON_MARGIN."""
+    line = surface.segment.line
+    if abs(line.distance(foot)) > tolerance:
+        return False
+    s = line.along(foot)
+    return surface.segment.s0 - ON_MARGIN <= s <= surface.segment.s1 + ON_MARGIN

@@ -1,0 +1,252 @@
+"""The recent pose estimates and their joint covariance: what makes an observation taken
+at past instants an honest correction of the current pose (§5, DESIGN §3).
+
+The vehicle publishes its estimate X_i with covariance C_i every cycle, and the speeds
+(v_s, v_theta) of the cycle that ended there, so the odometric step between two estimates
+is exactly (dS, dtheta) = (v_s, v_theta) dt. The window keeps the estimates of the last
+`span` seconds stacked, with the covariance of the stack: each new estimate is the last one
+moved by that step (§4.4), so its cross-covariance with every estimate before it is
+Cov(X_new, X_i) = F Cov(X_last, X_i) with F = [[1, 0, -dS sin theta], [0, 1, dS cos theta],
+[0, 0, 1]] (the step's own error is independent of the past); its own covariance is the
+vehicle's C. An observation z of the poses at some instants of the window (a sonar range
+at its firing, a segment fitted from readings over a second or two) is linearised in the
+stacked poses, z ~ h + G dX, and conditions the whole stack (§3.7, eqs. 5-7):
+S = G Sigma G^T + C_o, Sigma := Sigma - Sigma G^T S^-1 G Sigma, X := X + Sigma G^T S^-1 nu.
+Its gain on the current pose, Sigma_now G^T S^-1, is the delayed observation's
+F C_then H^T S^-1 when no correction came between, and stays right when one did: the
+window has conditioned the cross-covariances on it. The current pose's change is what the
+vehicle must apply (ronde.perception.corrections packs it as `CorrectPos`).
+
+An estimate that does not follow from the last by its step (a ResetPos, or a correction the
+window did not make) starts the window afresh from it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ronde import wire
+from ronde.vehicle.odometry import wrap
+
+FOLLOW_TOLERANCE = 1e-6  # m and rad: an estimate further than this from the last moved by its
+# step did not come from it
+TIME_SLACK = 1e-9  # s
+
+
+Pose3 = np.ndarray  # (x, y, theta)
+
+
+def step(X: np.ndarray, dS: float, dth: float) -> np.ndarray:
+    """X moved by an odometric step (§4.4): along theta + dtheta/2."""
+    mid = X[2] + dth / 2
+    return np.array([X[0] + dS * math.cos(mid), X[1] + dS * math.sin(mid), X[2] + dth])
+
+
+def step_jacobian(X: np.ndarray, dS: float) -> np.ndarray:
+    """F = [[1, 0, -dS sin theta], [0, 1, dS cos theta], [0, 0, 1]], the vehicle's own
+    (DESIGN §3), so that the stack's covariance is the one its C grows by."""
+    c, s = math.cos(X[2]), math.sin(X[2])
+    return np.array([[1.0, 0.0, -dS * s], [0.0, 1.0, dS * c], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class Instant:
+    """A time of the window: the estimate at or before it and the odometric step from
+    that estimate to it."""
+
+    t: float
+    index: int  # the window estimate at or before t (a stable index, see PoseWindow.first)
+    dS: float
+    dth: float
+
+
+@dataclass(frozen=True)
+class Conditioned:
+    """What one observation did to the current pose: X += dX, C := C - dC."""
+
+    dX: np.ndarray
+    dC: np.ndarray
+    P: np.ndarray  # Cov(X_now, z): 3 x m
+    S: np.ndarray  # m x m
+    nu: np.ndarray
+
+
+class PoseWindow:
+    """The vehicle's estimates over the last `span` seconds, their joint covariance, and the
+    Kalman conditioning of observations on them."""
+
+    def __init__(self, span: float = 2.0) -> None:
+        self.span = span
+        self.times: list[float] = []
+        self.speeds: list[tuple[float, float]] = []  # (v_s, v_theta) of the cycle ending at i
+        self.X = np.zeros((0, 3))
+        self.Sigma = np.zeros((0, 0))
+        self.first = 0  # the stable index of the oldest estimate kept
+        self.restarts = 0
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    @property
+    def last(self) -> int:
+        """The stable index of the current estimate."""
+        return self.first + len(self.times) - 1
+
+    @property
+    def now(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current estimate (X, C)."""
+        return self.X[-1].copy(), self.Sigma[-3:, -3:].copy()
+
+    def _block(self, index: int) -> slice:
+        i = index - self.first
+        return slice(3 * i, 3 * i + 3)
+
+    def holds(self, index: int) -> bool:
+        return self.first <= index <= self.last
+
+    def add(self, pose: wire.Pose) -> None:
+        """The vehicle's estimate of a new cycle; one at the last instant replaces it, one
+        that does not follow from the last restarts the window."""
+        X = np.array([pose.x, pose.y, pose.theta], dtype=float)
+        C = np.array(pose.cov, dtype=float)
+        if self.times and abs(pose.t - self.times[-1]) <= TIME_SLACK:
+            self._replace_last(X, C)
+            return
+        if not self.times or pose.t < self.times[-1]:
+            self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
+            return
+        dt = pose.t - self.times[-1]
+        dS, dth = pose.v_s * dt, pose.v_theta * dt
+        last = self.X[-1]
+        moved = step(last, dS, dth)
+        if not _same_pose(moved, X):
+            self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
+            return
+        F = step_jacobian(last, dS)
+        cross = F @ self.Sigma[-3:, :]  # Cov(X_new, X_i) = F Cov(X_last, X_i)
+        n = self.Sigma.shape[0]
+        Sigma = np.empty((n + 3, n + 3))
+        Sigma[:n, :n] = self.Sigma
+        Sigma[n:, :n] = cross
+        Sigma[:n, n:] = cross.T
+        Sigma[n:, n:] = C
+        self.Sigma = Sigma
+        self.X = np.vstack([self.X, X])
+        self.times.append(pose.t)
+        self.speeds.append((pose.v_s, pose.v_theta))
+        self._forget(pose.t)
+
+    def _replace_last(self, X: np.ndarray, C: np.ndarray) -> None:
+        if not (_same_pose(self.X[-1], X) and np.allclose(self.Sigma[-3:, -3:], C, atol=1e-12)):
+            self._restart(self.times[-1], X, C, self.speeds[-1])
+
+    def _restart(self, t: float, X: np.ndarray, C: np.ndarray, speeds: tuple[float, float]) -> None:
+        self.first = self.last + 1 if self.times else 0
+        self.times, self.speeds = [t], [speeds]
+        self.X = X.reshape(1, 3)
+        self.Sigma = C.copy()
+        self.restarts += 1
+
+    def _forget(self, t: float) -> None:
+        drop = 0
+        while drop + 1 < len(self.times) and self.times[drop + 1] < t - self.span:
+            drop += 1
+        if drop:
+            self.times = self.times[drop:]
+            self.speeds = self.speeds[drop:]
+            self.X = self.X[drop:]
+            self.Sigma = self.Sigma[3 * drop :, 3 * drop :]
+            self.first += drop
+
+    def instant(self, t: float) -> Instant | None:
+        """The estimate at or before t and the step on to t: the step of the cycle that
+        follows the estimate, in proportion; None before the window."""
+        if not self.times or t < self.times[0] - TIME_SLACK:
+            return None
+        i = int(np.searchsorted(np.array(self.times), t + TIME_SLACK, side="right")) - 1
+        dt = t - self.times[i]
+        if dt <= TIME_SLACK:
+            return Instant(t, self.first + i, 0.0, 0.0)
+        v_s, v_theta = self.speeds[i + 1] if i + 1 < len(self.times) else self.speeds[i]
+        return Instant(t, self.first + i, v_s * dt, v_theta * dt)
+
+    def estimate(self, index: int) -> np.ndarray:
+        """The window's current figures for estimate `index` (x, y, theta)."""
+        return self.X[index - self.first].copy()
+
+    def gained(self, index: int) -> np.ndarray:
+        """The covariance of the error the current estimate gained since estimate `index`:
+        Cov(e_now - F e_index), F = [[1, 0, -dy], [0, 1, dx], [0, 0, 1]] over the
+        displacement between them (a rigid error of the earlier estimate, seen about the
+        robot now); the current covariance when `index` is no longer held."""
+        now = self._block(self.last)
+        if not self.holds(index):
+            return self.Sigma[now, now].copy()
+        then = self._block(index)
+        dx, dy = self.X[-1, :2] - self.X[index - self.first, :2]
+        F = np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
+        cross = self.Sigma[now, then] @ F.T
+        Q = self.Sigma[now, now] - cross - cross.T + F @ self.Sigma[then, then] @ F.T
+        return (Q + Q.T) / 2
+
+    def covariance(self, indices: list[int]) -> np.ndarray:
+        """The joint covariance of the estimates at these stable indices (3k x 3k)."""
+        rows = np.concatenate(
+            [np.arange(3 * (i - self.first), 3 * (i - self.first) + 3) for i in indices]
+        )
+        return self.Sigma[np.ix_(rows, rows)]
+
+    def innovation_covariance(self, G: dict[int, np.ndarray], R: np.ndarray) -> np.ndarray:
+        """S = G Sigma G^T + R for an observation with Jacobian blocks G[index] (m x 3)."""
+        SG = self._sigma_g(G)
+        S = self._g_rows(G, SG) + R
+        return (S + S.T) / 2
+
+    def cross_covariance(self, G: dict[int, np.ndarray]) -> np.ndarray:
+        """P = Cov(X_now, z) = Sigma_now G^T: 3 x m."""
+        return self._sigma_g(G)[-3:, :]
+
+    def _sigma_g(self, G: dict[int, np.ndarray]) -> np.ndarray:
+        """Sigma G^T: 3N x m."""
+        m = next(iter(G.values())).shape[0]
+        SG = np.zeros((self.Sigma.shape[0], m))
+        for index, block in G.items():
+            SG += self.Sigma[:, self._block(index)] @ block.T
+        return SG
+
+    def _g_rows(self, G: dict[int, np.ndarray], M: np.ndarray) -> np.ndarray:
+        """G M for a 3N x k matrix M: m x k."""
+        return sum(block @ M[self._block(index), :] for index, block in G.items())
+
+    def condition(self, G: dict[int, np.ndarray], R: np.ndarray, nu: np.ndarray) -> Conditioned:
+        """Condition the window on an observation: innovation nu, Jacobian blocks G, noise
+        R (eqs. 5-7 on the stack). Returns the current pose's change."""
+        SG = self._sigma_g(G)
+        S = self._g_rows(G, SG) + R
+        S = (S + S.T) / 2
+        gain = np.linalg.solve(S, SG.T).T  # Sigma G^T S^-1
+        dX = gain @ nu
+        P = SG[-3:, :].copy()
+        before = self.Sigma[-3:, -3:].copy()
+        self.Sigma = self.Sigma - gain @ SG.T
+        self.Sigma = (self.Sigma + self.Sigma.T) / 2
+        self.X = self.X + dX.reshape(-1, 3)
+        self.X[:, 2] = [wrap(th) for th in self.X[:, 2]]
+        return Conditioned(dX=dX[-3:], dC=before - self.Sigma[-3:, -3:], P=P, S=S, nu=nu)
+
+    def sync(self, X: np.ndarray, C: np.ndarray) -> None:
+        """The vehicle's own figures for the current estimate after a correction: they
+        replace the window's (which differ by rounding alone)."""
+        self.X[-1] = X
+        self.Sigma[-3:, -3:] = C
+
+
+def _same_pose(a: np.ndarray, b: np.ndarray) -> bool:
+    return (
+        abs(a[0] - b[0]) <= FOLLOW_TOLERANCE
+        and abs(a[1] - b[1]) <= FOLLOW_TOLERANCE
+        and abs(wrap(a[2] - b[2])) <= FOLLOW_TOLERANCE
+    )

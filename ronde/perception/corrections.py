@@ -15,10 +15,17 @@ ronde.perception.window):
   sighting at the current instant (ronde.perception.beacons): nu = z - z*, G = H, C_o =
   J_b C_b J_b^T + the sensor's variances.
 
-Each is gated on nu^T S^-1 nu against the chi-square bound of its own dimension (95 %:
-3.84 for one, 5.99 for two), S = G Sigma G^T + C_o, and an accepted one conditions the
-window. Its effect on the current pose, X += dX, C := C - dC with dX = P S^-1 nu and
-dC = P S^-1 P^T (P = Cov(X_now, z)), is what the vehicle applies through
+Each is gated on nu^T S^-1 nu against the chi-square bound of its own dimension,
+S = G Sigma G^T + C_o, and an accepted one conditions the window. The bound is the 99.9 %
+quantile (10.83 for one dimension, 13.82 for two), not DESIGN's 95 % example: which surface
+or beacon an observation is of is settled before the gate (by the model's match and the
+map's explanation, or the beacon's name), so the gate only has gross errors to reject; at
+95 % a consistent filter that has drifted 2.5 sigma off, as it does one time in twenty in
+a stretch without walls, rejects every observation after it and never comes back (runs
+on the demo floor did).
+
+An accepted observation's effect on the current pose, X += dX, C := C - dC with
+dX = P S^-1 nu and dC = P S^-1 P^T (P = Cov(X_now, z)), is what the vehicle applies through
 `CorrectPos Y, K` (X += K Y, C := C - K C): with H_eff = P^T C^-1, K = P S^-1 H_eff and
 Y = pinv(H_eff) nu, so that K Y = dX (H_eff has full row rank, m <= 3) and K C = dC. For an
 observation of the current pose alone, H_eff is its H, K the usual C H^T S^-1 H.
@@ -27,7 +34,7 @@ observation of the current pose alone, H_eff is its H, K the usual C H^T S^-1 H.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,7 +50,7 @@ from ronde.robot import RobotConfig
 from ronde.vehicle.odometry import check_covariance, wrap
 from ronde.wire import BeaconSighting
 
-GATES = {1: 3.84, 2: 5.99}  # chi-square, 95 %, by dimension (DESIGN §3)
+GATES = {1: 10.83, 2: 13.82}  # chi-square, 99.9 %, by dimension
 KINDS = ("wall", "wall-range", "beacon", "beacon-bearing", "beacon-range")
 BEACON_KINDS = {"range-bearing": "beacon", "bearing": "beacon-bearing", "range": "beacon-range"}
 REPRODUCE = 1e-9  # relative: how closely K Y and K C must give dX and dC
@@ -150,11 +157,13 @@ def pose_space(
     return PoseCorrection(Y=Y, K=K)
 
 
-def apply(window: PoseWindow, observations: Sequence[Observation]) -> list[Correction]:
+def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Correction]:
     """Test the observations one after another against the window and condition it on
     each one accepted, recording the pose-space correction of each; one whose correction
     the vehicle could not take (its C near zero, or rounding) is refused and leaves the
-    window alone."""
+    window alone. The observations are drawn one at a time: given a generator, each is
+    made from the window as the ones before it left it (its innovation from the estimates
+    they corrected, not from the figures before them)."""
     done = []
     for obs in observations:
         if not all(window.holds(i) for i in obs.G):

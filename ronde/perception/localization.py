@@ -20,6 +20,7 @@ correlated with the current one in a way no covariance here describes.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +38,7 @@ SPAN = 0.3  # m between feet along the surface for a segment observation
 HOLD = 1.5  # s a reading waits for partners
 ALPHA_SIGMA = math.radians(3.0)  # a segment's normal known to within this, or ranges instead
 FOOT_SIGMAS = 3.0  # a foot within this many sigma (range and pose) of a surface's line
-FOOT_SLACK = 0.05  # m, beyond those sigmas
+FOOT_SLACK = 0.15  # m, beyond those sigmas (a floor, as walls.POSE_FLOOR)
 COLLINEAR = (1e-3, 1e-4)  # m, rad: surfaces in line with each other
 
 
@@ -61,6 +62,7 @@ class WallReadings:
         self.expected = expected
         self.lines = {s.name: [o for o in expected if in_line(s, o)] for s in expected}
         self.pending: dict[str, list[Reading]] = {}
+        self._surfaces = {s.name: s for s in expected}
 
     def surface_of(
         self, reading: Reading, explaining: Surface, C_pose: np.ndarray
@@ -81,37 +83,49 @@ class WallReadings:
     def add(self, reading: Reading, surface: Surface) -> None:
         self.pending.setdefault(surface.name, []).append(reading)
 
-    def due(self, t: float, window: PoseWindow) -> list[Observation]:
-        """The observations the waiting readings make by time t."""
-        observations = []
+    def due(self, t: float, window: PoseWindow) -> Iterator[Observation]:
+        """The observations the waiting readings make by time t, each made when drawn,
+        from the window as the observations drawn before it left it."""
         for name in sorted(self.pending):
-            readings = [
-                again(r, window, self.robot) for r in self.pending[name] if window.holds(r.index)
-            ]
-            surface = next(s for s in self.expected if s.name == name)
-            made = self._observe(readings, surface, t)
-            if made is None:
+            surface = self._surfaces[name]
+            readings = self._current(name, window)
+            form = self._form(readings, t)
+            if form is None:
                 self.pending[name] = readings
                 continue
-            observations += made
             del self.pending[name]
-        return observations
+            line = surface.segment.line
+            if form == "segment":
+                fitted = self._fit(self._again(readings, window))
+                if fitted is not None:
+                    yield wall_segment(fitted, line, max(r.t for r in readings), name)
+                continue
+            for reading in readings:
+                if window.holds(reading.index):
+                    yield wall_range(
+                        again(reading, window, self.robot), line, self.robot.sonar_sigma, name
+                    )
 
-    def _observe(
-        self, readings: list[Reading], surface: Surface, t: float
-    ) -> list[Observation] | None:
-        """The readings' observations, or None while they should wait."""
+    def _current(self, name: str, window: PoseWindow) -> list[Reading]:
+        return [r for r in self.pending[name] if window.holds(r.index)]
+
+    def _again(self, readings: list[Reading], window: PoseWindow) -> list[Reading]:
+        return [again(r, window, self.robot) for r in readings if window.holds(r.index)]
+
+    def _fit(self, readings: list[Reading]) -> segments.Fit | None:
+        if len(readings) < 2:
+            return None
+        return segments.fit(readings, self.robot.sonar_half_angle, self.robot.sonar_sigma)
+
+    def _form(self, readings: list[Reading], t: float) -> str | None:
+        """ "segment", "range", or None while the readings should wait."""
         if not readings:
-            return []
-        robot = self.robot
-        fitted = segments.fit(readings, robot.sonar_half_angle, robot.sonar_sigma)
+            return None
+        fitted = self._fit(readings)
         spread = fitted is not None and 2 * fitted.segment.half_length >= SPAN
         waited = t - min(r.t for r in readings) >= HOLD
         if not (spread or waited):
             return None
-        line = surface.segment.line
         if fitted is not None and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA:
-            return [wall_segment(fitted, line, max(r.t for r in readings), surface.name)]
-        if not waited:
-            return None
-        return [wall_range(r, line, robot.sonar_sigma, surface.name) for r in readings]
+            return "segment"
+        return "range" if waited else None

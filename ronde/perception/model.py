@@ -83,6 +83,7 @@ class Primitive:
     matched: bool = False  # during this cycle
     support: deque[Support] = field(default_factory=lambda: deque(maxlen=SUPPORT))
     explained: str | None = None  # the map surface that explains it, if any
+    waiting: list[Reading] = field(default_factory=list)  # readings not yet used elsewhere
 
     @property
     def segment(self) -> Segment:
@@ -208,6 +209,7 @@ class CompositeModel:
                 if self._fits(p, other):
                     self.pool.remove(other)
                     self.update(p, other)
+                    p.waiting.append(other)
             created.append(p)
         return created
 
@@ -223,6 +225,7 @@ class CompositeModel:
         for reading in fitted.readings:
             foot = reading.foot(line.n)
             p.support.append(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
+            p.waiting.append(reading)
         p.matched = True
         self.primitives.append(p)
         return p

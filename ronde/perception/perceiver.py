@@ -14,24 +14,27 @@ The vehicle's answer to each correction goes back through `on_correction`.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ronde import wire
 from ronde.perception import corrections, walls
-from ronde.perception.beacons import PoseCorrection
+from ronde.perception.beacons import MIN_RANGE, PoseCorrection
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
 from ronde.perception.localization import CONFIDENT, WallReadings
 from ronde.perception.model import CompositeModel, Primitive
-from ronde.perception.readings import place
+from ronde.perception.readings import Reading, again, place
 from ronde.perception.window import PoseWindow
 from ronde.places.model import PlaceNetwork
 from ronde.robot import RobotConfig
 
 DEFAULT_ROBOT = RobotConfig()
-WINDOW = 2.5  # s of estimates kept: a reading waits at most localization.HOLD plus a batch
+WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits for a partner in
+# the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
+# localization.HOLD
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,7 @@ class Perceiver:
         self.settings = settings
         self.surfaces = walls.surfaces(network)
         self.expected = [s for s in self.surfaces if s.expected]
+        self._expected = {s.name: s for s in self.expected}
         self.window = PoseWindow(WINDOW)
         self.model = CompositeModel(robot)
         self.wall_readings = WallReadings(self.expected, robot)
@@ -108,26 +112,27 @@ class Perceiver:
         if not (self.settings.beacons and len(self.window)):
             return []
         instant = self.window.instant(batch.t)
-        if instant is None or instant.index != self.window.last:
+        if instant is None or instant.index != self.window.last or instant.dS or instant.dth:
             return []
-        X = self.window.now[0]
-        found: list[Observation] = []
+        return corrections.apply(self.window, self._sightings(batch))
+
+    def _sightings(self, batch: wire.BeaconBatch) -> Iterator[Observation]:
+        """Each sighting of a known beacon as an observation of the current estimate, made
+        from the estimate as the sightings before it left it."""
         for sighting in batch.sightings:
             landmark = self.network.beacons.get(sighting.beacon)
-            if landmark is None or math.hypot(landmark.x - X[0], landmark.y - X[1]) < 0.1:
+            X = self.window.now[0]
+            if landmark is None or math.hypot(landmark.x - X[0], landmark.y - X[1]) < MIN_RANGE:
                 continue
-            found.append(
-                corrections.beacon(
-                    X,
-                    instant.index,
-                    batch.t,
-                    sighting,
-                    landmark,
-                    self.robot,
-                    self.settings.beacon_form,
-                )
+            yield corrections.beacon(
+                X,
+                self.window.last,
+                batch.t,
+                sighting,
+                landmark,
+                self.robot,
+                self.settings.beacon_form,
             )
-        return corrections.apply(self.window, found)
 
     def on_sonar(self, batch: wire.SonarBatch) -> Percepts:
         """Interpret a batch of sonar ranges: the model updated, the corrections of the
@@ -155,7 +160,15 @@ class Perceiver:
         if self._cycle is not None and cycle != self._cycle:
             self._end_cycle()
         self._cycle = cycle
+        self.window.retain(self._needed())
         return percepts
+
+    def _needed(self) -> set[int]:
+        """The estimates that readings still waiting were placed from."""
+        waiting = [r for p in self.model.primitives for r in p.waiting]
+        waiting += self.model.pool
+        waiting += [r for readings in self.wall_readings.pending.values() for r in readings]
+        return {r.index for r in waiting}
 
     def _carry(self) -> None:
         """Carry the model along with the estimate's error gained since it was last carried."""
@@ -169,15 +182,25 @@ class Perceiver:
         self.model.predict(self.window.times[-1], X[:2], Q)
         self._predicted_at = last
 
-    def _wall_reading(self, reading, matched: Primitive, C: np.ndarray) -> None:
+    def _wall_reading(self, reading: Reading, matched: Primitive, C: np.ndarray) -> None:
+        """A reading of a model segment: one of a pre-stored surface when the segment is
+        confident and explained by one, else it waits with the segment until it is."""
         if matched.confidence < CONFIDENT or matched.explained is None:
+            matched.waiting.append(reading)
             return
-        explaining = next((s for s in self.expected if s.name == matched.explained), None)
+        self._wall_readings(matched, [reading], C)
+
+    def _wall_readings(self, matched: Primitive, readings: list[Reading], C: np.ndarray) -> None:
+        explaining = self._expected.get(matched.explained or "")
         if explaining is None:
             return
-        surface = self.wall_readings.surface_of(reading, explaining, C)
-        if surface is not None:
-            self.wall_readings.add(reading, surface)
+        for reading in readings:
+            if not self.window.holds(reading.index):
+                continue
+            reading = again(reading, self.window, self.robot)
+            surface = self.wall_readings.surface_of(reading, explaining, C)
+            if surface is not None:
+                self.wall_readings.add(reading, surface)
 
     def _end_cycle(self) -> None:
         X, C = self.window.now
@@ -186,3 +209,7 @@ class Perceiver:
             C_match = p.line.C + walls.pose_covariance(p.line, X[:2], C)
             found = walls.explaining(p.segment, C_match, self.surfaces)
             p.explained = None if found is None else found.name
+            p.waiting = [r for r in p.waiting if self.window.holds(r.index)]
+            if self.settings.walls and p.confidence >= CONFIDENT and p.explained is not None:
+                waiting, p.waiting = p.waiting, []
+                self._wall_readings(p, waiting, C)

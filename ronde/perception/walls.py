@@ -5,14 +5,19 @@ A perceived segment is explained by a surface the map expects (a wall piece, or 
 map says is closed) when their lines agree within the chi-square gate of two degrees of
 freedom, counting the segment's own covariance and the pose estimate's (the segment was
 placed from it: a small rigid motion dX of the estimate moves the line by J dX, J from
-ronde.perception.lines.rigid_jacobian about the robot), and when the segment lies along the
-surface (its extent overlaps the surface's, give or take OVERLAP_MARGIN). Doors the map
+ronde.perception.lines.rigid_jacobian about the robot) and never less than POSE_FLOOR, and
+when the segment lies along the surface (its extent overlaps the surface's, give or take
+OVERLAP_MARGIN). The floor keeps a filter that has drifted a few sigma (as a consistent one
+does now and then, in a stretch without walls) from losing every wall to the gate and so
+every chance to come back; it is small beside what sets an obstacle apart from a wall (a
+box 0.3 m in front of a wall is 6 floor sigmas off it). Doors the map
 says are open are kept apart: a segment explained by one of them is a door closed.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +28,7 @@ from ronde.places.model import PlaceNetwork
 GATE_2D_99 = 9.21  # chi-square, 2 degrees of freedom, 99 %
 OVERLAP_MARGIN = 0.15  # m
 ON_MARGIN = 0.1  # m beyond a surface's ends that a foot still counts as on it
+POSE_FLOOR = np.diag([0.05**2, math.radians(3.0) ** 2])  # the least pose covariance of a line
 
 
 @dataclass(frozen=True)
@@ -71,23 +77,25 @@ def overlap(segment: Segment, surface: Surface, margin: float = OVERLAP_MARGIN) 
 
 
 def pose_covariance(line: Line, robot_xy: np.ndarray, C_pose: np.ndarray) -> np.ndarray:
-    """What the pose estimate's covariance adds to a line placed from it: J C J^T."""
+    """What the pose estimate's covariance adds to a line placed from it: J C J^T, and at
+    least POSE_FLOOR."""
     J = rigid_jacobian(line, robot_xy)
-    return J @ C_pose @ J.T
+    return J @ C_pose @ J.T + POSE_FLOOR
 
 
 def explaining(
     segment: Segment, C: np.ndarray, candidates: list[Surface], gate: float = GATE_2D_99
 ) -> Surface | None:
-    """The surface among `candidates` whose line agrees best with the segment's within the
-    gate, and along which it lies; None when none does."""
-    best, best_d2 = None, gate
+    """Among the `candidates` whose line agrees with the segment's within the gate, the one
+    the segment overlaps most (pieces in line, a wall and the door in it, agree alike);
+    None when none does."""
+    best, best_overlap = None, 0.0
     for surface in candidates:
-        if overlap(segment, surface) <= 0.0:
+        shared = overlap(segment, surface)
+        if shared <= best_overlap:
             continue
-        d2 = mahalanobis(segment, C, surface)
-        if d2 <= best_d2:
-            best, best_d2 = surface, d2
+        if mahalanobis(segment, C, surface) <= gate:
+            best, best_overlap = surface, shared
     return best
 
 

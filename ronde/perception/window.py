@@ -58,7 +58,7 @@ class Instant:
     that estimate to it."""
 
     t: float
-    index: int  # the window estimate at or before t (a stable index, see PoseWindow.first)
+    index: int  # the window estimate at or before t (its stable index)
     dS: float
     dth: float
 
@@ -75,17 +75,24 @@ class Conditioned:
 
 
 class PoseWindow:
-    """The vehicle's estimates over the last `span` seconds, their joint covariance, and the
-    Kalman conditioning of observations on them."""
+    """The vehicle's recent estimates that observations still need, their joint covariance,
+    and the Kalman conditioning of observations on them.
 
-    def __init__(self, span: float = 2.0) -> None:
+    Estimates have stable indices, counted from the first ever added. The window keeps the
+    current estimate and those that `retain` names (the ones readings were placed from)
+    for at most `span` seconds; dropping the others from the stack is exact (the marginal
+    of a Gaussian is its sub-block), so it stays small however long readings wait."""
+
+    def __init__(self, span: float = 8.0) -> None:
         self.span = span
+        self.indices: list[int] = []  # stable index of each estimate kept, oldest first
         self.times: list[float] = []
-        self.speeds: list[tuple[float, float]] = []  # (v_s, v_theta) of the cycle ending at i
+        self.speeds: list[tuple[float, float]] = []  # (v_s, v_theta) of the cycle ending there
         self.X = np.zeros((0, 3))
         self.Sigma = np.zeros((0, 0))
-        self.first = 0  # the stable index of the oldest estimate kept
         self.restarts = 0
+        self._where: dict[int, int] = {}  # stable index -> position in the stack
+        self._next = 0
 
     def __len__(self) -> int:
         return len(self.times)
@@ -93,7 +100,7 @@ class PoseWindow:
     @property
     def last(self) -> int:
         """The stable index of the current estimate."""
-        return self.first + len(self.times) - 1
+        return self.indices[-1]
 
     @property
     def now(self) -> tuple[np.ndarray, np.ndarray]:
@@ -101,11 +108,11 @@ class PoseWindow:
         return self.X[-1].copy(), self.Sigma[-3:, -3:].copy()
 
     def _block(self, index: int) -> slice:
-        i = index - self.first
+        i = self._where[index]
         return slice(3 * i, 3 * i + 3)
 
     def holds(self, index: int) -> bool:
-        return self.first <= index <= self.last
+        return index in self._where
 
     def add(self, pose: wire.Pose) -> None:
         """The vehicle's estimate of a new cycle; one at the last instant replaces it, one
@@ -121,8 +128,7 @@ class PoseWindow:
         dt = pose.t - self.times[-1]
         dS, dth = pose.v_s * dt, pose.v_theta * dt
         last = self.X[-1]
-        moved = step(last, dS, dth)
-        if not _same_pose(moved, X):
+        if not _same_pose(step(last, dS, dth), X):
             self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
             return
         F = step_jacobian(last, dS)
@@ -135,47 +141,64 @@ class PoseWindow:
         Sigma[n:, n:] = C
         self.Sigma = Sigma
         self.X = np.vstack([self.X, X])
-        self.times.append(pose.t)
-        self.speeds.append((pose.v_s, pose.v_theta))
-        self._forget(pose.t)
+        self._append(pose.t, (pose.v_s, pose.v_theta))
+        self._keep(lambda i, t: t >= pose.t - self.span)
+
+    def _append(self, t: float, speeds: tuple[float, float]) -> None:
+        self._where[self._next] = len(self.indices)
+        self.indices.append(self._next)
+        self.times.append(t)
+        self.speeds.append(speeds)
+        self._next += 1
 
     def _replace_last(self, X: np.ndarray, C: np.ndarray) -> None:
         if not (_same_pose(self.X[-1], X) and np.allclose(self.Sigma[-3:, -3:], C, atol=1e-12)):
             self._restart(self.times[-1], X, C, self.speeds[-1])
 
     def _restart(self, t: float, X: np.ndarray, C: np.ndarray, speeds: tuple[float, float]) -> None:
-        self.first = self.last + 1 if self.times else 0
-        self.times, self.speeds = [t], [speeds]
+        self.indices, self.times, self.speeds, self._where = [], [], [], {}
         self.X = X.reshape(1, 3)
         self.Sigma = C.copy()
+        self._append(t, speeds)
         self.restarts += 1
 
-    def _forget(self, t: float) -> None:
-        drop = 0
-        while drop + 1 < len(self.times) and self.times[drop + 1] < t - self.span:
-            drop += 1
-        if drop:
-            self.times = self.times[drop:]
-            self.speeds = self.speeds[drop:]
-            self.X = self.X[drop:]
-            self.Sigma = self.Sigma[3 * drop :, 3 * drop :]
-            self.first += drop
+    def retain(self, indices: set[int]) -> None:
+        """Keep only these estimates and the current one."""
+        self._keep(lambda i, t: i in indices)
+
+    def _keep(self, wanted) -> None:
+        last = len(self.indices) - 1
+        kept = [
+            k
+            for k, (i, t) in enumerate(zip(self.indices, self.times, strict=True))
+            if k == last or wanted(i, t)
+        ]
+        if len(kept) == len(self.indices):
+            return
+        rows = np.concatenate([np.arange(3 * k, 3 * k + 3) for k in kept])
+        self.Sigma = self.Sigma[np.ix_(rows, rows)]
+        self.X = self.X[kept]
+        self.indices = [self.indices[k] for k in kept]
+        self.times = [self.times[k] for k in kept]
+        self.speeds = [self.speeds[k] for k in kept]
+        self._where = {i: k for k, i in enumerate(self.indices)}
 
     def instant(self, t: float) -> Instant | None:
         """The estimate at or before t and the step on to t: the step of the cycle that
-        follows the estimate, in proportion; None before the window."""
+        follows the estimate, in proportion; None before the window. Only the cycles since
+        the last `retain` are all held, so only their instants are found this way."""
         if not self.times or t < self.times[0] - TIME_SLACK:
             return None
-        i = int(np.searchsorted(np.array(self.times), t + TIME_SLACK, side="right")) - 1
-        dt = t - self.times[i]
+        k = int(np.searchsorted(np.array(self.times), t + TIME_SLACK, side="right")) - 1
+        dt = t - self.times[k]
         if dt <= TIME_SLACK:
-            return Instant(t, self.first + i, 0.0, 0.0)
-        v_s, v_theta = self.speeds[i + 1] if i + 1 < len(self.times) else self.speeds[i]
-        return Instant(t, self.first + i, v_s * dt, v_theta * dt)
+            return Instant(t, self.indices[k], 0.0, 0.0)
+        v_s, v_theta = self.speeds[k + 1] if k + 1 < len(self.times) else self.speeds[k]
+        return Instant(t, self.indices[k], v_s * dt, v_theta * dt)
 
     def estimate(self, index: int) -> np.ndarray:
         """The window's current figures for estimate `index` (x, y, theta)."""
-        return self.X[index - self.first].copy()
+        return self.X[self._where[index]].copy()
 
     def gained(self, index: int) -> np.ndarray:
         """The covariance of the error the current estimate gained since estimate `index`:
@@ -186,7 +209,7 @@ class PoseWindow:
         if not self.holds(index):
             return self.Sigma[now, now].copy()
         then = self._block(index)
-        dx, dy = self.X[-1, :2] - self.X[index - self.first, :2]
+        dx, dy = self.X[-1, :2] - self.X[self._where[index], :2]
         F = np.array([[1.0, 0.0, -dy], [0.0, 1.0, dx], [0.0, 0.0, 1.0]])
         cross = self.Sigma[now, then] @ F.T
         Q = self.Sigma[now, now] - cross - cross.T + F @ self.Sigma[then, then] @ F.T
@@ -195,7 +218,7 @@ class PoseWindow:
     def covariance(self, indices: list[int]) -> np.ndarray:
         """The joint covariance of the estimates at these stable indices (3k x 3k)."""
         rows = np.concatenate(
-            [np.arange(3 * (i - self.first), 3 * (i - self.first) + 3) for i in indices]
+            [np.arange(3 * self._where[i], 3 * self._where[i] + 3) for i in indices]
         )
         return self.Sigma[np.ix_(rows, rows)]
 

@@ -175,12 +175,13 @@ def test_a_post_heard_by_two_sensors_in_turn_is_one_obstacle() -> None:
 
 
 def test_someone_walking_past_the_ring_is_an_intruder() -> None:
-    """Heard about once a second, by one sensor after another: from three echoes it is not
-    static, but its speed is not yet clear (the arcs allow a slow walk); the fourth shows it."""
+    """Heard about once a second, by one sensor after another: from three echoes nothing
+    static explains it (within the range noise: the arcs allow a slow walk, but it moves),
+    and the fourth shows its speed."""
     events = feed(Tracker(HALF), ring(lambda t: (2.5, -2.0 + 0.8 * t), 0.0, 5.0))
     kinds = [e.kind for e in events]
-    assert kinds == ["obstacle", "intruder", "intruder"]
-    assert events[1].detail["echoes"] == 4
+    assert kinds == ["intruder", "intruder"]
+    assert events[0].detail["echoes"] == 3
     assert {e.detail["track"] for e in events} == {1}
     last = events[-1]
     assert last.detail["speed"] > tracks.INTRUDER_SPEED

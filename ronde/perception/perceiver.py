@@ -13,6 +13,7 @@ The vehicle's answer to each correction goes back through `on_correction`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -20,18 +21,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ronde import wire
-from ronde.perception import corrections, walls
+from ronde.perception import corrections, detection, echoes, queries, walls
 from ronde.perception.beacons import MIN_RANGE, PoseCorrection
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
+from ronde.perception.detection import DoorWatch
 from ronde.perception.localization import CONFIDENT, WallReadings
 from ronde.perception.model import CompositeModel, Primitive
 from ronde.perception.readings import Reading, again, place
-from ronde.perception.window import PoseWindow
-from ronde.places.model import PlaceNetwork
+from ronde.perception.tracks import Firing, Tracker
+from ronde.perception.window import PoseWindow, step
+from ronde.places.model import PlaceNetwork, Point
 from ronde.robot import RobotConfig
 
 DEFAULT_ROBOT = RobotConfig()
+TRACK_SIGMA = 0.02  # m: how far the estimate drifts, relative to itself, over a track's echoes
 WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits for a partner in
 # the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
 # localization.HOLD
@@ -80,6 +84,9 @@ class Perceiver:
         self.window = PoseWindow(WINDOW)
         self.model = CompositeModel(robot)
         self.wall_readings = WallReadings(self.expected, robot)
+        self.echo_surfaces = echoes.expected_surfaces(network)
+        self.tracker = Tracker(robot.sonar_half_angle)
+        self.doors = DoorWatch(self.surfaces)
         self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
         self._cycle: int | None = None
         self._predicted_at: int | None = None  # the window estimate the model was carried to
@@ -144,6 +151,7 @@ class Perceiver:
         self._carry()
         C = self.window.now[1]
         for r in sorted(batch.ranges, key=lambda r: r.t):
+            self._fired(r)
             if r.range is None:
                 continue
             reading = place(self.window, r.t, r.sensor, r.range, self.robot)
@@ -152,6 +160,7 @@ class Perceiver:
             matched = self.model.observe(reading)
             if matched is not None and self.settings.walls:
                 self._wall_reading(reading, matched, C)
+            self._track(reading)
         self.model.pair(batch.t, self.window)
         if self.settings.walls:
             due = self.wall_readings.due(batch.t, self.window)
@@ -160,8 +169,50 @@ class Perceiver:
         if self._cycle is not None and cycle != self._cycle:
             self._end_cycle()
         self._cycle = cycle
+        X, C = self.window.now
+        percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
+        percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
         self.window.retain(self._needed())
         return percepts
+
+    def _fired(self, r: wire.SonarRange) -> None:
+        """Every firing, heard or not, placed from the estimate of its instant, for the
+        tracks' misses."""
+        instant = self.window.instant(r.t)
+        if instant is None:
+            return
+        X = step(self.window.estimate(instant.index), instant.dS, instant.dth)
+        sx, sy, axis = echoes.sensor_pose(tuple(float(v) for v in X), self.robot.sonars[r.sensor])
+        self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
+
+    def _track(self, reading: Reading) -> None:
+        """An echo the map does not expect goes to the tracks of moving things."""
+        X = step(self.window.estimate(reading.index), reading.dS, reading.dth)
+        C = self.window.covariance([reading.index])
+        pose = (float(X[0]), float(X[1]), float(X[2]))
+        echo = echoes.interpret(
+            reading.t, reading.sensor, reading.range, pose, C, self.echo_surfaces, self.robot
+        )
+        if echo.unexpected:  # its sigma, the pose's relative error over a track's seconds
+            self.tracker.add(dataclasses.replace(echo, sigma=TRACK_SIGMA))
+
+    def route_blocked(
+        self, path: list[Point], width: float, ahead: float
+    ) -> wire.PerceptionEvent | None:
+        """ "route-blocked" when a confident unexplained model segment lies across `path`
+        (from the robot onward) within `ahead` metres, for a body `width` wide."""
+        found = detection.route_blocked(self.model.primitives, path, width, ahead)
+        if found is None:
+            return None
+        detail = {"segment": found.primitive, "along": found.along}
+        t = self.window.times[-1] if len(self.window) else 0.0
+        return wire.PerceptionEvent(t=t, kind="route-blocked", x=found.x, y=found.y, detail=detail)
+
+    def free_distance(
+        self, pose: tuple[float, float, float], width: float, reach: float
+    ) -> queries.FreeDistance:
+        """The interface procedure: free distance along a ray (ronde.perception.queries)."""
+        return queries.free_distance(self.model.primitives, pose, width, reach)
 
     def _needed(self) -> set[int]:
         """The estimates that readings still waiting were placed from."""

@@ -8,12 +8,25 @@ seen). A track is confirmed once it holds CONFIRM_ECHOES echoes over CONFIRM_SPA
 and dies when unseen for LIFETIME seconds.
 
 A confirmed track is an "obstacle" when something static explains its echoes, each arc
-within STATIC_TOLERANCE plus SIGMAS sigma of the echo's position (from the pose's
-uncertainty): one point on every arc (a post, a standing person), or one line that every
+within SIGMAS sigma of the range noise and of the echo's position (the error of the pose
+estimate it was placed from, relative to the others' of the track, when the caller knows
+it), plus STATIC_TOLERANCE for a round thing (half the step between the RADII tried): one
+round thing, a circle of radius up to the largest of RADII whose centre lies on every
+echo's arc lengthened by its radius (a post, a standing person), or one line that every
 beam meets square-on within its half-angle (a box side, a closed door, whose echoes slide
-along it as the robot passes, by the specular rule).
+along it as the robot passes, by the specular rule). Firings that heard nothing there count
+too, when the tracker is told of every firing (`fire`): a static point well inside a beam
+that fired, within its range, would have echoed (a round thing echoes whatever the beam's
+direction), and a static line met square-on by a beam whose foot falls on the part of it
+already heard would have too; a firing that came back with nothing, or with something
+further, is a miss. A static explanation stands while at most MISSES misses contradict it
+(a sonar drops 2 % of its echoes). This is what shows, within one ring turn, someone walking
+across the beams at a steady range: one sensor hears them, the next fires and does not, and
+a turn later the next hears them and the first does not; the echoes alone fit a point in
+the two beams' overlap.
 Otherwise a point moving at constant velocity is fitted to the arcs, and the track is an
-"intruder" when that speed exceeds INTRUDER_SPEED; it stays one. A confirmed track is
+"intruder" when that speed exceeds INTRUDER_SPEED or when the misses refute every static
+explanation; it stays one. A confirmed track is
 reported on confirmation, when it becomes an intruder, and every REPORT_EVERY seconds.
 """
 
@@ -38,23 +51,44 @@ CONFIRM_SPAN = 0.4  # s from a track's first echo to its last
 LIFETIME = 2.0  # s unseen before a track dies
 MEMORY = 10.0  # s of echoes a track keeps
 MOTION_WINDOW = 3.0  # s of the latest echoes a moving point is fitted to
-STATIC_TOLERANCE = 0.1  # m: how far an arc may lie from a static explanation, beyond
+STATIC_TOLERANCE = 0.025  # m: how far an arc may lie from a round static thing, beyond
 SIGMAS = 3.0  # sigma of the echo's position
-INTRUDER_SPEED = 0.25  # m/s
+RANGE_SIGMA = 0.01  # m: the sonar's range noise
+INTRUDER_SPEED = 0.1  # m/s
 REPORT_EVERY = 1.0  # s
 ITERATIONS = 500  # at most, of the fits' alternating projections
 CONVERGED = 1e-6  # m: the fits stop when no estimate moves further in an iteration
 LINE_STEPS = 16  # line normals tried across the beams' common window
+MISSES = 1  # misses a static line, or an old track's round thing, survives (dropouts)
+YOUNG = 3.0  # s: a track this young explains no miss by a dropout of a round thing's echo
+MISS_MARGIN = math.radians(1.0)  # how far inside a beam a static thing must be to be missed
+MISS_RANGE = 0.3  # m beyond the expected range that an echo still counts as hearing it
+FOOT_MARGIN = 0.05  # m beyond the line's heard part that a miss still counts
+CANDIDATES = 9  # static points tried along each arc
+RADII = tuple(0.05 * k for k in range(9))  # m: the round static things tried, up to 0.4 m
+HISTORY = 10.0  # s of firings kept
+BEFORE = 0.2  # s before a track's first echo whose firings count (the sensors beside it)
+
+
+@dataclass(frozen=True)
+class Firing:
+    """One firing of one sensor, placed from the estimated pose: what it heard, if anything."""
+
+    t: float
+    origin: Point
+    axis: float
+    range: float | None
+    max_range: float
 
 
 class Arcs:
-    """The arcs of some echoes: radius the range about the sensor, within the half-angle of
-    the beam's axis."""
+    """The arcs of some echoes: radius the range (plus `radius`, for the centre of a round
+    thing of that radius) about the sensor, within the half-angle of the beam's axis."""
 
-    def __init__(self, echoes: Sequence[Echo], half_angle: float) -> None:
+    def __init__(self, echoes: Sequence[Echo], half_angle: float, radius: float = 0.0) -> None:
         self.origins = np.array([e.origin for e in echoes], dtype=float).reshape(-1, 2)
         self.axes = np.array([e.axis for e in echoes], dtype=float)
-        self.ranges = np.array([e.range for e in echoes], dtype=float)
+        self.ranges = np.array([e.range for e in echoes], dtype=float) + radius
         self.half_angle = half_angle
 
     def nearest(self, points: np.ndarray) -> np.ndarray:
@@ -76,10 +110,13 @@ def arc_distance(q: Point, echo: Echo, half_angle: float) -> float:
     return float(Arcs([echo], half_angle).distances(np.array([q], dtype=float))[0])
 
 
-def fit_point(echoes: Sequence[Echo], half_angle: float) -> tuple[Point, np.ndarray]:
+def fit_point(
+    echoes: Sequence[Echo], half_angle: float, radius: float = 0.0
+) -> tuple[Point, np.ndarray]:
     """The static point nearest every arc (least squares, by alternating projections from
-    the echoes' axis points) and each arc's distance from it."""
-    arcs = Arcs(echoes, half_angle)
+    the echoes' axis points) and each arc's distance from it; with a radius, the centre of
+    a round thing of that radius."""
+    arcs = Arcs(echoes, half_angle, radius)
     q = np.array([e.point for e in echoes], dtype=float).mean(axis=0)
     for _ in range(ITERATIONS):
         moved = arcs.nearest(np.broadcast_to(q, arcs.origins.shape)).mean(axis=0)
@@ -90,11 +127,10 @@ def fit_point(echoes: Sequence[Echo], half_angle: float) -> tuple[Point, np.ndar
     return (float(q[0]), float(q[1])), arcs.distances(at)
 
 
-def fit_line(echoes: Sequence[Echo], half_angle: float) -> np.ndarray | None:
-    """The range residuals of the static line, met square-on, that best explains the echoes
-    (smallest largest residual over the line normals within every beam's half-angle); None
-    when the beams share no such normal. A line with normal n (towards the sensors) at
-    n . q = rho gives a sensor at s the range n . s - rho."""
+def best_line(echoes: Sequence[Echo], half_angle: float) -> tuple[float, float, np.ndarray] | None:
+    """The static line, met square-on, that best explains the echoes: its normal phi
+    (towards the sensors), rho, and the range residuals; None when the beams share no
+    normal (see fit_line)."""
     reference = wrap(echoes[0].axis + math.pi)
     offsets = [wrap(e.axis + math.pi - reference) for e in echoes]
     low, high = max(offsets) - half_angle, min(offsets) + half_angle
@@ -106,10 +142,64 @@ def fit_line(echoes: Sequence[Echo], half_angle: float) -> np.ndarray | None:
     for offset in np.linspace(low, high, LINE_STEPS):
         phi = reference + offset
         rho = origins @ np.array([math.cos(phi), math.sin(phi)]) - ranges
-        residuals = np.abs(rho - (rho.max() + rho.min()) / 2)
-        if best is None or residuals.max() < best.max():
-            best = residuals
+        middle = (rho.max() + rho.min()) / 2
+        residuals = np.abs(rho - middle)
+        if best is None or residuals.max() < best[2].max():
+            best = (phi, float(middle), residuals)
     return best
+
+
+def fit_line(echoes: Sequence[Echo], half_angle: float) -> np.ndarray | None:
+    """The range residuals of the static line, met square-on, that best explains the echoes
+    (smallest largest residual over the line normals within every beam's half-angle); None
+    when the beams share no such normal. A line with normal n (towards the sensors) at
+    n . q = rho gives a sensor at s the range n . s - rho."""
+    found = best_line(echoes, half_angle)
+    return None if found is None else found[2]
+
+
+def point_misses(
+    q: np.ndarray, firings: Sequence[Firing], half_angle: float, radius: float = 0.0
+) -> int:
+    """How many firings missed a static round thing centred on q (a point when `radius`
+    is 0) that lay well inside their beam within their range: heard nothing, or something
+    further than its near side."""
+    misses = 0
+    for f in firings:
+        d = q - np.asarray(f.origin)
+        distance = float(np.hypot(*d)) - radius
+        if distance >= f.max_range - MISS_RANGE:
+            continue
+        if abs(wrap(math.atan2(d[1], d[0]) - f.axis)) > half_angle - MISS_MARGIN:
+            continue
+        if f.range is None or f.range > distance + MISS_RANGE:
+            misses += 1
+    return misses
+
+
+def line_misses(
+    phi: float, rho: float, echoes: Sequence[Echo], firings: Sequence[Firing], half_angle: float
+) -> int:
+    """How many firings missed the static line n . q = rho (n = (cos phi, sin phi), towards
+    the sensors) that they met square-on, their foot on the part of it the echoes heard."""
+    n = np.array([math.cos(phi), math.sin(phi)])
+    t = np.array([-n[1], n[0]])
+    feet = [np.asarray(e.origin) - e.range * n for e in echoes]
+    along = [float(t @ f) for f in feet]
+    lo, hi = min(along) - FOOT_MARGIN, max(along) + FOOT_MARGIN
+    misses = 0
+    for f in firings:
+        s = np.asarray(f.origin)
+        distance = float(n @ s) - rho
+        if not 0 < distance < f.max_range - MISS_RANGE:
+            continue
+        if abs(wrap(phi + math.pi - f.axis)) > half_angle - MISS_MARGIN:
+            continue
+        if not lo <= float(t @ (s - distance * n)) <= hi:
+            continue
+        if f.range is None or f.range > distance + MISS_RANGE:
+            misses += 1
+    return misses
 
 
 def fit_motion(
@@ -146,6 +236,7 @@ class Track:
     kind: str | None = None  # "obstacle" or "intruder" once confirmed
     reported: float = -math.inf  # when it was last reported
     reported_kind: str | None = None  # as what
+    judged: float = -math.inf  # the firings up to when its kind was last judged from
     first: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -175,7 +266,63 @@ class Tracker:
     def __init__(self, half_angle: float) -> None:
         self.half_angle = half_angle
         self.tracks: list[Track] = []
+        self.firings: list[Firing] = []
         self._ids = itertools.count(1)
+
+    def fire(self, firing: Firing) -> None:
+        """Every firing, heard or not, in time order: the misses that refute a static
+        explanation."""
+        self.firings.append(firing)
+        if self.firings[0].t < firing.t - HISTORY:
+            self.firings = [f for f in self.firings if f.t >= firing.t - HISTORY]
+
+    def _firings(self, track: Track, until: float) -> list[Firing]:
+        """The firings from just before the track's first echo to `until`."""
+        start = track.first - BEFORE
+        return [f for f in self.firings if start <= f.t <= until + 1e-9]
+
+    def _static(self, track: Track, noise: np.ndarray, until: float) -> tuple[bool, bool, Point]:
+        """Whether a static round thing or line explains the track's echoes (each within
+        `noise` of it, and STATIC_TOLERANCE more for a round thing), and whether one does
+        misses and all; and the point that best explains the echoes."""
+        allowed = noise + STATIC_TOLERANCE
+        point = fit_point(track.echoes, self.half_angle)[0]
+        rounds = []  # (radius, centre) of the round things the echoes allow
+        for radius in RADII:
+            centre, distances = fit_point(track.echoes, self.half_angle, radius)
+            if np.all(distances <= allowed):
+                rounds.append((radius, np.array(centre)))
+        line = best_line(track.echoes, self.half_angle)
+        by_line = line is not None and bool(np.all(line[2] <= noise))
+        if not (rounds or by_line):
+            return False, False, point
+        firings = self._firings(track, until)
+        if not firings:
+            return True, True, point
+        round_misses = 0 if until - track.first < YOUNG else MISSES
+        for radius, centre in rounds:
+            arcs = Arcs(track.echoes, self.half_angle, radius)
+            for q in [centre, *self._along_arcs(track, radius)]:
+                if not np.all(arcs.distances(np.broadcast_to(q, arcs.origins.shape)) <= allowed):
+                    continue
+                if point_misses(q, firings, self.half_angle, radius) <= round_misses:
+                    return True, True, (float(q[0]), float(q[1]))
+        if by_line and line is not None:
+            phi, rho, _ = line
+            if line_misses(phi, rho, track.echoes, firings, self.half_angle) <= MISSES:
+                return True, True, point
+        return True, False, point
+
+    def _along_arcs(self, track: Track, radius: float) -> list[np.ndarray]:
+        """Centres of round things of `radius` tried across every echo's beam."""
+        found = []
+        for e in track.echoes:
+            for off in np.linspace(-self.half_angle, self.half_angle, CANDIDATES):
+                a = e.axis + off
+                found.append(
+                    np.array(e.origin) + (e.range + radius) * np.array([math.cos(a), math.sin(a)])
+                )
+        return found
 
     def add(self, echo: Echo) -> Track:
         """Give an unexpected echo to the track nearest its arc, or start a track."""
@@ -197,6 +344,10 @@ class Tracker:
         """At time t: drop the tracks unseen for LIFETIME and report the confirmed ones due:
         newly confirmed, of a new kind, or last reported REPORT_EVERY ago."""
         self.tracks = [track for track in self.tracks if t - track.last <= LIFETIME]
+        heard = self.firings[-1].t if self.firings else -math.inf
+        for track in self.tracks:  # the firings since its last echo may show it moved
+            if track.confirmed and track.kind != "intruder" and heard > track.judged:
+                self._judge(track, heard)
         events = []
         for track in self.tracks:
             kind = track.kind
@@ -216,14 +367,18 @@ class Tracker:
         if track.kind == "intruder":
             self._follow(track)
             return
-        allowed = STATIC_TOLERANCE + SIGMAS * np.array([e.sigma for e in track.echoes])
-        point, distances = fit_point(track.echoes, self.half_angle)
-        line = fit_line(track.echoes, self.half_angle)
-        if np.all(distances <= allowed) or (line is not None and np.all(line <= allowed)):
+        self._judge(track, track.last)
+
+    def _judge(self, track: Track, until: float) -> None:
+        """Classify a confirmed track from its echoes and the firings up to `until`."""
+        track.judged = until
+        noise = SIGMAS * np.hypot(RANGE_SIGMA, np.array([e.sigma for e in track.echoes]))
+        by_echoes, static, point = self._static(track, noise, until)
+        if static:
             track.kind, track.position, track.velocity = "obstacle", point, (0.0, 0.0)
             return
         self._follow(track, point)
-        if track.speed > INTRUDER_SPEED:
+        if track.speed > INTRUDER_SPEED or by_echoes:  # by_echoes: the misses refuted it
             track.kind = "intruder"
         else:
             track.kind, track.velocity = "obstacle", (0.0, 0.0)

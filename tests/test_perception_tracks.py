@@ -200,3 +200,60 @@ def test_an_obstacle_that_starts_to_walk_becomes_an_intruder_at_once() -> None:
     assert set(kinds[change:]) == {"intruder"}  # it stays an intruder
     assert events[change].t - events[change - 1].t < tracks.REPORT_EVERY  # reported at once
     assert {e.detail["track"] for e in events} == {1}
+
+
+def fired(where: Callable[[float], Point | None], t0: float, t1: float, radius: float = 0.25):
+    """Every firing of a ring of 24 sonars at the origin in turn every 60 ms, and the echo
+    of a round target at where(t) (None: gone) when it lies in the beam."""
+    for i, t in enumerate(np.arange(t0, t1, 0.06)):
+        axis = wrap(2 * math.pi * (i % 24) / 24)
+        target = where(float(t))
+        heard = None
+        if target is not None:
+            off = wrap(math.atan2(target[1], target[0]) - axis)
+            if abs(off) <= HALF:
+                heard = math.hypot(*target) - radius
+        firing = tracks.Firing(float(t), (0.0, 0.0), axis, heard, 5.0)
+        yield firing, None if heard is None else echo(float(t), (0.0, 0.0), axis, heard)
+
+
+def judge(tracker: Tracker, heard, step: float = 0.24) -> list:
+    events, pending, t = [], list(heard), None
+    while pending:
+        t = pending[0][0].t + step if t is None else t + step
+        while pending and pending[0][0].t <= t:
+            firing, e = pending.pop(0)
+            tracker.fire(firing)
+            if e is not None:
+                tracker.add(e)
+        events += tracker.update(t)
+    return events
+
+
+def test_a_walker_across_the_beams_at_a_steady_range_is_refuted_as_static_by_the_misses() -> None:
+    """2.2 m from a standing ring, 0.35 m/s across the beams: heard by one sensor, then a
+    turn later by the next, at the same range. The echoes fit a point in the two beams'
+    overlap; the firings that heard nothing there do not."""
+
+    def where(t: float) -> Point:
+        bearing = math.radians(1.0) + 0.35 * t / 2.2
+        return 2.2 * math.cos(bearing), 2.2 * math.sin(bearing)
+
+    heard = list(fired(where, 0.0, 4.0))
+    first = next(e.t for _, e in heard if e is not None)
+    events = judge(Tracker(HALF), heard)
+    intruders = [e for e in events if e.kind == "intruder"]
+    assert intruders and intruders[0].t - first <= 2.0
+    blind = judge(Tracker(HALF), [(f, e) for f, e in heard if e is not None])  # no misses known
+    assert not [e for e in blind if e.kind == "intruder" and e.t - first <= 2.0]
+
+
+def test_a_post_with_a_dropped_echo_is_no_intruder() -> None:
+    """A post heard every turn by one sensor, one echo of its lost (a sonar drops 2 %)."""
+    post = (2.0 * math.cos(0.01), 2.0 * math.sin(0.01))
+    heard = list(fired(lambda t: post, 0.0, 12.0))
+    dropped = [i for i, (_, e) in enumerate(heard) if e is not None][4]
+    f, _ = heard[dropped]
+    heard[dropped] = (tracks.Firing(f.t, f.origin, f.axis, None, f.max_range), None)
+    events = judge(Tracker(HALF), heard)
+    assert events and {e.kind for e in events} == {"obstacle"}

@@ -59,9 +59,10 @@ REPORT_EVERY = 1.0  # s
 ITERATIONS = 500  # at most, of the fits' alternating projections
 CONVERGED = 1e-6  # m: the fits stop when no estimate moves further in an iteration
 LINE_STEPS = 16  # line normals tried across the beams' common window
+TIE = 0.001  # m: lines whose largest residual is this close to the best's explain as well
 MISSES = 1  # misses a static line, or an old track's round thing, survives (dropouts)
 YOUNG = 3.0  # s: a track this young explains no miss by a dropout of a round thing's echo
-MISS_MARGIN = math.radians(1.0)  # how far inside a beam a static thing must be to be missed
+MISS_MARGIN = 0.0  # rad inside a beam to be missed: none; one edge flip is a dropout to MISSES
 MISS_RANGE = 0.3  # m beyond the expected range that an echo still counts as hearing it
 FOOT_MARGIN = 0.05  # m beyond the line's heard part that a miss still counts
 CANDIDATES = 9  # static points tried along each arc
@@ -130,7 +131,8 @@ def fit_point(
 def best_line(echoes: Sequence[Echo], half_angle: float) -> tuple[float, float, np.ndarray] | None:
     """The static line, met square-on, that best explains the echoes: its normal phi
     (towards the sensors), rho, and the range residuals; None when the beams share no
-    normal (see fit_line)."""
+    normal (see fit_line). Of normals that explain them as well (within TIE), the middle
+    one: the echoes say nothing to prefer an edge of the beams' common window."""
     reference = wrap(echoes[0].axis + math.pi)
     offsets = [wrap(e.axis + math.pi - reference) for e in echoes]
     low, high = max(offsets) - half_angle, min(offsets) + half_angle
@@ -138,15 +140,15 @@ def best_line(echoes: Sequence[Echo], half_angle: float) -> tuple[float, float, 
         return None
     origins = np.array([e.origin for e in echoes])
     ranges = np.array([e.range for e in echoes])
-    best = None
+    fits = []
     for offset in np.linspace(low, high, LINE_STEPS):
         phi = reference + offset
         rho = origins @ np.array([math.cos(phi), math.sin(phi)]) - ranges
         middle = (rho.max() + rho.min()) / 2
-        residuals = np.abs(rho - middle)
-        if best is None or residuals.max() < best[2].max():
-            best = (phi, float(middle), residuals)
-    return best
+        fits.append((phi, float(middle), np.abs(rho - middle)))
+    best = min(float(f[2].max()) for f in fits)
+    ties = [f for f in fits if float(f[2].max()) <= best + TIE]
+    return ties[len(ties) // 2]
 
 
 def fit_line(echoes: Sequence[Echo], half_angle: float) -> np.ndarray | None:

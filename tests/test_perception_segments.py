@@ -1,0 +1,125 @@
+"""Segments from sonar: tangent-line fits of readings placed from their own instant, their
+covariance against Monte Carlo, their coherence, and the line geometry's Jacobians."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ronde.perception import segments
+from ronde.perception.lines import Line, reanchor_jacobian, rigid_jacobian
+from ronde.perception.readings import again
+
+from perception_scenes import ROBOT, drive, firings, readings, wall, window_of
+
+SIGMA_R = ROBOT.sonar_sigma
+HALF = ROBOT.sonar_half_angle
+
+
+def fitted(tilt: float):
+    window = window_of(drive())
+    heard = firings(window, wall(tilt), until=3.0)
+    return window, heard, segments.fit(readings(window, heard, np.zeros(len(heard))), HALF, SIGMA_R)
+
+
+@pytest.mark.parametrize("tilt", [7.5, 0.0, -3.0])
+def test_a_wall_heard_along_a_drive_is_fitted_as_the_tangent_line(tilt: float) -> None:
+    """Readings of one or two sensors over two ring turns: the line they are tangent to is
+    the wall's, exactly when the ranges are exact (the beam axis points would be up to
+    r tan(12.5 deg) off it)."""
+    _, _, found = fitted(tilt)
+    assert found is not None and len(found.readings) >= 2
+    assert math.degrees(found.line.alpha) == pytest.approx(90.0 + tilt, abs=1e-6)
+    surface = wall(tilt)
+    for end in found.segment.ends:  # the extent's ends lie on the wall
+        a, b = np.array(surface.a), np.array(surface.b)
+        cross = (b - a)[0] * (end - a)[1] - (b - a)[1] * (end - a)[0]
+        assert abs(cross) / np.linalg.norm(b - a) < 1e-6
+    assert segments.coherent(found, SIGMA_R)
+
+
+@pytest.mark.parametrize("tilt", [7.5, 0.0, -3.0])
+def test_the_fit_covariance_agrees_with_monte_carlo(tilt: float) -> None:
+    """Ranges perturbed by sigma_r and the window's poses by their joint covariance, 2000
+    fits: each standard deviation of (rho, alpha) within 7 % of the analytic one, and the
+    correlation within 0.07 (the sampling error of a standard deviation from 2000 draws is
+    1.6 %, of a correlation about 0.022; the rest is the fit's nonlinearity, about 3 %). -3 deg puts
+    the true normal 0.5 deg from the edge of a beam, where a fit clamped to the beams would
+    be biased."""
+    window, heard, nominal = fitted(tilt)
+    C = segments.covariance(nominal, window)
+    truth = window.X.copy()
+    values, vectors = np.linalg.eigh(window.Sigma)
+    root = vectors * np.sqrt(np.clip(values, 0.0, None))
+    rng = np.random.default_rng(1)
+    samples = []
+    for _ in range(2000):
+        window.X = truth + (root @ rng.standard_normal(len(values))).reshape(-1, 3)
+        noisy = readings(window, heard, SIGMA_R * rng.standard_normal(len(heard)))
+        found = segments.fit(noisy, HALF, SIGMA_R)
+        line = found.line.about(nominal.line.c).facing(nominal.line.alpha)
+        samples.append([line.rho, math.remainder(line.alpha - nominal.line.alpha, 2 * math.pi)])
+    sampled = np.cov(np.array(samples).T)
+    assert np.sqrt(np.diag(sampled)) == pytest.approx(np.sqrt(np.diag(C)), rel=0.07)
+    correlation = C[0, 1] / math.sqrt(C[0, 0] * C[1, 1])
+    sampled_correlation = sampled[0, 1] / math.sqrt(sampled[0, 0] * sampled[1, 1])
+    assert sampled_correlation == pytest.approx(correlation, abs=0.07)
+
+
+def test_the_fit_jacobians_in_the_poses_agree_with_finite_differences() -> None:
+    window, _, found = fitted(7.5)
+    truth = window.X.copy()
+    for index, G in found.G.items():
+        for k in range(3):
+            X = truth.copy()
+            X[window.indices.index(index), k] += 1e-6
+            window.X = X
+            moved = segments.fit([again(r, window, ROBOT) for r in found.readings], HALF, SIGMA_R)
+            line = moved.line.about(found.line.c).facing(found.line.alpha)
+            numeric = (np.array([line.rho, line.alpha]) - found.line.z) / 1e-6
+            assert numeric == pytest.approx(G[:, k], abs=1e-5)
+        window.X = truth
+
+
+def test_readings_of_two_surfaces_are_not_coherent() -> None:
+    """Readings of a wall and of a second wall 0.3 m nearer, by the same sensor: the
+    residuals are not range noise."""
+    window = window_of(drive())
+    near = firings(window, wall(0.0, y=1.7), until=1.5)
+    far = firings(window, wall(0.0), until=4.4)[-3:]
+    found = segments.fit(
+        readings(window, near + far, np.zeros(len(near) + len(far))), HALF, SIGMA_R
+    )
+    assert found is not None and not segments.coherent(found, SIGMA_R)
+
+
+def test_readings_from_one_place_give_no_direction() -> None:
+    """One sensor firing twice from the same place: tangent to any line through the
+    circle's point, so no segment."""
+    window = window_of(drive(dS=0.0, dth=0.0))
+    heard = firings(window, wall(0.0), until=3.0)
+    assert len({h[1] for h in heard}) == 1
+    assert segments.fit(readings(window, heard, np.zeros(len(heard))), HALF, SIGMA_R) is None
+
+
+def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() -> None:
+    line = Line(c=np.array([1.0, 2.0]), rho=0.3, alpha=0.7, C=np.zeros((2, 2)))
+    c2 = np.array([-0.5, 3.0])
+    J = reanchor_jacobian(line.alpha, line.c - c2)
+    for k, (dr, da) in enumerate([(1e-6, 0.0), (0.0, 1e-6)]):
+        moved = Line(c=line.c, rho=line.rho + dr, alpha=line.alpha + da, C=line.C).about(c2)
+        numeric = (moved.z - line.about(c2).z) / 1e-6
+        assert numeric == pytest.approx(J[:, k], abs=1e-6)
+    pivot = np.array([0.5, -1.0])
+    R = rigid_jacobian(line, pivot)
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = 1e-6
+        rot = np.array([[math.cos(d[2]), -math.sin(d[2])], [math.sin(d[2]), math.cos(d[2])]])
+        foot = pivot + rot @ (line.foot - pivot) + d[:2]
+        alpha = line.alpha + d[2]
+        n = np.array([math.cos(alpha), math.sin(alpha)])
+        numeric = (np.array([float(n @ (foot - line.c)), alpha]) - line.z) / 1e-6
+        assert numeric == pytest.approx(R[:, k], abs=1e-5)

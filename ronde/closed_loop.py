@@ -6,12 +6,17 @@ perception takes the estimate; every `report_every`-th tick (as the sim node rep
 perception interprets the sonar ranges since the last report and the latest beacon
 sightings, and the corrections it gives are sent to the vehicle as `CorrectPos` text and
 answered, as the perception node sends them, before the follower (the supervisor's
-FollowRoute behaviour, driving the patrol's points round and round) sees the estimate and
-commands the vehicle. Ground truth is recorded for scoring only; nothing here feeds it back.
+FollowRoute behaviour, driving the patrol's points one leg at a time, round and round)
+sees the estimate and commands the vehicle. With a guard, the loop stops the robot and the
+patrol once perception reports the route ahead blocked or a door on it closed, as the rule
+base will on those percepts, or once the free distance ahead to an obstacle is less than
+the body's front and STOP_MARGIN, as the behaviours will. Ground truth is recorded for
+scoring only; nothing here feeds it back.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -35,6 +40,9 @@ Pose3 = tuple[float, float, float]
 DEFAULT_SIM = SimConfig()  # frozen, so safe to share as defaults
 DEFAULT_ROBOT = RobotConfig()
 DEFAULT_SETTINGS = Settings()
+GUARD_MARGIN = 0.1  # m each side of the body that a blocking segment is looked for
+STOP_MARGIN = 0.9  # m between the body's front and an obstacle that stops it: braking from
+# 0.5 m/s at 0.3 m/s^2 (0.42 m), a report's latency (0.12 m), and room to spare
 
 
 @dataclass
@@ -86,10 +94,12 @@ class ClosedLoop:
         settings: Settings = DEFAULT_SETTINGS,
         filter_noise: OdometryNoise | None = None,
         script: WorldScript | None = None,
+        guard: float | None = None,
     ) -> None:
         """`world` is the building the sim simulates, `map` what perception is told (the
         same by default: pass a copy without beacons, say); `filter_noise` is the vehicle
-        filter's odometric model (the robot's by default)."""
+        filter's odometric model (the robot's by default); `guard`, how far ahead along the
+        route a blocking percept stops the patrol (None: never)."""
         self.sim = SimCore(world, robot, start=start, seed=seed, config=sim)
         if script is not None:
             self.sim.schedule(script)
@@ -99,6 +109,9 @@ class ClosedLoop:
         self.record = Record()
         self.follower: FollowRoute | None = None
         self.patrol: list[Point] = []
+        self.guard = guard
+        self.stopped: wire.PerceptionEvent | None = None  # what stopped the patrol
+        self._next = 0  # the patrol point the follower drives to
         self._ranges: list[wire.SonarRange] = []
         self._beacons: wire.BeaconBatch | None = None
         out = self.sim.tick()
@@ -110,7 +123,8 @@ class ClosedLoop:
         """Follow these points round and round from now on."""
         self.patrol = list(points)
         self._speed, self._procedure = speed, procedure
-        self.follower = FollowRoute(self.patrol, speed, procedure)
+        self._next = 0
+        self.follower = FollowRoute([self.patrol[0]], speed, procedure)
 
     def run(self, until: float) -> Record:
         """Tick until sim time `until`."""
@@ -148,6 +162,48 @@ class ClosedLoop:
         self._send(percepts.corrections)
         self.record.corrections += found + percepts.corrections
         self.record.events += percepts.events
+        if self.guard is not None and self.follower is not None:
+            self._watch(percepts.events)
+
+    def ahead(self) -> list[Point]:
+        """The route from the estimate through the patrol points still to come."""
+        now = self.vehicle.pose
+        rest = self.patrol[self._next :] + self.patrol[: self._next]
+        return [(now.x, now.y), *rest]
+
+    def _watch(self, events: list[wire.PerceptionEvent]) -> None:
+        """Stop the patrol on a blocked route or a closed door across the route ahead."""
+        assert self.guard is not None
+        path = self.ahead()
+        width = self.robot.width + 2 * GUARD_MARGIN
+        blocked = self.perceiver.route_blocked(path, width, self.guard)
+        doors = [e for e in events if e.kind == "door-closed" and self._across(e, path)]
+        found = blocked or (doors[0] if doors else None)
+        now = self.vehicle.pose
+        front = self.robot.length - self.robot.rear_overhang
+        free = self.perceiver.free_distance((now.x, now.y, now.theta), width, self.guard, True)
+        if found is None and free.distance < front + STOP_MARGIN:
+            detail = {"segment": free.blocked_by, "free": free.distance}
+            found = wire.PerceptionEvent(
+                t=now.t, kind="free-distance", x=now.x, y=now.y, detail=detail
+            )
+        if found is not None:
+            self.stopped = found
+            self.follower = None
+            reply = self.vehicle.command("stop")
+            assert reply.ok
+
+    def _across(self, event: wire.PerceptionEvent, path: list[Point]) -> bool:
+        door = self.perceiver.network.doors[event.detail["door"]]
+        (ax, ay), (bx, by) = door.segment
+        travelled = 0.0
+        for p, q in itertools.pairwise(path):
+            if _crosses(p, q, (ax, ay), (bx, by)):
+                return True
+            travelled += math.dist(p, q)
+            if travelled > (self.guard or 0.0):
+                break
+        return False
 
     def _send(self, tested: list[Correction]) -> None:
         for c in tested:
@@ -163,11 +219,21 @@ class ClosedLoop:
         if self.follower is None:
             return
         if self.follower.status is not Status.running:
-            self.follower = FollowRoute(self.patrol, self._speed, self._procedure)
+            self._next = (self._next + 1) % len(self.patrol)
+            self.follower = FollowRoute([self.patrol[self._next]], self._speed, self._procedure)
         for text in self.follower.step(Observation.from_pose(self.vehicle.pose)):
             reply = self.vehicle.command(text)
             if not reply.ok:
                 raise RuntimeError(f"the vehicle refused {text!r}: {reply.error}")
+
+
+def _crosses(p: Point, q: Point, a: Point, b: Point) -> bool:
+    """Whether the segments p-q and a-b cross."""
+
+    def side(u: Point, v: Point, w: Point) -> float:
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+
+    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
 
 
 def without_beacons(network: PlaceNetwork) -> PlaceNetwork:

@@ -95,13 +95,20 @@ def test_readings_of_two_surfaces_are_not_coherent() -> None:
     assert found is not None and not segments.coherent(found, SIGMA_R)
 
 
-def test_readings_from_one_place_give_no_direction() -> None:
-    """One sensor firing twice from the same place: tangent to any line through the
-    circle's point, so no segment."""
+def test_readings_from_one_place_find_the_direction_from_the_beams_alone() -> None:
+    """One sensor firing twice from the same place: tangent to any line through the circle's
+    point within the beam, so a square-on fit, its normal the beam's axis with the variance
+    of a uniform spread over the beam, and the depths that must agree."""
     window = window_of(drive(dS=0.0, dth=0.0))
     heard = firings(window, wall(0.0), until=3.0)
     assert len({h[1] for h in heard}) == 1
-    assert segments.fit(readings(window, heard, np.zeros(len(heard))), HALF, SIGMA_R) is None
+    found = segments.fit(readings(window, heard, np.zeros(len(heard))), HALF, SIGMA_R)
+    assert found.square_on and math.degrees(found.line.alpha) == pytest.approx(90.0)
+    assert found.C_ranges[1, 1] == pytest.approx((2 * HALF) ** 2 / 12)
+    assert found.C_ranges[0, 0] == pytest.approx(SIGMA_R**2 / len(heard))
+    assert segments.coherent(found, SIGMA_R)
+    deeper = readings(window, heard, np.array([0.0, 0.1]))
+    assert not segments.coherent(segments.fit(deeper, HALF, SIGMA_R), SIGMA_R)
 
 
 def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() -> None:

@@ -7,10 +7,11 @@ on that surface or on an expected surface in line with it. Such readings wait, p
 until they make a good observation: two or more whose feet lie SPAN apart along the surface
 give a segment whose (rho, alpha) is compared with the surface's ("wall", 2-D); once the
 oldest has waited HOLD (long enough for its sensor to fire again, one ring turn), the
-readings go as they are: a segment when their normal is found to within ALPHA_SIGMA, else
-each reading's range ("wall-range", 1-D). The readings of one observation come from
-several instants, and the pose window (ronde.perception.window) holds the joint covariance
-of the estimates at those instants and now, so the correction of the current estimate
+readings go as they are: a segment when their normal is found to within ALPHA_SIGMA (by
+the readings, not the beams alone), else each reading's range ("wall-range", 1-D). The
+readings of one observation come from several instants, and the pose window
+(ronde.perception.window) holds the joint covariance of the estimates at those instants and
+now, so the correction of the current estimate
 counts the odometric error between them and the corrections made meanwhile; no reading
 goes into two observations, so none is counted twice. The fused model segments are never
 the observation: their parameters mix readings from many past poses, whose errors are
@@ -126,6 +127,10 @@ class WallReadings:
         waited = t - min(r.t for r in readings) >= HOLD
         if not (spread or waited):
             return None
-        if fitted is not None and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA:
+        if (
+            fitted is not None
+            and not fitted.square_on
+            and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA
+        ):
             return "segment"
         return "range" if waited else None

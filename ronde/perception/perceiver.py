@@ -209,10 +209,18 @@ class Perceiver:
         return wire.PerceptionEvent(t=t, kind="route-blocked", x=found.x, y=found.y, detail=detail)
 
     def free_distance(
-        self, pose: tuple[float, float, float], width: float, reach: float
+        self,
+        pose: tuple[float, float, float],
+        width: float,
+        reach: float,
+        obstacles_only: bool = False,
     ) -> queries.FreeDistance:
-        """The interface procedure: free distance along a ray (ronde.perception.queries)."""
-        return queries.free_distance(self.model.primitives, pose, width, reach)
+        """The interface procedure: free distance along a ray (ronde.perception.queries),
+        to any model segment or, `obstacles_only`, to one no map surface explains."""
+        primitives = self.model.primitives
+        if obstacles_only:
+            primitives = [p for p in primitives if p.explained is None]
+        return queries.free_distance(primitives, pose, width, reach)
 
     def _needed(self) -> set[int]:
         """The estimates that readings still waiting were placed from."""

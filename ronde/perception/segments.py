@@ -19,9 +19,15 @@ covariance over the readings' instants the pose window holds. So
 C = L (sigma_r^2 I) L^T + sum_ij G_i Sigma_ij G_j^T, G_i = sum over readings placed from
 estimate i of L_k n^T Js_k.
 
+Readings taken from places in line along the normal (one sensor as the robot drives
+straight at a surface, or stands) say nothing of the direction beyond the beams: their fit
+is `square_on`, its normal the middle of the beams' common window with the variance of a
+uniform spread over it, and only rho fitted (rho = the mean of the tangent conditions).
+
 Readings are coherent when the fitted normal lies within all their beams (allowing
 SIGMAS standard deviations of its own and a slack for the heading's), and when their
-residuals are those of range noise (chi-square of m - 2 degrees of freedom).
+residuals are those of range noise (chi-square of m - 2 degrees of freedom, m - 1 for a
+square-on fit: the depths must follow the sensor's motion along the normal).
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from ronde.vehicle.odometry import wrap
 GRID = 16  # normals tried across the beams' common window before Newton's polish
 WIDEN = math.radians(10.0)  # the search goes this far beyond the beams' common window
 SIGMAS = 3.0
+MIN_SPREAD = 0.05  # m: sensors closer than this along the surface find no direction
 NEWTON_STEPS = 8
 # chi-square 99 % quantiles for 1..10 degrees of freedom (scipy.stats.chi2.ppf(0.99, k))
 CHI2_99 = (6.635, 9.210, 11.345, 13.277, 15.086, 16.812, 18.475, 20.090, 21.666, 23.209)
@@ -53,6 +60,7 @@ class Fit:
     segment: Segment
     readings: tuple[Reading, ...]
     outside: float  # rad: how far the normal lies beyond the beams' common window
+    square_on: bool  # the direction comes from the beams alone
     residuals: np.ndarray  # g_k at the optimum
     L: np.ndarray  # 2 x m: d (rho, alpha) / d g
     G: dict[int, np.ndarray]  # window index -> 2 x 3: d (rho, alpha) / d X_index
@@ -103,35 +111,64 @@ def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
 
 
 def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit | None:
-    """The segment the readings are tangent to; None unless at least two readings, from
-    sensors far enough apart along it for its direction to be found."""
+    """The segment the readings are tangent to; None for fewer than two readings, or for
+    readings from places in line along the normal whose beams share no normal."""
     if len(readings) < 2:
         return None
     lo, hi = window_of_normals(readings, half_angle)
     middle = (lo + hi) / 2
     reach = max(hi - lo, 0.0) / 2 + WIDEN
     alpha = best_normal(readings, middle - reach, middle + reach)
+    s = np.array([r.s for r in readings])
+    if float(np.std((s - s.mean(axis=0)) @ tangent(alpha))) < MIN_SPREAD:
+        if lo > hi:
+            return None
+        return _square_on(readings, wrap(middle), (hi - lo) ** 2 / 12, sigma_r)
     outside = max(lo - alpha, alpha - hi, 0.0)
     alpha = wrap(alpha)
     n, t = normal(alpha), tangent(alpha)
     feet = np.array([r.foot(n) for r in readings])
     c = feet.mean(axis=0)
-    s = np.array([r.s for r in readings])
     ranges = np.array([r.range for r in readings])
     residuals = (s - c) @ n + ranges  # rho = 0 about the feet's centroid
     J = np.column_stack([-np.ones(len(readings)), (s - c) @ t])
-    info = J.T @ J
-    if np.linalg.cond(info) > 1e12:
-        return None
-    L = -np.linalg.solve(info, J.T)
+    L = -np.linalg.solve(J.T @ J, J.T)
+    return _fit(readings, alpha, c, feet, residuals, L, sigma_r**2 * (L @ L.T), outside, False)
+
+
+def _square_on(readings: Sequence[Reading], alpha: float, var_alpha: float, sigma_r: float) -> Fit:
+    """The fit of readings in line along the normal: rho alone, alpha given."""
+    n = normal(alpha)
+    feet = np.array([r.foot(n) for r in readings])
+    c = feet.mean(axis=0)
+    s = np.array([r.s for r in readings])
+    residuals = (s - c) @ n + np.array([r.range for r in readings])
+    m = len(readings)
+    L = np.vstack([np.full(m, 1.0 / m), np.zeros(m)])  # rho = mean of the tangent conditions
+    C = np.diag([sigma_r**2 / m, var_alpha])
+    return _fit(readings, alpha, c, feet, residuals - residuals.mean(), L, C, 0.0, True)
+
+
+def _fit(
+    readings: Sequence[Reading],
+    alpha: float,
+    c: np.ndarray,
+    feet: np.ndarray,
+    residuals: np.ndarray,
+    L: np.ndarray,
+    C: np.ndarray,
+    outside: float,
+    square_on: bool,
+) -> Fit:
+    n, t = normal(alpha), tangent(alpha)
     G: dict[int, np.ndarray] = {}
     for k, r in enumerate(readings):
         block = np.outer(L[:, k], n @ r.Js)
         G[r.index] = G[r.index] + block if r.index in G else block
     along = (feet - c) @ t
-    line = Line(c=c, rho=0.0, alpha=alpha, C=sigma_r**2 * (L @ L.T))
+    line = Line(c=c, rho=0.0, alpha=alpha, C=C)
     segment = Segment(line, float(along.min()), float(along.max()))
-    return Fit(segment, tuple(readings), outside, residuals, L, G, line.C)
+    return Fit(segment, tuple(readings), outside, square_on, residuals, L, G, C)
 
 
 def covariance(fitted: Fit, window: PoseWindow) -> np.ndarray:
@@ -148,7 +185,7 @@ def coherent(fitted: Fit, sigma_r: float, slack: float = 0.0) -> bool:
     fit exactly)."""
     if fitted.outside > SIGMAS * math.sqrt(fitted.C_ranges[1, 1]) + slack:
         return False
-    dof = len(fitted.readings) - 2
+    dof = len(fitted.readings) - (1 if fitted.square_on else 2)
     if dof <= 0:
         return True
     return fitted.chi2(sigma_r) <= CHI2_99[min(dof, len(CHI2_99)) - 1]

@@ -58,9 +58,11 @@ INTRUDER_SPEED = 0.1  # m/s
 REPORT_EVERY = 1.0  # s
 ITERATIONS = 500  # at most, of the fits' alternating projections
 CONVERGED = 1e-6  # m: the fits stop when no estimate moves further in an iteration
-LINE_STEPS = 16  # line normals tried across the beams' common window
+LINE_STEPS = 32  # line normals tried across the beams' common window
 TIE = 0.001  # m: lines whose largest residual is this close to the best's explain as well
-MISSES = 1  # misses a static line, or an old track's round thing, survives (dropouts)
+MISSES = 1  # misses an old track's round thing survives (dropouts)
+DROPOUT = 0.02  # the chance a sonar loses an echo
+LINE_LIKELY = DROPOUT / 4  # the least likelihood of its misses, over the lines, a line keeps
 YOUNG = 3.0  # s: a track this young explains no miss by a dropout of a round thing's echo
 MISS_MARGIN = 0.0  # rad inside a beam to be missed: none; one edge flip is a dropout to MISSES
 MISS_RANGE = 0.3  # m beyond the expected range that an echo still counts as hearing it
@@ -149,6 +151,28 @@ def best_line(echoes: Sequence[Echo], half_angle: float) -> tuple[float, float, 
     best = min(float(f[2].max()) for f in fits)
     ties = [f for f in fits if float(f[2].max()) <= best + TIE]
     return ties[len(ties) // 2]
+
+
+def lines_explaining(
+    echoes: Sequence[Echo], half_angle: float, noise: np.ndarray
+) -> list[tuple[float, float]]:
+    """Every line, met square-on, that explains the echoes within `noise`: (phi, rho) at
+    LINE_STEPS normals across the beams' common window."""
+    reference = wrap(echoes[0].axis + math.pi)
+    offsets = [wrap(e.axis + math.pi - reference) for e in echoes]
+    low, high = max(offsets) - half_angle, min(offsets) + half_angle
+    if low > high:
+        return []
+    origins = np.array([e.origin for e in echoes])
+    ranges = np.array([e.range for e in echoes])
+    found = []
+    for offset in np.linspace(low, high, LINE_STEPS):
+        phi = reference + offset
+        rho = origins @ np.array([math.cos(phi), math.sin(phi)]) - ranges
+        middle = (rho.max() + rho.min()) / 2
+        if np.all(np.abs(rho - middle) <= noise):
+            found.append((phi, float(middle)))
+    return found
 
 
 def fit_line(echoes: Sequence[Echo], half_angle: float) -> np.ndarray | None:
@@ -294,9 +318,8 @@ class Tracker:
             centre, distances = fit_point(track.echoes, self.half_angle, radius)
             if np.all(distances <= allowed):
                 rounds.append((radius, np.array(centre)))
-        line = best_line(track.echoes, self.half_angle)
-        by_line = line is not None and bool(np.all(line[2] <= noise))
-        if not (rounds or by_line):
+        lines = lines_explaining(track.echoes, self.half_angle, noise)
+        if not (rounds or lines):
             return False, False, point
         firings = self._firings(track, until)
         if not firings:
@@ -309,9 +332,11 @@ class Tracker:
                     continue
                 if point_misses(q, firings, self.half_angle, radius) <= round_misses:
                     return True, True, (float(q[0]), float(q[1]))
-        if by_line and line is not None:
-            phi, rho, _ = line
-            if line_misses(phi, rho, track.echoes, firings, self.half_angle) <= MISSES:
+        if lines:
+            misses = [
+                line_misses(phi, rho, track.echoes, firings, self.half_angle) for phi, rho in lines
+            ]
+            if np.mean(DROPOUT ** np.array(misses)) >= LINE_LIKELY:
                 return True, True, point
         return True, False, point
 

@@ -5,10 +5,10 @@ A reading counts as one of a pre-stored surface when the composite model matched
 confident segment (confidence >= CONFIDENT) that a map surface explains, and its foot lies
 on that surface or on an expected surface in line with it. Such readings wait, per surface,
 until they make a good observation: two or more whose feet lie SPAN apart along the surface
-give a segment whose (rho, alpha) is compared with the surface's ("wall", 2-D); once the
-oldest has waited HOLD (long enough for its sensor to fire again, one ring turn), the
-readings go as they are: a segment when their normal is found to within ALPHA_SIGMA (by
-the readings, not the beams alone), else each reading's range ("wall-range", 1-D). The
+and find its normal to within ALPHA_SIGMA give a segment whose (rho, alpha) is compared
+with the surface's ("wall", 2-D); readings that do not, once the oldest has waited HOLD
+(long enough for its sensor to fire again, one ring turn), go as ranges ("wall-range",
+1-D, one each). The
 readings of one observation come from several instants, and the pose window
 (ronde.perception.window) holds the joint covariance of the estimates at those instants and
 now, so the correction of the current estimate
@@ -119,18 +119,20 @@ class WallReadings:
         return segments.fit(readings, self.robot.sonar_half_angle, self.robot.sonar_sigma)
 
     def _form(self, readings: list[Reading], t: float) -> str | None:
-        """ "segment", "range", or None while the readings should wait."""
+        """ "segment", "range", or None while the readings should wait. A segment needs its
+        readings SPAN apart along the surface and its normal found by them to within
+        ALPHA_SIGMA: with less, its direction is a flat fit's noise, not the Gaussian its
+        covariance describes."""
         if not readings:
             return None
         fitted = self._fit(readings)
-        spread = fitted is not None and 2 * fitted.segment.half_length >= SPAN
-        waited = t - min(r.t for r in readings) >= HOLD
-        if not (spread or waited):
-            return None
         if (
             fitted is not None
             and not fitted.square_on
+            and 2 * fitted.segment.half_length >= SPAN
             and math.sqrt(fitted.C_ranges[1, 1]) <= ALPHA_SIGMA
         ):
             return "segment"
-        return "range" if waited else None
+        if t - min(r.t for r in readings) >= HOLD:
+            return "range"
+        return None

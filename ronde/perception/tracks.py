@@ -56,14 +56,15 @@ SIGMAS = 3.0  # sigma of the echo's position
 RANGE_SIGMA = 0.01  # m: the sonar's range noise
 INTRUDER_SPEED = 0.1  # m/s
 REPORT_EVERY = 1.0  # s
-ITERATIONS = 500  # at most, of the fits' alternating projections
-CONVERGED = 1e-6  # m: the fits stop when no estimate moves further in an iteration
+ITERATIONS = 200  # at most, of the fits' alternating projections
+CONVERGED = 1e-4  # m: the fits stop when no estimate moves further in an iteration
 LINE_STEPS = 32  # line normals tried across the beams' common window
 TIE = 0.001  # m: lines whose largest residual is this close to the best's explain as well
 MISSES = 1  # misses an old track's round thing survives (dropouts)
 DROPOUT = 0.02  # the chance a sonar loses an echo
 LINE_LIKELY = DROPOUT / 4  # the least likelihood of its misses, over the lines, a line keeps
 YOUNG = 3.0  # s: a track this young explains no miss by a dropout of a round thing's echo
+REJUDGE = 1.44  # s between judgements of an older track without echoes: a ring turn
 MISS_MARGIN = 0.0  # rad inside a beam to be missed: none; one edge flip is a dropout to MISSES
 MISS_RANGE = 0.3  # m beyond the expected range that an echo still counts as hearing it
 FOOT_MARGIN = 0.05  # m beyond the line's heard part that a miss still counts
@@ -373,7 +374,9 @@ class Tracker:
         self.tracks = [track for track in self.tracks if t - track.last <= LIFETIME]
         heard = self.firings[-1].t if self.firings else -math.inf
         for track in self.tracks:  # the firings since its last echo may show it moved
-            if track.confirmed and track.kind != "intruder" and heard > track.judged:
+            if not track.confirmed or track.kind == "intruder" or heard <= track.judged:
+                continue
+            if heard - track.first < YOUNG or heard - track.judged >= REJUDGE:
                 self._judge(track, heard)
         events = []
         for track in self.tracks:

@@ -28,7 +28,7 @@ from ronde.places.model import PlaceNetwork
 GATE_2D_99 = 9.21  # chi-square, 2 degrees of freedom, 99 %
 OVERLAP_MARGIN = 0.15  # m
 ON_MARGIN = 0.1  # m beyond a surface's ends that a foot still counts as on it
-POSE_FLOOR = np.diag([0.05**2, math.radians(3.0) ** 2])  # the least pose covariance of a line
+POSE_FLOOR = np.diag([0.05**2, math.radians(5.0) ** 2])  # the least pose covariance of a line
 
 
 @dataclass(frozen=True)

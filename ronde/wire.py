@@ -199,6 +199,30 @@ class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
     detail: dict[str, Any] = {}
 
 
+class ModelSegment(msgspec.Struct, kw_only=True, omit_defaults=True):
+    """One segment of the composite local model (paper §3, DESIGN §3): its line
+    n . (p - c) = rho, n = (cos alpha, sin alpha) pointing away from where it was heard
+    from, the covariance of (rho, alpha), its ends, and its confidence 0..5; `explained`
+    names the map surface that explains it ("wall:<i>.<j>", "door:<name>"), if any."""
+
+    id: int
+    c: tuple[float, float]
+    rho: float
+    alpha: float
+    cov: list[list[float]]
+    a: tuple[float, float]
+    b: tuple[float, float]
+    confidence: int
+    explained: str | None = None
+
+
+class PerceptionModel(Message, kw_only=True):
+    """The composite local model at time t."""
+
+    t: float
+    segments: list[ModelSegment]
+
+
 class Reply(Message, kw_only=True, omit_defaults=True):
     """A queryable's answer: ``ok``, the ``error`` when not ok, and the command's values."""
 
@@ -334,6 +358,7 @@ TOPIC_TYPES: dict[str, type[Message]] = {
     "vehicle/pose": Pose,
     "vehicle/motors": Motors,
     "perception/events": PerceptionEvent,
+    "perception/model": PerceptionModel,
     "supervisor/events": SupervisorEvent,
     "supervisor/alarms": Alarm,
     "supervisor/plan": MissionPlan,

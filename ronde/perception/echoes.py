@@ -122,9 +122,11 @@ def predict(
     return sorted(ranges, key=lambda p: p.range)
 
 
-def unexpected(measured: float, predicted: Sequence[Predicted]) -> bool:
+def unexpected(
+    measured: float, predicted: Sequence[Predicted], margin: float = ECHO_MARGIN
+) -> bool:
     """An echo shorter than every predicted range by more than its margin, or none predicted."""
-    return all(measured < p.range - SIGMAS * p.sigma - ECHO_MARGIN for p in predicted)
+    return all(measured < p.range - SIGMAS * p.sigma - margin for p in predicted)
 
 
 def interpret(
@@ -135,8 +137,10 @@ def interpret(
     C: np.ndarray,
     surfaces: Sequence[Surface],
     robot: RobotConfig,
+    margin: float = ECHO_MARGIN,
 ) -> Echo:
-    """One echo of sensor `sensor` at time t, seen from the estimate (X, C)."""
+    """One echo of sensor `sensor` at time t, seen from the estimate (X, C); unexpected by
+    more than `margin` beyond 3 sigma."""
     mount = robot.sonars[sensor]
     sx, sy, st = sensor_pose(X, mount)
     predicted = tuple(predict(X, C, mount, surfaces, robot))
@@ -153,5 +157,5 @@ def interpret(
         axis=st,
         sigma=sigma,
         predicted=predicted,
-        unexpected=unexpected(measured, predicted),
+        unexpected=unexpected(measured, predicted, margin),
     )

@@ -36,6 +36,7 @@ from ronde.robot import RobotConfig
 
 DEFAULT_ROBOT = RobotConfig()
 TRACK_SIGMA = 0.02  # m: how far the estimate drifts, relative to itself, over a track's echoes
+TRACK_MARGIN = 0.1  # m short of the map's ranges, beyond 3 sigma, that an echo is unexpected
 WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits for a partner in
 # the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
 # localization.HOLD
@@ -160,7 +161,8 @@ class Perceiver:
             matched = self.model.observe(reading)
             if matched is not None and self.settings.walls:
                 self._wall_reading(reading, matched, C)
-            self._track(reading)
+            if matched is None or matched.explained is None:
+                self._track(reading)
         self.model.pair(batch.t, self.window)
         if self.settings.walls:
             due = self.wall_readings.due(batch.t, self.window)
@@ -186,12 +188,21 @@ class Perceiver:
         self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
 
     def _track(self, reading: Reading) -> None:
-        """An echo the map does not expect goes to the tracks of moving things."""
+        """An echo the map does not expect goes to the tracks of moving things. The model
+        has already kept back those of segments the map explains, so the margin beyond the
+        map's predicted ranges is small (echoes.ECHO_MARGIN is for an echo judged alone)."""
         X = step(self.window.estimate(reading.index), reading.dS, reading.dth)
         C = self.window.covariance([reading.index])
         pose = (float(X[0]), float(X[1]), float(X[2]))
         echo = echoes.interpret(
-            reading.t, reading.sensor, reading.range, pose, C, self.echo_surfaces, self.robot
+            reading.t,
+            reading.sensor,
+            reading.range,
+            pose,
+            C,
+            self.echo_surfaces,
+            self.robot,
+            TRACK_MARGIN,
         )
         if echo.unexpected:  # its sigma, the pose's relative error over a track's seconds
             self.tracker.add(dataclasses.replace(echo, sigma=TRACK_SIGMA))
@@ -221,6 +232,27 @@ class Perceiver:
         if obstacles_only:
             primitives = [p for p in primitives if p.explained is None]
         return queries.free_distance(primitives, pose, width, reach)
+
+    def model_message(self) -> wire.PerceptionModel:
+        """The composite model as it is published on `perception/model`."""
+        t = self.window.times[-1] if len(self.window) else 0.0
+        segments = []
+        for p in self.model.primitives:
+            a, b = p.segment.ends
+            segments.append(
+                wire.ModelSegment(
+                    id=p.id,
+                    c=(float(p.line.c[0]), float(p.line.c[1])),
+                    rho=p.line.rho,
+                    alpha=p.line.alpha,
+                    cov=p.line.C.tolist(),
+                    a=(float(a[0]), float(a[1])),
+                    b=(float(b[0]), float(b[1])),
+                    confidence=p.confidence,
+                    explained=p.explained,
+                )
+            )
+        return wire.PerceptionModel(t=t, segments=segments)
 
     def _needed(self) -> set[int]:
         """The estimates that readings still waiting were placed from."""

@@ -16,7 +16,7 @@ of the echo), so the sensors lie where n . (p - c) < rho.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,14 +41,12 @@ class Line:
     rho: float
     alpha: float
     C: np.ndarray  # 2x2 covariance of (rho, alpha)
+    n: np.ndarray = field(init=False, repr=False, compare=False)  # the normal
+    t: np.ndarray = field(init=False, repr=False, compare=False)  # the tangent
 
-    @property
-    def n(self) -> np.ndarray:
-        return normal(self.alpha)
-
-    @property
-    def t(self) -> np.ndarray:
-        return tangent(self.alpha)
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n", normal(self.alpha))
+        object.__setattr__(self, "t", tangent(self.alpha))
 
     @property
     def foot(self) -> np.ndarray:

@@ -170,10 +170,10 @@ class Perceiver:
         cycle = math.floor(batch.t / self.ring + 1e-9)
         if self._cycle is not None and cycle != self._cycle:
             self._end_cycle()
+            X, C = self.window.now
+            percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
         self._cycle = cycle
-        X, C = self.window.now
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
-        percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
         self.window.retain(self._needed())
         return percepts
 

@@ -300,7 +300,7 @@ class Tracker:
         """Every firing, heard or not, in time order: the misses that refute a static
         explanation."""
         self.firings.append(firing)
-        if self.firings[0].t < firing.t - HISTORY:
+        if self.firings[0].t < firing.t - HISTORY - 1.0:  # pruned once a second
             self.firings = [f for f in self.firings if f.t >= firing.t - HISTORY]
 
     def _firings(self, track: Track, until: float) -> list[Firing]:

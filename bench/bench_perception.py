@@ -21,16 +21,16 @@ from statistics import NormalDist
 import numpy as np
 
 from ronde import wire
-from ronde.closed_loop import ClosedLoop, rms, without_beacons
+from ronde.closed_loop import ClosedLoop, rms
 from ronde.perception.core import PerceptionCore
 from ronde.perception.corrections import Correction
-from ronde.perception.perceiver import Perceiver, Percepts, Settings
+from ronde.perception.perceiver import Perceiver, Percepts
 from ronde.places.model import PlaceNetwork
 from ronde.sim.core import SimConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
-from test_perception_closed_loop import ROUNDS  # noqa: E402  (the tests' rounds, one source)
+from test_perception_closed_loop import ROUNDS, patrol  # noqa: E402  (the tests' rounds)
 
 NO_BEACONS = SimConfig(beacons_on=False)
 
@@ -41,28 +41,13 @@ def chi2_quantile(p: float, dof: int) -> float:
     return dof * (1 - 2 / (9 * dof) + z * math.sqrt(2 / (9 * dof))) ** 3
 
 
-def patrol(building: str, seed: int, seconds: float, walls: bool) -> ClosedLoop:
-    network, start, names = ROUNDS[building]
-    loop = ClosedLoop(
-        network,
-        start,
-        seed=seed,
-        sim=NO_BEACONS,
-        map=without_beacons(network),
-        settings=Settings(walls=walls),
-    )
-    loop.drive([(network.places[n].x, network.places[n].y) for n in names])
-    loop.run(seconds)
-    return loop
-
-
 def localization(building: str, seeds: int, seconds: float) -> list[ClosedLoop]:
     """rms and max of position and heading error over all seeds, walls and odometry alone."""
     kept = []
     for walls in (True, False):
         position, heading, worst, contacts = [], [], [], 0
         for seed in range(seeds):
-            loop = patrol(building, seed, seconds, walls)
+            loop = patrol(building, seed, seconds, walls=walls)
             e = loop.record.errors()
             position.append(np.hypot(e[:, 0], e[:, 1]))
             heading.append(np.degrees(e[:, 2]))

@@ -13,6 +13,7 @@ import msgspec
 import numpy as np
 import pytest
 
+from ronde import wire
 from ronde.closed_loop import ClosedLoop, rms, without_beacons
 from ronde.perception.corrections import GATES
 from ronde.perception.perceiver import Settings
@@ -67,7 +68,14 @@ ROUNDS = {
 }
 
 
-def patrol(building: str, seed: int, until: float, walls: bool = True) -> ClosedLoop:
+def patrol(
+    building: str,
+    seed: int,
+    until: float,
+    walls: bool = True,
+    script: WorldScript | None = None,
+) -> ClosedLoop:
+    """The building's round from its start, beacons gone, run to sim time `until`."""
     network, start, names = ROUNDS[building]
     loop = ClosedLoop(
         network,
@@ -76,6 +84,7 @@ def patrol(building: str, seed: int, until: float, walls: bool = True) -> Closed
         sim=NO_BEACONS,
         map=without_beacons(network),
         settings=Settings(walls=walls),
+        script=script,
     )
     loop.drive([(network.places[n].x, network.places[n].y) for n in names])
     loop.run(until)
@@ -230,3 +239,17 @@ def test_a_door_closed_on_the_route_is_reported_and_stops_the_robot(
         assert loop.stopped.detail["door"] == door
         assert loop.record.contacts == []
         assert [e.kind for e in loop.record.events if e.kind == "intruder"] == []
+
+
+def test_the_model_goes_on_the_wire_whole() -> None:
+    """perception/model after 30 s of the round: every segment, the walls beside the corridor
+    among them explained by their map pieces, read back exactly from its JSON."""
+    loop = patrol("demo", 0, 30.0)
+    message = loop.perceiver.model_message()
+    payload = wire.encode(message)
+    assert len(payload) < wire.MAX_PAYLOAD
+    back = wire.decode(payload, wire.PerceptionModel)
+    assert back == message and len(back.segments) == len(loop.perceiver.model.primitives)
+    explained = {s.explained for s in back.segments if s.confidence >= 3}
+    assert explained & {"wall:9.0", "wall:10.0", "wall:11.0", "wall:2.0", "wall:3.0", "wall:4.0"}
+    assert wire.topic_type("ronde/r1/perception/model") is wire.PerceptionModel

@@ -11,13 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from ronde.closed_loop import ClosedLoop, without_beacons
 from ronde.perception import walls
 from ronde.perception.lines import point_segment_distance
 from ronde.places.model import PlaceNetwork
 from ronde.sim.script import Box, BoxEvent, Intruder, IntruderEvent, WorldScript
 
-from test_perception_closed_loop import NO_BEACONS, ROUNDS
+from test_perception_closed_loop import ROUNDS, patrol
 
 WALKS = 25  # per building
 WALK_TIME = 6.0  # s each walk lasts, its closest approach half-way
@@ -53,11 +52,9 @@ def walk(building: str, k: int) -> Walk:
     """Walk k: the robot goes its round; at a random moment someone sets off on a straight
     line (any direction, 0.3-1.2 m/s) that passes 1.2-3.5 m from where the robot is headed,
     3 s later, in its view and through free space."""
-    network, start, names = ROUNDS[building]
+    network = ROUNDS[building][0]
     rng = np.random.default_rng(1000 + k)
-    loop = ClosedLoop(network, start, seed=k, sim=NO_BEACONS, map=without_beacons(network))
-    loop.drive([(network.places[n].x, network.places[n].y) for n in names])
-    loop.run(rng.uniform(15.0, 45.0))
+    loop = patrol(building, k, rng.uniform(15.0, 45.0))
     for _ in range(2000):
         truth = loop.record.truth[-1]
         ahead = np.array(truth[:2]) + 1.5 * np.array([math.cos(truth[2]), math.sin(truth[2])])
@@ -133,7 +130,7 @@ def test_no_intruder_is_signalled_where_none_walks(walks: dict[str, list[Walk]])
 @pytest.mark.parametrize("seed", range(4))
 def test_boxes_beside_the_round_are_never_intruders(seed: int) -> None:
     """Three boxes 1-2 m beside the demo round's legs, the robot driving past them."""
-    network, start, names = ROUNDS["demo"]
+    network, _, names = ROUNDS["demo"]
     points = [(network.places[n].x, network.places[n].y) for n in names]
     legs = list(itertools.pairwise(points))
     solid = [s for s in walls.surfaces(network) if not s.open]
@@ -169,14 +166,5 @@ def test_boxes_beside_the_round_are_never_intruders(seed: int) -> None:
                 box=Box(x=float(centre[0]), y=float(centre[1]), width=float(w), height=float(h)),
             )
         )
-    loop = ClosedLoop(
-        network,
-        start,
-        seed=seed,
-        sim=NO_BEACONS,
-        map=without_beacons(network),
-        script=WorldScript(events=tuple(boxes)),
-    )
-    loop.drive(points)
-    record = loop.run(120.0)
+    record = patrol("demo", seed, 120.0, script=WorldScript(events=tuple(boxes))).record
     assert [e for e in record.events if e.kind == "intruder"] == []

@@ -50,8 +50,6 @@ def primitive(
         line,
         -half,
         half,
-        born=0.0,
-        seen=0.0,
         confidence=confidence,
         new=False,
         explained=explained,

@@ -76,8 +76,6 @@ class Primitive:
     line: Line
     s0: float
     s1: float
-    born: float
-    seen: float
     confidence: int = 1
     new: bool = True  # created during this cycle
     matched: bool = False  # during this cycle
@@ -146,7 +144,7 @@ class CompositeModel:
         C = line.C - np.outer(K, H @ line.C)  # C := C - K H C
         p.line = Line(line.c, float(z[0]), wrap(float(z[1])), (C + C.T) / 2)
         self._lengthen(p, reading)
-        p.matched, p.seen = True, reading.t
+        p.matched = True
 
     def _lengthen(self, p: Primitive, reading: Reading) -> None:
         foot = reading.foot(p.line.n)
@@ -204,7 +202,7 @@ class CompositeModel:
                 continue
             group = list(best.readings)
             self.pool = [r for r in self.pool if r not in group]
-            p = self._create(best, t)
+            p = self._create(best)
             for other in list(self.pool):
                 if self._fits(p, other):
                     self.pool.remove(other)
@@ -217,11 +215,11 @@ class CompositeModel:
         found = self.match(reading)
         return found is not None and found[0] is p
 
-    def _create(self, fitted: segments.Fit, t: float) -> Primitive:
+    def _create(self, fitted: segments.Fit) -> Primitive:
         line = Line(
             fitted.line.c, fitted.line.rho, fitted.line.alpha, fitted.C_ranges + NEW_COVARIANCE
         )
-        p = Primitive(next(self._ids), line, fitted.segment.s0, fitted.segment.s1, born=t, seen=t)
+        p = Primitive(next(self._ids), line, fitted.segment.s0, fitted.segment.s1)
         for reading in fitted.readings:
             foot = reading.foot(line.n)
             p.support.append(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
@@ -293,5 +291,4 @@ def _absorb(a: Primitive, b: Primitive) -> None:
     a.confidence = max(a.confidence, b.confidence)
     a.matched = a.matched or b.matched
     a.new = a.new and b.new
-    a.seen = max(a.seen, b.seen)
     a.support.extend(sorted(b.support, key=lambda s: s.t))

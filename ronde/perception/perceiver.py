@@ -22,7 +22,7 @@ import numpy as np
 
 from ronde import wire
 from ronde.perception import corrections, detection, echoes, queries, walls
-from ronde.perception.beacons import MIN_RANGE, PoseCorrection
+from ronde.perception.beacons import MIN_RANGE
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
 from ronde.perception.detection import DoorWatch
@@ -60,11 +60,6 @@ class Percepts:
 
     corrections: list[Correction] = field(default_factory=list)
     events: list[wire.PerceptionEvent] = field(default_factory=list)
-
-    @property
-    def commands(self) -> list[PoseCorrection]:
-        """The accepted corrections, to send in order as `CorrectPos Y, K`."""
-        return [c.pose for c in self.corrections if c.accepted and c.pose is not None]
 
 
 class Perceiver:

@@ -63,17 +63,6 @@ class Instant:
     dth: float
 
 
-@dataclass(frozen=True)
-class Conditioned:
-    """What one observation did to the current pose: X += dX, C := C - dC."""
-
-    dX: np.ndarray
-    dC: np.ndarray
-    P: np.ndarray  # Cov(X_now, z): 3 x m
-    S: np.ndarray  # m x m
-    nu: np.ndarray
-
-
 class PoseWindow:
     """The vehicle's recent estimates that observations still need, their joint covariance,
     and the Kalman conditioning of observations on them.
@@ -244,21 +233,18 @@ class PoseWindow:
         """G M for a 3N x k matrix M: m x k."""
         return sum(block @ M[self._block(index), :] for index, block in G.items())
 
-    def condition(self, G: dict[int, np.ndarray], R: np.ndarray, nu: np.ndarray) -> Conditioned:
+    def condition(self, G: dict[int, np.ndarray], R: np.ndarray, nu: np.ndarray) -> None:
         """Condition the window on an observation: innovation nu, Jacobian blocks G, noise
-        R (eqs. 5-7 on the stack). Returns the current pose's change."""
+        R (eqs. 5-7 on the stack)."""
         SG = self._sigma_g(G)
         S = self._g_rows(G, SG) + R
         S = (S + S.T) / 2
         gain = np.linalg.solve(S, SG.T).T  # Sigma G^T S^-1
         dX = gain @ nu
-        P = SG[-3:, :].copy()
-        before = self.Sigma[-3:, -3:].copy()
         self.Sigma = self.Sigma - gain @ SG.T
         self.Sigma = (self.Sigma + self.Sigma.T) / 2
         self.X = self.X + dX.reshape(-1, 3)
         self.X[:, 2] = [wrap(th) for th in self.X[:, 2]]
-        return Conditioned(dX=dX[-3:], dC=before - self.Sigma[-3:, -3:], P=P, S=S, nu=nu)
 
     def sync(self, X: np.ndarray, C: np.ndarray) -> None:
         """The vehicle's own figures for the current estimate after a correction: they

@@ -25,16 +25,17 @@ import msgspec
 import numpy as np
 
 from ronde import wire
-from ronde.perception.beacons import command
+from ronde.angles import wrap
+from ronde.calibration import Calibration
 from ronde.perception.corrections import Correction
 from ronde.perception.perceiver import Perceiver, Settings
 from ronde.places.model import PlaceNetwork, Point
 from ronde.robot import OdometryNoise, RobotConfig
 from ronde.sim.core import SimConfig, SimCore
 from ronde.sim.script import WorldScript
-from ronde.supervisor.behaviours import FollowRoute, Observation, Status
+from ronde.supervisor.behaviours import FollowRoute, MotionOptions, Observation, Status
+from ronde.vehicle import protocol
 from ronde.vehicle.core import VehicleCore
-from ronde.vehicle.odometry import wrap
 
 Pose3 = tuple[float, float, float]
 DEFAULT_SIM = SimConfig()  # frozen, so safe to share as defaults
@@ -95,16 +96,18 @@ class ClosedLoop:
         filter_noise: OdometryNoise | None = None,
         script: WorldScript | None = None,
         guard: float | None = None,
+        calibration: Calibration | None = None,
     ) -> None:
         """`world` is the building the sim simulates, `map` what perception is told (the
         same by default: pass a copy without beacons, say); `filter_noise` is the vehicle
-        filter's odometric model (the robot's by default); `guard`, how far ahead along the
+        filter's odometric model (the robot's, or the calibration's, by default); `calibration`,
+        the vehicle's (ronde.calibration); `guard`, how far ahead along the
         route a blocking percept stops the patrol (None: never)."""
         self.sim = SimCore(world, robot, start=start, seed=seed, config=sim)
         if script is not None:
             self.sim.schedule(script)
         self.robot = robot
-        self.vehicle = VehicleCore(robot, noise=filter_noise, pose=start)
+        self.vehicle = VehicleCore(robot, noise=filter_noise, pose=start, calibration=calibration)
         self.perceiver = Perceiver(map or world, robot, settings)
         self.record = Record()
         self.follower: FollowRoute | None = None
@@ -124,7 +127,7 @@ class ClosedLoop:
         self.patrol = list(points)
         self._speed, self._procedure = speed, procedure
         self._next = 0
-        self.follower = FollowRoute([self.patrol[0]], speed, procedure)
+        self.follower = FollowRoute([self.patrol[0]], MotionOptions(speed=speed), procedure)
 
     def run(self, until: float) -> Record:
         """Tick until sim time `until`."""
@@ -209,8 +212,7 @@ class ClosedLoop:
         for c in tested:
             if not c.accepted or c.pose is None:
                 continue
-            text, _ = command(c.pose)
-            reply = self.vehicle.command(text)
+            reply = self.vehicle.command(protocol.correct_pos(c.pose.Y.tolist(), c.pose.K.tolist()))
             if not reply.ok:
                 self.record.refused += 1
             self.perceiver.on_correction(reply)
@@ -220,7 +222,9 @@ class ClosedLoop:
             return
         if self.follower.status is not Status.running:
             self._next = (self._next + 1) % len(self.patrol)
-            self.follower = FollowRoute([self.patrol[self._next]], self._speed, self._procedure)
+            self.follower = FollowRoute(
+                [self.patrol[self._next]], MotionOptions(speed=self._speed), self._procedure
+            )
         for text in self.follower.step(Observation.from_pose(self.vehicle.pose)):
             reply = self.vehicle.command(text)
             if not reply.ok:

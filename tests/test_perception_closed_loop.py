@@ -5,6 +5,7 @@ each correction kind, and stopping short of a box across the corridor and of a c
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from statistics import NormalDist
@@ -14,12 +15,15 @@ import numpy as np
 import pytest
 
 from ronde import wire
+from ronde.calibrate import calibrate
+from ronde.calibration import Calibration
 from ronde.closed_loop import ClosedLoop, rms, without_beacons
+from ronde.demo import DEMO_BUILDING
 from ronde.perception.corrections import GATES
 from ronde.perception.perceiver import Settings
-from ronde.places.bundled import DEMO_BUILDING
 from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork
+from ronde.robot import RobotConfig
 from ronde.sim.core import SimConfig
 from ronde.sim.script import Box, BoxEvent, DoorEvent, WorldScript
 
@@ -68,6 +72,13 @@ ROUNDS = {
 }
 
 
+@functools.cache
+def calibrated(seed: int) -> Calibration:
+    """Robot `seed` measured by `ronde calibrate`'s own code (240 m straight and 20 turns),
+    its rates covering what that leaves over 10 m between two fixes from the walls."""
+    return calibrate(RobotConfig(), seed, distance=240.0, turns=20.0, horizon=10.0).calibration()
+
+
 def patrol(
     building: str,
     seed: int,
@@ -75,7 +86,8 @@ def patrol(
     walls: bool = True,
     script: WorldScript | None = None,
 ) -> ClosedLoop:
-    """The building's round from its start, beacons gone, run to sim time `until`."""
+    """Robot `seed`, calibrated, on the building's round from its start, beacons gone, run
+    to sim time `until`."""
     network, start, names = ROUNDS[building]
     loop = ClosedLoop(
         network,
@@ -85,6 +97,7 @@ def patrol(
         map=without_beacons(network),
         settings=Settings(walls=walls),
         script=script,
+        calibration=calibrated(seed),
     )
     loop.drive([(network.places[n].x, network.places[n].y) for n in names])
     loop.run(until)
@@ -177,7 +190,12 @@ def test_the_nis_of_each_beacon_form_lies_in_its_band(form: str) -> None:
     accepted = []
     for seed in range(3):
         loop = ClosedLoop(
-            network, start, seed=seed, map=told, settings=Settings(walls=False, beacon_form=form)
+            network,
+            start,
+            seed=seed,
+            map=told,
+            settings=Settings(walls=False, beacon_form=form),
+            calibration=calibrated(seed),
         )
         loop.drive([(network.places[n].x, network.places[n].y) for n in names])
         accepted += [c.nis for c in loop.run(60.0).corrections if c.accepted]
@@ -199,6 +217,7 @@ def guarded(
         map=without_beacons(network),
         script=script,
         guard=3.0,
+        calibration=calibrated(seed),
     )
     loop.drive([(network.places[n].x, network.places[n].y) for n in names])
     loop.run(60.0)

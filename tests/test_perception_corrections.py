@@ -17,6 +17,7 @@ from ronde.perception.lines import Line
 from ronde.perception.readings import again
 from ronde.perception.window import PoseWindow, step, step_jacobian
 from ronde.places.model import Beacon
+from ronde.vehicle import protocol
 from ronde.vehicle.core import VehicleCore
 from ronde.wire import BeaconSighting
 
@@ -178,8 +179,7 @@ def test_the_vehicle_applies_the_pose_space_correction_as_the_window_conditions(
     done = corrections.apply(window, observations)
     assert all(c.accepted for c in done)
     for c in done:
-        text, _ = beacons.command(c.pose)
-        assert vehicle.command(text).ok
+        assert vehicle.command(protocol.correct_pos(c.pose.Y.tolist(), c.pose.K.tolist())).ok
     X, C = window.now
     assert np.array(vehicle.odometry.pose) == pytest.approx(X, abs=1e-12)
     assert vehicle.odometry.covariance == pytest.approx(C, abs=1e-15)

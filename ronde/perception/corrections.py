@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.perception import beacons
 from ronde.perception.beacons import PoseCorrection
 from ronde.perception.lines import Line, difference
@@ -47,7 +48,7 @@ from ronde.perception.segments import Fit
 from ronde.perception.window import PoseWindow
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
-from ronde.vehicle.odometry import check_covariance, wrap
+from ronde.vehicle.odometry import check_covariance
 from ronde.wire import BeaconSighting
 
 GATES = {1: 10.83, 2: 13.82}  # chi-square, 99.9 %, by dimension

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ronde.vehicle.odometry import wrap
+from ronde.angles import wrap
 
 
 def normal(alpha: float) -> np.ndarray:

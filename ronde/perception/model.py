@@ -37,12 +37,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.perception import segments
 from ronde.perception.lines import Line, Segment, difference, rigid_jacobian
 from ronde.perception.readings import Reading, again
 from ronde.perception.window import PoseWindow
 from ronde.robot import RobotConfig
-from ronde.vehicle.odometry import wrap
 
 MAX_CONFIDENCE = 5
 GATE_1D = 6.63  # chi-square, 1 degree of freedom, 99 %

@@ -38,10 +38,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.perception.lines import Line, Segment, normal, tangent
 from ronde.perception.readings import Reading
 from ronde.perception.window import PoseWindow
-from ronde.vehicle.odometry import wrap
 
 GRID = 16  # normals tried across the beams' common window before Newton's polish
 WIDEN = math.radians(10.0)  # the search goes this far beyond the beams' common window

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ronde import wire
-from ronde.vehicle.odometry import wrap
+from ronde.angles import wrap
 
 FOLLOW_TOLERANCE = 1e-6  # m and rad: an estimate further than this from the last moved by its
 # step did not come from it

@@ -59,6 +59,9 @@ class Keys:
         self.pose = f"{base}/vehicle/pose"
         self.motors = f"{base}/vehicle/motors"
         self.perception_events = f"{base}/perception/events"
+        self.model = f"{base}/perception/model"
+        self.free = f"{base}/perception/free"
+        self.near = f"{base}/perception/near"
         self.supervisor_events = f"{base}/supervisor/events"
         self.alarms = f"{base}/supervisor/alarms"
         self.mission = f"{base}/supervisor/mission"
@@ -189,8 +192,11 @@ class LockstepRequest(Message, kw_only=True):
 
 
 class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
-    """Something perception noticed: an unexpected object ("obstacle"), a moving one
-    ("intruder"), at (x, y) in the building's frame, from the estimated pose."""
+    """Something perception noticed, at (x, y) in the building's frame, from the estimated
+    pose: an unexpected object ("obstacle"), a moving one ("intruder"), a confident
+    unexplained segment across a route of the map ("route-blocked", detail: "route" [from,
+    to], "segment" id, "along" m from the route's start), a door the model sees closed where
+    the map says open ("door-closed", detail: "door" name, "route" [from, to])."""
 
     t: Time
     kind: Word
@@ -218,6 +224,45 @@ class ModelSegment(msgspec.Struct, kw_only=True, omit_defaults=True):
 
 class PerceptionModel(Message, kw_only=True):
     """The composite local model at time t."""
+
+    t: float
+    segments: list[ModelSegment]
+
+
+class FreeDistanceQuery(Message, kw_only=True, omit_defaults=True):
+    """Asked of `perception/free` (§2.4's interface procedure): how far is free along the
+    ray from (x, y) in direction theta (rad) for a body `width` m wide, up to `reach` m;
+    `obstacles_only` ignores model segments that a map surface explains."""
+
+    x: float
+    y: float
+    theta: float
+    width: float
+    reach: float
+    obstacles_only: bool = False
+
+
+class FreeDistance(Message, kw_only=True, omit_defaults=True):
+    """The answer of `perception/free` at model time t: the free `distance` (m), the model
+    segment met first (`blocked_by`, None when free to reach) and the map surface that
+    explains it, if any."""
+
+    t: float
+    distance: float
+    blocked_by: int | None = None
+    explained: str | None = None
+
+
+class NearQuery(Message, kw_only=True):
+    """Asked of `perception/near`: the model segments within `radius` m of (x, y)."""
+
+    x: float
+    y: float
+    radius: float
+
+
+class NearSegments(Message, kw_only=True):
+    """The answer of `perception/near` at model time t, nearest first."""
 
     t: float
     segments: list[ModelSegment]

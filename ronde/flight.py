@@ -17,12 +17,14 @@ import msgspec
 
 from ronde.launch import in_child
 from ronde.missions.planner import Infeasible
+from ronde.missions.times import format_time
 from ronde.run import Interrupted, RobotRun, RunSpec, plan_robots, run
 from ronde.scenario import Scenario
 from ronde.scoring import Verdict
 
 INFEASIBLE = "infeasible"  # what a task comes to when the planner refuses its mission
 FEASIBLE = "feasible"  # what missions expected infeasible come to when it does not
+CONTACTS = "contacts"  # the task of the outcome that counts a robot's contacts
 
 
 @dataclass(frozen=True)
@@ -165,9 +167,12 @@ def planned(scenario: Scenario, spec: RunSpec) -> list[Outcome] | None:
     return None
 
 
-def judged(scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]]) -> list[Outcome]:
-    """Every task's outcome in a run that flew."""
-    return [
+def judged(
+    scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]], report: dict[str, Any]
+) -> list[Outcome]:
+    """Every task's outcome in a run that flew (its `report` as report.json holds it), and
+    the contacts of each robot whose scenario expects a number of them (task CONTACTS)."""
+    outcomes = [
         Outcome(
             seed,
             robot.name,
@@ -179,3 +184,22 @@ def judged(scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]]) ->
         for robot in scenario.robots
         for verdict in verdicts[robot.name]
     ]
+    for robot in scenario.robots:
+        if robot.contacts is None:
+            continue
+        found = report["robots"][robot.name]["contacts"]
+        touched = "; ".join(
+            f"{format_time(c['t'])} {c['with']} at ({c['x']:.2f}, {c['y']:.2f})"
+            for c in found["list"]
+        )
+        outcomes.append(
+            Outcome(
+                seed,
+                robot.name,
+                CONTACTS,
+                f"{robot.contacts} contacts",
+                f"{found['count']} contacts",
+                touched or "the robot touched nothing",
+            )
+        )
+    return outcomes

@@ -2,7 +2,8 @@
 
 Every `*.scenario.yaml` pytest finds under its test paths is collected as one test per seed
 and robot task, named `ROBOT-TASK[seedN]` (`r1-t2[seed0]`) under the file, so that `-k`
-selects by file (`-k door-closed`), task (`-k "r1-t2"`) or seed (`-k seed1`). A scenario
+selects by file (`-k door-closed`), task (`-k "r1-t2"`) or seed (`-k seed1`); a robot whose
+scenario expects a number of contacts has one more, `ROBOT-contacts[seedN]`. A scenario
 whose planner must refuse its missions is one test a seed, `infeasible[seedN]`. A test
 fails when its task comes to anything but the verdict the file expects, saying both and
 the verdict's detail; a scenario file with mistakes is a collection error naming each one's
@@ -97,6 +98,7 @@ class ScenarioFile(pytest.File):
 
     def collect(self) -> Iterator[ScenarioItem]:
         from ronde.diagnostics import InvalidInput
+        from ronde.flight import CONTACTS
         from ronde.scenario import load_scenario
 
         try:
@@ -108,10 +110,13 @@ class ScenarioFile(pytest.File):
                 yield ScenarioItem.from_parent(self, name=f"infeasible[seed{seed}]", seed=seed)
                 continue
             for robot in self.scenario.robots:
-                for task in robot.mission.tasks:
-                    name = f"{robot.name}-{task.id}[seed{seed}]"
+                tasks = [task.id for task in robot.mission.tasks]
+                if robot.contacts is not None:
+                    tasks.append(CONTACTS)
+                for task in tasks:
+                    name = f"{robot.name}-{task}[seed{seed}]"
                     yield ScenarioItem.from_parent(
-                        self, name=name, seed=seed, robot=robot.name, task=task.id
+                        self, name=name, seed=seed, robot=robot.name, task=task
                     )
 
     def outcome(self, seed: int, robot: str | None, task: str | None) -> Outcome:
@@ -147,7 +152,8 @@ class ScenarioFile(pytest.File):
             outcomes = flight.planned(self.scenario, spec)
             if outcomes is None:
                 self.config.stash[_FLOWN] = self.config.stash.get(_FLOWN, 0) + 1
-                outcomes = flight.judged(self.scenario, seed, flight.fly(spec).verdicts)
+                flown = flight.fly(spec)
+                outcomes = flight.judged(self.scenario, seed, flown.verdicts, flown.report)
         except Exception as exc:
             return _Seed({}, exc)
         return _Seed({(o.robot, o.task): o for o in outcomes})

@@ -45,6 +45,17 @@ def travelled(log: RobotLog) -> float:
     return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in pairwise(log.truths))
 
 
+def contacts(log: RobotLog) -> dict[str, Any]:
+    """Every time the robot's body began touching something (the sim's "collision"
+    events): how many, and each one's time, what it touched and where."""
+    touched = [
+        {"t": e.t, "with": e.detail.get("with"), "x": e.detail.get("x"), "y": e.detail.get("y")}
+        for e in log.sim_events
+        if e.kind == "collision"
+    ]
+    return {"count": len(touched), "list": touched}
+
+
 def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
     network = result.spec.network
     judged = {}
@@ -81,6 +92,7 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
             "distance_m": travelled(log),
             "planned": _planned(log.plan),
             "localization": localization(log),
+            "contacts": contacts(log),
             "alarms": [{"t": a.t, "event": a.event, "region": a.region} for a in log.alarms],
             "percepts": len(log.percepts),
             "events": len(log.events),
@@ -116,8 +128,9 @@ def save_report(
 
 def write_report(
     result: RunResult, console: Console, picture: RunPicture | None = None
-) -> dict[str, list[Verdict]]:
-    """Write report.json and run.png into the run's folder, print and return the verdicts."""
+) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
+    """Write report.json and run.png into the run's folder, print the verdicts; the
+    verdicts and the report."""
     judged, report = save_report(result, picture)
     out = result.spec.out
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
@@ -134,7 +147,8 @@ def write_report(
         where = robot["localization"]
         console.print(
             f"{name}: {robot['distance_m']:.1f} m driven; localization error "
-            f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m"
+            f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m; "
+            f"{robot['contacts']['count']} contact(s)"
         )
         for line in robot["explain"]:
             console.print(escape(f"{name}: {line}"))
@@ -149,4 +163,4 @@ def write_report(
             f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
             f"in {escape(str(out))}"
         )
-    return judged
+    return judged, report

@@ -9,6 +9,7 @@ verdict expected of each task, a scripted world and the seeds to run, in one YAM
         mission: |            # the task file's text, or `mission_file: PATH`
           be at lab-vision during 00:04:00-00:05:00
         expect: {t1: success} # tasks not named are expected to succeed
+        contacts: 0           # how many times its body touches anything (default: not judged)
     seeds: [1, 2]             # one run per seed (default [0])
     world:                    # the world script every robot's sim plays (sim.script)
       - {at: 5, door: d-vision, open: false}
@@ -58,6 +59,7 @@ class RobotEntry(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_field
     mission: str | None = None
     mission_file: str | None = None
     expect: dict[str, Verdict] = {}
+    contacts: int | None = None
 
 
 class ScenarioFile(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
@@ -81,6 +83,7 @@ class RobotSpec:
     mission: Mission
     mission_text: str  # the task file's text, to hand to a supervisor
     expect: dict[str, Verdict]  # every task's verdict; empty when the planner must refuse
+    contacts: int | None = None  # how many contacts its run must count; None: not judged
 
 
 @dataclass(frozen=True)
@@ -231,13 +234,19 @@ class _Reader:
             return
         mission, text = found
         self._expect(index, robot.get("expect"), mission)
+        contacts = robot.get("contacts")
+        if isinstance(contacts, int) and contacts < 0:
+            source.report((*path, "contacts"), f"must be 0 or more, got {contacts}")
+            return
         if not fits:
             return
         entry = msgspec.convert(robot, RobotEntry, strict=True)
         expect = {task.id: entry.expect.get(task.id, Verdict.success) for task in mission.tasks}
         if self.data.get("expect_infeasible") is True:
             expect = {}
-        self.robots.append(RobotSpec(entry.name, entry.start, mission, text, expect))
+        self.robots.append(
+            RobotSpec(entry.name, entry.start, mission, text, expect, entry.contacts)
+        )
 
     def _mission(self, index: int, robot: dict) -> tuple[Mission, str] | None:
         """The robot's mission, parsed and checked against the building, and its text."""

@@ -354,6 +354,7 @@ def _leaf_message(value: object, tp: typing.Any, exc: msgspec.ValidationError) -
         str: "text",
         float: "a number",
         float | None: "a number or null",
+        int | None: "a whole number or null",
         bool: "true or false",
     }.get(tp)
     if expected is None:

@@ -1,7 +1,7 @@
 """ronde's pytest plugin on scenario files in a fresh folder, as a user's project has them:
-one test per robot task and seed, `-k` by file, task and seed, a wrong expectation failing
-with both verdicts and the detail, each seed flown once, a broken file a collection error
-naming file and line."""
+one test per robot task and seed (and one of a robot's expected contacts), `-k` by file,
+task and seed, a wrong expectation failing with both verdicts and the detail, each seed
+flown once, a broken file a collection error naming file and line."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ robots:
       be at dock during +0s-+1s
       be at dock during +1s-+2s
     expect: {t2: failure}   # wrong: the robot stays there
+    contacts: 0
 seeds: [0, 1]
 """
 LATE = """\
@@ -53,8 +54,10 @@ def test_a_scenario_file_is_one_test_per_robot_task_and_seed(pytester: pytest.Py
     assert collected(pytester) == [
         "dock.scenario.yaml::r1-t1[seed0]",
         "dock.scenario.yaml::r1-t2[seed0]",
+        "dock.scenario.yaml::r1-contacts[seed0]",
         "dock.scenario.yaml::r1-t1[seed1]",
         "dock.scenario.yaml::r1-t2[seed1]",
+        "dock.scenario.yaml::r1-contacts[seed1]",
         "late.scenario.yaml::infeasible[seed0]",
     ]
     assert collected(pytester, "-m", "not processes") == []  # they start processes
@@ -62,7 +65,7 @@ def test_a_scenario_file_is_one_test_per_robot_task_and_seed(pytester: pytest.Py
 
 def test_k_selects_by_file_task_and_seed(pytester: pytest.Pytester) -> None:
     pytester.makefile(".scenario.yaml", dock=DOCK, late=LATE)
-    assert len(collected(pytester, "-k", "dock")) == 4
+    assert len(collected(pytester, "-k", "dock")) == 6
     assert collected(pytester, "-k", "late") == ["late.scenario.yaml::infeasible[seed0]"]
     assert collected(pytester, "-k", "r1-t2") == [
         "dock.scenario.yaml::r1-t2[seed0]",
@@ -97,7 +100,7 @@ def test_a_wrong_expectation_fails_with_its_verdicts_and_detail_each_seed_flown_
 ) -> None:
     pytester.makefile(".scenario.yaml", dock=DOCK, late=LATE)
     done = pytester.runpytest_subprocess("-p", "no:cacheprovider", timeout=800)
-    done.assert_outcomes(passed=3, failed=2)
+    done.assert_outcomes(passed=5, failed=2)
     done.stdout.fnmatch_lines(
         [
             "r1 t2 (be at dock during +1s-+2s), seed 0: expected failure, got success",
@@ -106,7 +109,7 @@ def test_a_wrong_expectation_fails_with_its_verdicts_and_detail_each_seed_flown_
             "r1 t2 (be at dock during +1s-+2s), seed 1: expected failure, got success",
         ]
     )
-    # four tests of two seeds: two runs (the infeasible scenario never flies)
+    # six tests of two seeds: two runs (the infeasible scenario never flies)
     done.stdout.fnmatch_lines([f"ronde: 2 scenario run(s) flown, files in {pytester.path}/*"])
     for seed in (0, 1):
         assert (

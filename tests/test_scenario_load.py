@@ -68,6 +68,7 @@ def test_loads_every_field_of_a_scenario():
     assert r2.mission_text == mission_file.read_text()
     assert [(t.id, t.line) for t in r2.mission.tasks] == [("t1", 2), ("t2", 3)]
     assert r2.expect == {"t1": Verdict.success, "t2": Verdict.failure}  # unnamed: success
+    assert (r1.contacts, r2.contacts) == (None, 0)
 
 
 def test_a_short_scenario_takes_the_demo_building_one_seed_and_no_world():
@@ -214,7 +215,8 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
                 "s.yaml:2:28: robots[0].start: unknown place 'dok' in lifia-lab"
                 " (did you mean 'dock'?)",
                 "s.yaml:2:33: robots[0].mision: unknown field 'mision' in a robot entry"
-                " (did you mean 'mission'?); allowed: name, start, mission, mission_file, expect",
+                " (did you mean 'mission'?); allowed: name, start, mission, mission_file, expect,"
+                " contacts",
             ],
         ),
         (
@@ -241,6 +243,15 @@ def test_every_mistake_in_a_scenario_file_is_reported_at_once():
             [
                 "s.yaml:4:73: robots[0].expect: no verdicts to expect: expect_infeasible says"
                 " the planner refuses"
+            ],
+        ),
+        (
+            "name: x\nrobots:\n  - {name: r1, start: dock, mission: be at dock during +1m-+2m,"
+            " contacts: -1}\n  - {name: r2, start: dock, mission: be at dock during +1m-+2m,"
+            " contacts: none}\n",
+            [
+                "s.yaml:3:75: robots[0].contacts: must be 0 or more, got -1",
+                "s.yaml:4:75: robots[1].contacts: expected a whole number or null, got 'none'",
             ],
         ),
         (

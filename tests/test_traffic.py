@@ -124,6 +124,7 @@ def test_a_run_watched_recorded_replayed_and_judged_again(tmp_path: Path, hub: s
     assert summary.statistics.message_count == len(list(read_recording(recording)))
     assert summary.statistics.message_count >= len(recorded)
     ran = _report(run_dir)
+    assert ran["robots"]["r1"]["contacts"] == {"count": 0, "list": []}  # rebuilt alike below
     assert _judged(run_dir / "run.mcap", tmp_path / "judged-run") == ran
     # the recorder heard the vehicle's last pose too, sent after the sim's end
     live = _judged(recording, tmp_path / "judged-record")

@@ -10,6 +10,7 @@ robots:
     start: office-1
     mission_file: office.mission
     expect: {t2: failure}
+    contacts: 0
 seeds: [3, 4]
 world:
   - {at: 10, door: d1, open: false}

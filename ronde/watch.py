@@ -182,7 +182,10 @@ def _supervisor_event(event: wire.SupervisorEvent) -> tuple[str, str]:
         case "replan":
             return f"replan {d.get('goal')}{task}: {d.get('blocked')} blocked", "bold yellow"
         case "route-cost":
-            return f"route {d.get('from')}→{d.get('to')} cost ×{_plain(d.get('cost'))}", "yellow"
+            said = f"route {d.get('from')}→{d.get('to')} cost ×{_plain(d.get('cost'))}"
+            if "half_life" in d:
+                said += f", half-life {_plain(d.get('half_life'))} s"
+            return said, "yellow"
         case "command-refused":
             return f"vehicle refused {d.get('command')!r}: {d.get('error')}", "bold red"
         case "rules-failed":

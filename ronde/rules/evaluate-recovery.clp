@@ -1,9 +1,10 @@
 ;;; EVALUATE: recovery from a blocked route (§2.2: "the decomposition of the task is not
-;;; sure to succeed"). A route goal that made no progress blocks the leg it was on: the
-;;; route's cost is raised both ways, the goal is tried again from the start of that leg
-;;; (at most route-attempts times in all), and the goals already expanded are expanded
-;;; again; once block-retry has passed, a goal with no other way tries the route again and
-;;; its cost is restored.
+;;; sure to succeed"). A route goal that made no progress blocks the leg it was on (the last
+;;; resort: perception should have seen the obstacle first, evaluate-obstacles.clp): the
+;;; goal is tried again from the start of that leg (at most route-attempts times in all),
+;;; and the goals already expanded are expanded again. A blocked route's cost is raised both
+;;; ways and decays with cost-half-life, so that a route cleared since is used again; once
+;;; block-retry has passed, a goal with no other way tries the route again.
 
 (deftemplate EVALUATE::replan
    "The goals after `goal` follow its retry `again` (none after the last attempt: `at` is
@@ -85,14 +86,14 @@
    (retract ?replan))
 
 (defrule EVALUATE::raise-cost
-   (blocked (from ?a) (to ?b))
-   (or ?route <- (route (from ?a) (to ?b) (cost ?cost&:(< ?cost ?*blocked-cost*)))
-       ?route <- (route (from ?b) (to ?a) (cost ?cost&:(< ?cost ?*blocked-cost*))))
+   (blocked (from ?a) (to ?b) (t ?t))
+   (or ?route <- (route (from ?a) (to ?b) (raised ?raised&:(< ?raised ?t)))
+       ?route <- (route (from ?b) (to ?a) (raised ?raised&:(< ?raised ?t))))
    =>
-   (modify ?route (cost ?*blocked-cost*))
+   (modify ?route (cost ?*blocked-cost*) (raised ?t))
    (assert (request (kind raise-cost)
                     (args (fact-slot-value ?route from) (fact-slot-value ?route to)
-                          ?*blocked-cost*))))
+                          ?*blocked-cost* ?t ?*cost-half-life*))))
 
 (defrule EVALUATE::try-blocked-route-again
    "A goal with no other way than a blocked route tries it again once block-retry has
@@ -102,11 +103,3 @@
    (clock (t ?t&:(>= ?t ?until)))
    =>
    (retract ?blocked))
-
-(defrule EVALUATE::restore-cost
-   ?route <- (route (from ?a) (to ?b) (cost ?cost&:(= ?cost ?*blocked-cost*)))
-   (not (blocked (from ?a) (to ?b)))
-   (not (blocked (from ?b) (to ?a)))
-   =>
-   (modify ?route (cost 1.0))
-   (assert (request (kind restore-cost) (args ?a ?b))))

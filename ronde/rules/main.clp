@@ -12,8 +12,11 @@
 
 (defglobal MAIN
    ?*lead-time* = 0.0        ; s before its planned start at which a goal is selected
-   ?*blocked-cost* = 1000.0  ; the time factor of a route found blocked
+   ?*blocked-cost* = 1000.0  ; the time factor of a route found blocked, at first
+   ?*cost-half-life* = 60.0  ; s in which a raised factor's excess over 1 halves (below 2
+                             ; after 10 min: a route cleared since is used again)
    ?*block-retry* = 60.0     ; s after which a goal with no other way tries a blocked route
+   ?*seen-again* = 10.0      ; s: a route seen blocked again within this is blocked already
    ?*route-attempts* = 3)    ; how many times a route goal is tried, its retries included
 
 ;;; The network of places (§2.2).
@@ -25,12 +28,15 @@
    (slot radius (type NUMBER)))
 
 (deftemplate MAIN::route
-   "One direction a route can be travelled; cost multiplies its time in graph queries."
+   "One direction a route can be travelled. Graph queries multiply its time by a factor
+   that was raised to `cost` at time `raised` and decays toward 1 with ?*cost-half-life*
+   (Python applies it: 1 + (cost - 1) 2^(-(t - raised) / half-life))."
    (slot from (type SYMBOL))
    (slot to (type SYMBOL))
    (slot length (type NUMBER))
    (slot time (type NUMBER))
    (slot cost (type NUMBER) (default 1.0))
+   (slot raised (type NUMBER) (default -1.0))
    (slot procedure (type SYMBOL)))
 
 (deftemplate MAIN::region
@@ -38,7 +44,8 @@
    (multislot places (type SYMBOL)))
 
 (deftemplate MAIN::blocked
-   "A route on which a behaviour made no progress, since t, to be tried again at until."
+   "A route found blocked at t (a behaviour made no progress on it, or perception saw it
+   blocked), to be tried again at until."
    (slot from (type SYMBOL))
    (slot to (type SYMBOL))
    (slot t (type NUMBER))
@@ -65,7 +72,7 @@
    cancelled) is evaluated failed from any status before dispatched, and a replan sends
    expanded and committed routes back to selected. Positional goals (all kinds but watch)
    run one at a time, each after the goal in `after`; a retry of a goal keeps its `origin`
-   and counts `attempt`."
+   and counts `attempt`, and a retry `on` a leg is planned from where the robot stands."
    (slot id (type SYMBOL))
    (slot task (type SYMBOL))
    (slot kind (type SYMBOL))
@@ -76,6 +83,7 @@
    (slot after (type SYMBOL) (default none))
    (slot origin (type SYMBOL))
    (slot attempt (type INTEGER) (default 1))
+   (multislot on (type SYMBOL))  ; a route goal planned from where the robot stands on this leg
    (slot status
       (allowed-symbols formulated selected expanded committed dispatched finished evaluated)
       (default formulated))
@@ -91,21 +99,27 @@
 ;;; The robot, time and perception.
 
 (deftemplate MAIN::robot
+   "Where the robot is, what moves it, and the leg of the route it drives (if it drives one)."
    (slot x (type NUMBER))
    (slot y (type NUMBER))
    (slot theta (type NUMBER))
    (slot busy (allowed-symbols FALSE TRUE) (default FALSE))
-   (slot behaviour (type SYMBOL) (default none)))
+   (slot behaviour (type SYMBOL) (default none))
+   (multislot leg (type SYMBOL)))
 
 (deftemplate MAIN::clock
    (slot t (type NUMBER)))
 
 (deftemplate MAIN::percept
+   "A perception event at (x, y), time t; a route-blocked or door-closed one names the route
+   it blocks, a door-closed one its door."
    (slot id (type SYMBOL))
    (slot kind (type SYMBOL))
    (slot x (type NUMBER))
    (slot y (type NUMBER))
-   (slot t (type NUMBER)))
+   (slot t (type NUMBER))
+   (multislot route (type SYMBOL))
+   (slot door (type SYMBOL) (default nil)))
 
 (deftemplate MAIN::alarm
    (slot event (type SYMBOL))
@@ -133,11 +147,27 @@
    (multislot leg (type SYMBOL)))
 
 (deftemplate MAIN::request
-   "A command for Python: dispatch, raise-cost, restore-cost, replan, alarm; any other
-   kind is published as an event."
+   "A command for Python: dispatch, stop (the goal's behaviour, args: why), raise-cost
+   (args: from, to, factor, since, half-life), replan, alarm; any other kind is published
+   as an event."
    (slot kind (type SYMBOL))
    (slot goal (type SYMBOL) (default none))
    (multislot args))
+
+(deffunction MAIN::on-route (?a ?b $?places)
+   "Whether the route a-b, either way, is a leg of `places`."
+   (loop-for-count (?i 1 (- (length$ ?places) 1))
+      (bind ?p (nth$ ?i ?places))
+      (bind ?q (nth$ (+ ?i 1) ?places))
+      (if (or (and (eq ?p ?a) (eq ?q ?b)) (and (eq ?p ?b) (eq ?q ?a))) then (return TRUE)))
+   FALSE)
+
+(deffunction MAIN::ahead-on-route (?a ?b ?c ?d $?places)
+   "Whether the route a-b, either way, is a leg of `places` from the leg c->d on."
+   (loop-for-count (?i 1 (- (length$ ?places) 1))
+      (if (and (eq (nth$ ?i ?places) ?c) (eq (nth$ (+ ?i 1) ?places) ?d))
+       then (return (on-route ?a ?b (subseq$ ?places ?i (length$ ?places))))))
+   FALSE)
 
 (deffunction MAIN::servo-cycle ()
    "The contexts of one supervisor cycle, in the order they run (§2.1); a user's rules

@@ -11,7 +11,7 @@ nothing itself. Pure and deterministic: no clock, no I/O.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +27,7 @@ from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, Di
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.explain import explain, task_label
 from ronde.supervisor.goal import Goal
-from ronde.supervisor.rulebase import Request, RuleBase
+from ronde.supervisor.rulebase import RaisedCost, Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
 MAX_SLEEP = 2.0  # s: a supervisor with nothing to watch over still steps this often (a
@@ -64,6 +64,8 @@ class SupervisorCore:
         start = network.places[plan.start_place]
         self._rules.set_robot(start.x, start.y, math.radians(start.heading or 0.0))
         self._factory = behaviour_factory or Behaviours(network, graph)
+        self._graph = graph
+        self._doors = list(network.doors)
         self._labels = {task.id: task_label(task) for task in mission.tasks}
         self._goals: dict[str, Goal] = {}
         self._dispatched: set[str] = set()
@@ -83,7 +85,7 @@ class SupervisorCore:
         out, self._pending = self._pending, StepOutput()
         self._t, self._at = obs.t, (obs.x, obs.y)
         self._rules.set_clock(obs.t)
-        self._rules.set_robot(obs.x, obs.y, obs.theta)
+        self._rules.set_robot(obs.x, obs.y, obs.theta, self._leg() or ())
         for goal in list(self._active):
             self._step_behaviour(goal, obs, out)
         for _ in range(MAX_ROUNDS):
@@ -96,9 +98,27 @@ class SupervisorCore:
                 self._carry_out(request, obs, out)
         return out
 
-    def percept(self, kind: str, x: float, y: float, t: float) -> None:
-        """A perception event of `kind` at (x, y), time t; the rules see it next step."""
-        self._rules.assert_percept(kind, x, y, t)
+    def percept(
+        self, kind: str, x: float, y: float, t: float, detail: Mapping[str, object] | None = None
+    ) -> None:
+        """A perception event of `kind` at (x, y), time t; the rules see it next step, with
+        the route it blocks (`detail` "route": [from, to]) and its door ("door") if it
+        names them. A ValueError names a route that is no route of the network."""
+        detail = detail or {}
+        route = detail.get("route")
+        door = detail.get("door")
+        if route is not None:
+            if not (
+                isinstance(route, list | tuple)
+                and len(route) == 2
+                and self._graph.has_edge(*(str(place) for place in route))
+            ):
+                raise ValueError(f"percept {kind!r}: route {route!r} is no route of the network")
+            route = [str(place) for place in route]
+        if door is not None and str(door) not in self._doors:
+            hint = did_you_mean(str(door), self._doors)
+            raise ValueError(f"percept {kind!r}: door {door!r} is no door of the network{hint}")
+        self._rules.assert_percept(kind, x, y, t, route or (), None if door is None else str(door))
 
     def cancel(self, task: str | None = None) -> list[str]:
         """Cancel a task, or the whole mission when None: its goals end failed, "cancelled",
@@ -114,7 +134,7 @@ class SupervisorCore:
         at = None
         moving = self._active.get(self._moving) if self._moving else None
         if moving is not None and (task is None or self._goals[self._moving].task == task):
-            leg = moving.current_leg(self._at) if isinstance(moving, RouteLegs) else None
+            leg = self._leg()
             at = leg[0] if leg else None
             self._pending.commands += moving.stop("cancelled")  # sent with the next step
         self._rules.assert_cancel(task, at)
@@ -122,6 +142,12 @@ class SupervisorCore:
             if task is None or self._goals[goal].task == task:
                 self._end(goal, "failed", "cancelled", None)
         return cancelled
+
+    def _leg(self) -> tuple[str, str] | None:
+        """The leg of the route the moving behaviour drives, nearest where the robot was
+        last seen; None when it drives none."""
+        moving = self._active.get(self._moving) if self._moving else None
+        return moving.current_leg(self._at) if isinstance(moving, RouteLegs) else None
 
     @property
     def tasks(self) -> list[str]:
@@ -179,15 +205,19 @@ class SupervisorCore:
         task = self._goals[request.goal].task if request.goal in self._goals else None
         if request.kind == "dispatch":
             self._dispatch(request.goal, obs, out)
+        elif request.kind == "stop":
+            (reason,) = request.args
+            behaviour = self._active.get(request.goal)
+            if behaviour is not None:
+                leg = self._leg() if request.goal == self._moving else None
+                out.commands += behaviour.stop(str(reason))
+                self._end(request.goal, "failed", str(reason), leg)
         elif request.kind == "raise-cost":
-            a, b, factor = request.args
-            self._rules.costs[(str(a), str(b))] = float(factor)
-            detail = {"from": str(a), "to": str(b), "cost": float(factor)}
-            out.events.append(wire.SupervisorEvent(t=self._t, kind="route-cost", detail=detail))
-        elif request.kind == "restore-cost":
-            a, b = request.args
-            self._rules.costs.pop((str(a), str(b)), None)
-            detail = {"from": str(a), "to": str(b), "cost": 1.0}
+            a, b, factor, since, half_life = request.args
+            cost = RaisedCost(float(factor), float(since), float(half_life))
+            self._rules.costs[(str(a), str(b))] = cost
+            detail = {"from": str(a), "to": str(b), "cost": cost.factor}
+            detail["half_life"] = cost.half_life
             out.events.append(wire.SupervisorEvent(t=self._t, kind="route-cost", detail=detail))
         elif request.kind == "replan":
             a, b = request.args

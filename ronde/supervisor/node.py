@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 
 import msgspec
 
@@ -89,7 +90,10 @@ class SupervisorNode:
                     wire.SupervisorEvent(t=batch.t, kind="command-refused", detail=detail)
                 )
         for percept in batch.percepts:
-            self.core.percept(percept.kind, percept.x, percept.y, percept.t)
+            try:
+                self.core.percept(percept.kind, percept.x, percept.y, percept.t, percept.detail)
+            except ValueError as exc:
+                print(f"{self.node.name}: ignored a percept: {exc}", file=sys.stderr)
         if batch.poses:
             self.pose = batch.poses[-1]
         ack = wire.Ack(node=self.node.name, tick=batch.tick, events=events)

@@ -3,13 +3,15 @@
 
 Python's part is thin: it asserts the facts (the network of places, the tasks, the plan's
 subgoals as goals, the robot, the clock, percepts, behaviour outcomes), answers the graph
-queries the rules call (`ronde-route`, `ronde-in-region`, `ronde-time`), hears every goal
-change (`ronde-goal-changed`) and hands back the `request` facts the rules assert. What
-to do, and when, the rules decide.
+queries the rules call (`ronde-route`, `ronde-route-here`, `ronde-in-region`,
+`ronde-time`) under the route costs the rules raised, decayed to the clock's time, hears
+every goal change (`ronde-goal-changed`) and hands back the `request` facts the rules
+assert. What to do, and when, the rules decide.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
 from contextlib import ExitStack
@@ -34,6 +36,7 @@ CONTEXT_FILES = (  # each context's file first; EVALUATE's rules by concern
     "report.clp",
     "evaluate.clp",
     "evaluate-recovery.clp",
+    "evaluate-obstacles.clp",
     "evaluate-cancel.clp",
     "evaluate-watch.clp",
     "select.clp",
@@ -46,6 +49,20 @@ CLIPS_MESSAGE = re.compile(r" ?(?=\[[A-Z]+\d+\] )")  # where each of CLIPS's mes
 CLIPS_LOCATION = re.compile(r"^\[\w+\] .*?, Line (\d+): ")
 TEMPLATES = ("place", "route", "region", "task", "goal", "hold-back", "robot", "clock")
 TEMPLATES += ("percept", "alarm", "outcome", "request", "cancel", "blocked")
+
+
+@dataclass(frozen=True)
+class RaisedCost:
+    """A route's time factor raised to `factor` at time `since`, its excess over 1 halving
+    every `half_life` seconds."""
+
+    factor: float
+    since: float
+    half_life: float
+
+    def at(self, t: float) -> float:
+        """The factor at time t: 1 + (factor - 1) 2^(-(t - since) / half_life)."""
+        return 1.0 + (self.factor - 1.0) * 2.0 ** (-max(t - self.since, 0.0) / self.half_life)
 
 
 @dataclass(frozen=True)
@@ -88,7 +105,8 @@ class RuleBase:
         self._capture = _Capture()
         self.env.add_router(self._capture)
         self.graph = nx.DiGraph()
-        self.costs: dict[tuple[str, str], float] = {}  # route time factors the rules set
+        self.costs: dict[tuple[str, str], RaisedCost] = {}  # the route costs the rules raised
+        self.t = 0.0  # the clock's time
         self._regions: dict[str, list[Point]] = {}
         self._changes: list[Goal] = []
         user_files = _user_files(rule_dirs)
@@ -169,10 +187,12 @@ class RuleBase:
     # Facts that change as the robot runs.
 
     def set_clock(self, t: float) -> None:
-        self._clock.modify_slots(t=float(t))
+        self.t = float(t)
+        self._clock.modify_slots(t=self.t)
 
-    def set_robot(self, x: float, y: float, theta: float) -> None:
-        self._robot.modify_slots(x=float(x), y=float(y), theta=float(theta))
+    def set_robot(self, x: float, y: float, theta: float, leg: Sequence[str] = ()) -> None:
+        """Where the robot is, and the leg of the route it drives (none when it drives none)."""
+        self._robot.modify_slots(x=float(x), y=float(y), theta=float(theta), leg=_symbols(leg))
 
     def set_behaviour(self, name: str | None) -> None:
         """The positional behaviour the robot is running, or None when it runs none."""
@@ -180,12 +200,26 @@ class RuleBase:
             busy=clips.Symbol("TRUE" if name else "FALSE"), behaviour=clips.Symbol(name or "none")
         )
 
-    def assert_percept(self, kind: str, x: float, y: float, t: float) -> str:
-        """A perception event; its id."""
+    def assert_percept(
+        self,
+        kind: str,
+        x: float,
+        y: float,
+        t: float,
+        route: Sequence[str] = (),
+        door: str | None = None,
+    ) -> str:
+        """A perception event, with the route it blocks and its door if it names them; its id."""
         self._percepts += 1
         percept = f"p{self._percepts}"
         self._templates["percept"].assert_fact(
-            id=clips.Symbol(percept), kind=clips.Symbol(kind), x=float(x), y=float(y), t=float(t)
+            id=clips.Symbol(percept),
+            kind=clips.Symbol(kind),
+            x=float(x),
+            y=float(y),
+            t=float(t),
+            route=_symbols(route),
+            door=_symbol(door),
         )
         return percept
 
@@ -268,6 +302,7 @@ class RuleBase:
         """The graph queries and hooks the rules call, in MAIN, before any rule uses them."""
         functions = {
             "ronde-route": self._route,
+            "ronde-route-here": self._route_here,
             "ronde-in-region": self._in_region,
             "ronde-time": format_time,
             "ronde-goal-changed": self._goal_changed,
@@ -275,16 +310,48 @@ class RuleBase:
         for name, function in functions.items():
             self.env.define_function(function, name=name)
 
+    def factors(self) -> dict[tuple[str, str], float]:
+        """The routes' time factors now."""
+        return {route: cost.at(self.t) for route, cost in self.costs.items()}
+
     def _route(self, a: str, b: str) -> list[clips.Symbol]:
         """§2.2: the quickest place sequence from a to b under the current costs; empty if
         there is none."""
-        if str(a) not in self.graph or str(b) not in self.graph:
-            return []
+        found = self._quickest(str(a), str(b), self.factors())
+        return [] if found is None else _symbols(found[0])
+
+    def _quickest(
+        self, a: str, b: str, factors: dict[tuple[str, str], float]
+    ) -> tuple[list[str], float] | None:
+        """The quickest route from a to b, its places and time; None if there is none."""
+        if a not in self.graph or b not in self.graph:
+            return None
         try:
-            places, _, _ = route_between(self.graph, str(a), str(b), self.costs)
+            places, _, time = route_between(self.graph, a, b, factors)
         except Infeasible:
+            return None
+        return places, time
+
+    def _route_here(self, a: str, b: str, to: str) -> list[clips.Symbol]:
+        """The quickest place sequence to `to` from the robot on its way along the leg
+        a->b: back to a or on to b along the leg (its time by the share of the leg left,
+        at the leg's cost), then the quickest route on; empty if there is none."""
+        a, b, to = str(a), str(b), str(to)
+        if not (self.graph.has_edge(a, b) or self.graph.has_edge(b, a)):
             return []
-        return _symbols(places)
+        here = (float(self._robot["x"]), float(self._robot["y"]))
+        factors = self.factors()
+        best: tuple[float, list[str]] | None = None
+        for start, end in ((b, a), (a, b)):  # heading for `end`, from the side of `start`
+            edge = (start, end) if self.graph.has_edge(start, end) else (end, start)
+            data = self.graph.edges[edge]
+            node = self.graph.nodes[end]
+            share = math.dist(here, (node["x"], node["y"])) / max(data["length"], 1e-9)
+            partial = data["time"] * share * factors.get(edge, 1.0)
+            found = self._quickest(end, to, factors)
+            if found is not None and (best is None or partial + found[1] < best[0]):
+                best = (partial + found[1], found[0])
+        return [] if best is None else _symbols(best[1])
 
     def _in_region(self, region: str, x: float, y: float) -> bool:
         points = self._regions.get(str(region))

@@ -11,6 +11,8 @@ import pytest
 
 from ronde import wire
 from ronde.motion import MotionOptions
+from ronde.robot import RobotConfig
+from ronde.supervisor import ahead
 from ronde.supervisor.behaviours import (
     Behaviour,
     FollowRoute,
@@ -23,6 +25,7 @@ from ronde.supervisor.behaviours import (
     Wait,
 )
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
+from ronde.supervisor.behaviours.go_to import translate_and_steer
 from ronde.supervisor.behaviours.sequence import Sequence
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 from ronde.vehicle.protocol import MOVE_DEFAULTS, MOVE_LIMITS, TURN_DEFAULTS, TURN_LIMITS
@@ -485,3 +488,30 @@ def test_a_clothoid_route_to_where_it_stands_still_faces_its_heading() -> None:
     assert route.step(obs(t=1.0, theta=0.8, v_theta=0.7, turn_state="MOVE")) == []
     assert route.step(obs(t=3.0, theta=math.pi / 2)) == []
     assert route.status is Status.done
+
+
+def test_a_move_hemmed_in_goes_no_further_than_its_room_no_faster_than_it_can_stop() -> None:
+    motion = MotionOptions(speed=0.5, accel=0.3)
+    assert translate_and_steer(5.0, None, 0.0, motion, room=None) == ["m 5.000, 0.500, 0.300"]
+    assert translate_and_steer(5.0, None, 0.0, motion, room=2.0) == ["m 2.000, 0.500, 0.300"]
+    # at 0.2 m/s it runs on 8 cm before the move takes effect; from 0.263 m/s it stops in 22 cm
+    assert translate_and_steer(5.0, None, 0.2, motion, room=0.3) == ["m 0.220, 0.263, 0.300"]
+    assert translate_and_steer(5.0, None, 0.3, motion, room=-0.1) == ["stop"]
+    assert translate_and_steer(5.0, None, 0.0, motion, room=-0.1) == []  # it stands: it waits
+    assert translate_and_steer(-1.0, None, 0.0, motion, room=-0.1) == []  # behind: no move
+    for room in (0.05, 0.5, 3.0):
+        v = ahead.stopping_speed(room, 0.3)
+        assert v * ahead.LATENCY + v**2 / (2 * 0.3) == pytest.approx(room)
+    assert ahead.stopping_speed(0.0, 0.3) == 0.0
+
+
+def test_the_room_is_the_free_distance_less_the_front_and_the_stop_margin() -> None:
+    robot = RobotConfig()
+    answer = wire.FreeDistance(t=1.0, distance=3.0, blocked_by=4)
+    assert ahead.room(answer, robot) == pytest.approx(3.0 - 0.9 - ahead.STOP_MARGIN)
+    obs = Observation(1.0, 2.0, 3.0, 0.5, 0.4, 0.0, "MOVE", "HOLD")
+    asked = ahead.query(obs, robot)
+    assert (asked.x, asked.y, asked.theta, asked.width) == (2.0, 3.0, 0.5, 1.0)
+    assert asked.obstacles_only and asked.reach == ahead.REACH
+    # the supervisor on tick 10 (lag 2) takes perception's model of tick 9, by tick 11
+    assert [ahead.model_tick(j, 2, 3) for j in (2, 4, 6, 8, 10)] == [3, 3, 6, 9, 9]

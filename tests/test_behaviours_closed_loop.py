@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
+from ronde import wire
 from ronde.motion import MotionOptions
+from ronde.robot import RobotConfig
+from ronde.supervisor import ahead
 from ronde.supervisor.behaviours import FollowRoute, GoTo, Hold, Observation, Status
 from ronde.supervisor.behaviours.behaviour import Behaviour
 from ronde.supervisor.clothoid import clothoid_turn, sharpness_for
 
 CYCLE = 0.08  # s, the vehicle controller's cycle (§2.1)
+ROBOT = RobotConfig()
+FRONT = ROBOT.length - ROBOT.rear_overhang  # m from the wheel axis to the body's front
 COMMAND = re.compile(r"(?P<word>[mt]) (?P<d>-?\d+\.\d{3}), (?P<v>\d+\.\d{3}), (?P<a>\d+\.\d{3})")
 LIMITS = {"m": (100.0, 1.5, 2.0), "t": (3600.0, 180.0, 360.0)}
 
@@ -50,8 +57,10 @@ class Unicycle:
     def __init__(self, x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> None:
         self.t, self.x, self.y, self.theta = 0.0, x, y, theta
         self.move, self.turn = Axis(), Axis()
+        self.sent: list[str] = []
 
     def send(self, commands: list[str]) -> None:
+        self.sent += commands
         for text in commands:
             if text == "stop":
                 self.move.stop()
@@ -199,3 +208,53 @@ def test_clothoid_route_through_a_hairpin_and_short_legs() -> None:
     assert math.hypot(robot.x - 0.5, robot.y - 1.0) <= 0.15
     path = np.array([(o.x, o.y) for o in seen])
     assert np.min(np.hypot(*(path - (4.0, 0.6)).T)) <= 0.15  # stopped at the hairpin
+
+
+def run_before(
+    behaviour: Behaviour, robot: Unicycle, wall: Callable[[float], float | None], until: float
+) -> list[Observation]:
+    """`run` with an obstacle across the x axis at x = wall(t) (None: gone) that perception
+    reports two cycles late, from its model of then: the observation's room."""
+    seen = [robot.observe()]
+    while behaviour.status is Status.running and robot.t < until:
+        then = seen[max(len(seen) - 3, 0)]
+        at = wall(then.t)
+        free = None if at is None else wire.FreeDistance(t=then.t, distance=at - robot.x)
+        room = None if free is None else ahead.room(free, ROBOT)
+        robot.send(behaviour.step(dataclasses.replace(seen[-1], room=room)))
+        robot.step()
+        seen.append(robot.observe())
+    return seen
+
+
+@pytest.mark.parametrize("procedure", ["straight", "clothoid"])
+def test_a_route_stops_short_of_an_obstacle_ahead_and_goes_on_once_it_is_gone(
+    procedure: str,
+) -> None:
+    """An obstacle 6 m ahead, known from 2 s on, gone at 40 s: the robot brakes, stands with
+    its front STOP_MARGIN short of it (less a few cm for the latency), never closer, then
+    drives on to the route's end."""
+    robot = Unicycle()
+    route = FollowRoute([(10.0, 0.0), (10.0, 2.0)], MotionOptions(speed=0.5), procedure)
+    seen = run_before(route, robot, lambda t: 6.0 if 2.0 <= t < 40.0 else None, until=40.0)
+    fronts = [o.x + FRONT for o in seen]
+    assert max(fronts) <= 6.0 - ahead.STOP_MARGIN + 0.05
+    assert max(fronts) >= 6.0 - ahead.STOP_MARGIN - 0.1  # and not much shorter
+    assert route.status is Status.running and abs(seen[-1].v_s) < 0.02
+    last = [o.v_s for o in seen if max(fronts) - (o.x + FRONT) < 0.2]
+    assert max(last) < math.sqrt(2 * 0.3 * 0.2) + 0.02  # braking on the last 20 cm
+    run_before(route, robot, lambda t: None, until=120.0)
+    assert route.status is Status.done, route.reason
+    assert math.hypot(robot.x - 10.0, robot.y - 2.0) <= 0.2
+
+
+def test_an_obstacle_that_appears_close_stops_a_moving_robot() -> None:
+    robot = Unicycle()
+    go = GoTo(10.0, 0.0, MotionOptions(speed=0.5))
+    run_before(go, robot, lambda t: None, until=6.0)
+    assert robot.move.speed == pytest.approx(0.5)
+    x = robot.x
+    seen = run_before(go, robot, lambda t: x + FRONT + 0.6 if t >= 6.0 else None, until=12.0)
+    assert "stop" in robot.sent
+    assert max(o.x for o in seen) + FRONT < x + FRONT + 0.6  # stopped before touching it
+    assert abs(seen[-1].v_s) < 0.02

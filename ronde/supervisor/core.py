@@ -143,6 +143,12 @@ class SupervisorCore:
                 self._end(goal, "failed", "cancelled", None)
         return cancelled
 
+    @property
+    def looks_ahead(self) -> bool:
+        """Whether the behaviour moving the robot drives a route, and so wants to know how far
+        is free ahead (the observation's `room`)."""
+        return isinstance(self._active.get(self._moving) if self._moving else None, RouteLegs)
+
     def _leg(self) -> tuple[str, str] | None:
         """The leg of the route the moving behaviour drives, nearest where the robot was
         last seen; None when it drives none."""

@@ -3,7 +3,9 @@
 It acts every EVERY ticks (the behaviour cycle) and its commands take effect EVERY ticks
 later, so the sim runs on while it works: each batch brings the vehicle's estimate of the
 tick, the perception events forwarded to it and the vehicle's answers to its last
-commands; the core steps on them, and the acknowledgement carries its vehicle commands,
+commands; while a route behaviour drives, the node asks perception's `perception/free`
+how far is free ahead, from the model the lockstep fixes for the tick (ronde.supervisor.
+ahead); the core steps on them, and the acknowledgement carries its vehicle commands,
 goal changes and alarms, which also go out on `supervisor/events` and `supervisor/alarms`
 for whoever watches. Its batch of tick 0 tells the vehicle where it was put and announces
 the mission's plan (`supervisor/plan`). Once the mission is finished it says so, and the
@@ -17,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 
 import msgspec
 
@@ -25,11 +28,16 @@ from ronde.bus import BusOptions
 from ronde.diagnostics import InvalidInput, did_you_mean
 from ronde.missions.planner import Plan
 from ronde.node import Node
+from ronde.robot import RobotConfig
+from ronde.supervisor import ahead
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
 from ronde.vehicle import protocol
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
+ROBOT = RobotConfig()  # the robot the sim simulates and perception perceives
+ANSWER_WAIT = 2.0  # wall s perception may take to come to the model an answer is wanted of
+RETRY = 0.001  # wall s between two asks while perception is not there yet
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (docs/design.md §1.1: behaviours 80-200 ms)
 WANTS = ("pose", "percepts")
 SHOWN = 80  # characters of a bad request quoted back
@@ -45,6 +53,7 @@ class SupervisorNode:
         self.pose: wire.Pose | None = None
         self.sent: list[str] = []  # the commands of the last acknowledgement
         self.finished_told = False
+        self.unanswered = False  # perception stopped answering for the free distance ahead
         node.queryable(node.keys.mission, self._on_mission)
 
     def _on_mission(self, payload: bytes) -> bytes:
@@ -101,8 +110,11 @@ class SupervisorNode:
             ack.commands = [self._placement()]
             ack.plan = plan_message(self.core.plan, batch.t)
         elif self.pose is not None:
+            obs = Observation.from_pose(self.pose)
+            if self.core.looks_ahead:
+                obs = dataclasses.replace(obs, room=self._room(batch, obs))
             try:
-                out = self.core.step(Observation.from_pose(self.pose))
+                out = self.core.step(obs)
             except InvalidInput as exc:
                 detail = {"error": str(exc)}
                 events.append(wire.SupervisorEvent(t=batch.t, kind="rules-failed", detail=detail))
@@ -115,6 +127,42 @@ class SupervisorNode:
                 self.finished_told = ack.done = True
                 events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
         return ack
+
+    def _room(self, batch: wire.Batch, obs: Observation) -> float | None:
+        """Ask perception how far is free ahead (ronde.supervisor.ahead), taking only the
+        answer from its model of the batch the lockstep fixes for this one, asking again
+        while perception is not there yet; the robot's room, or None when perception does
+        not answer (none is there, or its model has not come to that batch in ANSWER_WAIT
+        wall seconds: it is not asked again)."""
+        if self.unanswered:
+            return None
+        question = wire.encode(ahead.query(obs, ROBOT))
+        wanted = ahead.model_tick(batch.tick, EVERY, ROBOT.report_every) * batch.dt
+        deadline = time.monotonic() + ANSWER_WAIT
+        while not self.node.stopping.is_set():
+            answers = self.node.get(self.node.keys.free, question, timeout=ANSWER_WAIT)
+            if not answers:
+                return None
+            try:
+                answer = wire.decode(answers[0], wire.FreeDistance)
+            except wire.WireError as exc:
+                self._no_answer(f"perception's free distance: {exc}")
+                return None
+            if answer.t >= wanted - batch.dt / 2:
+                return ahead.room(answer, ROBOT)
+            if time.monotonic() >= deadline:
+                self._no_answer(
+                    f"perception's model stayed at t = {answer.t:.3f} s, "
+                    f"the batch at {wanted:.3f} s is wanted"
+                )
+                return None
+            time.sleep(RETRY)
+        return None
+
+    def _no_answer(self, why: str) -> None:
+        told = f"{self.node.name}: {why}; the free distance ahead is no longer asked"
+        print(told, file=sys.stderr)
+        self.unanswered = True
 
     def _wake(self, batch: wire.Batch) -> int | None:
         """The tick of the next batch the core needs: on the grid of every EVERY-th tick,

@@ -30,7 +30,9 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class Observation:
-    """What a behaviour sees each cycle: sim seconds, metres, radians, the twin states."""
+    """What a behaviour sees each cycle: sim seconds, metres, radians, the twin states, and
+    how far the robot may drive on before an obstacle perception knows of (`room`, see
+    ronde.supervisor.ahead; None when perception did not say)."""
 
     t: float
     x: float
@@ -40,6 +42,7 @@ class Observation:
     v_theta: float
     move_state: str  # "HOLD" | "ACCEL" | "DECCEL" | "MOVE"
     turn_state: str
+    room: float | None = None
 
     @classmethod
     def from_pose(cls, pose: wire.Pose) -> Observation:

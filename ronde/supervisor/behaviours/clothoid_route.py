@@ -24,6 +24,7 @@ from ronde.supervisor.behaviours.go_to import (
     PROGRESS,
     Beat,
     GoTo,
+    hemmed,
     translate_and_steer,
 )
 from ronde.supervisor.behaviours.motion import Watch
@@ -222,15 +223,19 @@ class ClothoidRoute(Behaviour):
             self._best, self._since = remaining, obs.t
         if along + abs(obs.v_s) * dt >= run.straight_end(self._leg):  # one cycle's lead
             return self._enter_corner(obs, run)
-        return self._refresh(obs, run) if self._beat.due(obs.t) else []
+        if self._beat.due(obs.t) or hemmed(obs, remaining):
+            return self._refresh(obs, run)
+        return []
 
     def _refresh(self, obs: Observation, run: Run) -> list[str]:
-        """Translation and steering (§4.2): the run's length ahead, the leg's line."""
+        """Translation and steering (§4.2): the run's length ahead (no further than the
+        room perception leaves it), the leg's line."""
         self._beat.last = obs.t
         leg = run.legs[self._leg]
         along, left = leg.along(obs.x, obs.y)
         error = wrap(leg.direction - math.atan2(left, LOOKAHEAD) - obs.theta)
-        return translate_and_steer(run.remaining(self._leg, along), error, obs.v_s, self.motion)
+        ahead = run.remaining(self._leg, along)
+        return translate_and_steer(ahead, error, obs.v_s, self.motion, obs.room)
 
     def _enter_corner(self, obs: Observation, run: Run) -> list[str]:
         """One turn through the corner: the clothoid pair at the current speed (§4.9)."""

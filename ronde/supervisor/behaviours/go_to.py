@@ -4,7 +4,10 @@ The translation process sends `m` with the distance still ahead and re-sends it 
 `refresh` seconds (the paper's periodic "m"); the steering process, on the same beat,
 measures the error between the heading to the target and the estimated heading and, when
 it exceeds HEADING_THRESHOLD, sends a `t` by that correction at the angular speed of the
-maximum permissible curvature for the current speed.
+maximum permissible curvature for the current speed. Where perception knows of an obstacle
+closer than that (the observation's `room`, ronde.supervisor.ahead) the move goes no
+further than the room, no faster than it can stop within it, and is re-sent every cycle;
+with no room left a moving robot is stopped, and waits.
 """
 
 from __future__ import annotations
@@ -15,8 +18,9 @@ from enum import StrEnum
 from ronde.angles import wrap
 from ronde.checks import check_finite
 from ronde.motion import DEFAULT_MOTION, MotionOptions
+from ronde.supervisor.ahead import LATENCY, stopping_speed
 from ronde.supervisor.behaviours.behaviour import Behaviour, Observation, Status, at
-from ronde.supervisor.behaviours.motion import Watch, stopped
+from ronde.supervisor.behaviours.motion import STILL_SPEED, Watch, stopped
 from ronde.supervisor.behaviours.turn_to import TurnTo
 from ronde.vehicle import protocol
 
@@ -28,23 +32,43 @@ MIN_STEER_SPEED = 1.0  # deg/s: the slowest correction, when barely moving
 TIMING_SLACK = 1e-6  # s: refresh periods are sums of cycle times
 REVERSE_ANGLE = math.radians(150.0)  # a target this far behind and close is backed up to
 REVERSE_RANGE = 1.5  # m: no room to turn in front of an obstacle; a short way back is
+MIN_SPEED = 0.02  # m/s: a move slower than this is no move
 
 
 def translate_and_steer(
-    ahead: float, error: float | None, v_s: float, motion: MotionOptions
+    ahead: float,
+    error: float | None,
+    v_s: float,
+    motion: MotionOptions,
+    room: float | None = None,
 ) -> list[str]:
     """The translation and steering processes of §4.2 on one beat: `m` by the distance
     `ahead` when there is some, and, when the heading error (None: not steering) exceeds
     HEADING_THRESHOLD, `t` by it at the angular speed of the maximum permissible curvature
-    for the current speed, omega = c_max |v_s|, at most `turn_speed`."""
+    for the current speed, omega = c_max |v_s|, at most `turn_speed`. With `room` (m the
+    robot may drive on), the move is cut to the room left once the robot has run on at its
+    speed for ahead.LATENCY, at a speed it can stop from within that; with none left,
+    `stop` when it moves."""
     commands: list[str] = []
-    if ahead > 0:
-        commands.append(protocol.move(ahead, motion.speed, motion.accel))
+    speed = motion.speed
+    if room is not None and ahead > 0:
+        left = room - abs(v_s) * LATENCY
+        ahead, speed = min(ahead, left), min(speed, stopping_speed(left, motion.accel))
+        if speed < MIN_SPEED and abs(v_s) > STILL_SPEED:
+            commands.append(protocol.stop())
+    if ahead > 0 and speed >= MIN_SPEED:
+        commands.append(protocol.move(ahead, speed, motion.accel))
     if error is not None and abs(error) > HEADING_THRESHOLD:
         omega = min(math.degrees(motion.max_curvature * abs(v_s)), motion.turn_speed)
         speed = max(omega, MIN_STEER_SPEED)
         commands.append(protocol.turn(math.degrees(error), speed, motion.turn_accel))
     return commands
+
+
+def hemmed(obs: Observation, ahead: float) -> bool:
+    """Whether an obstacle perception knows of leaves the robot less room than the `ahead`
+    metres it is to move (its move is then re-sent every cycle)."""
+    return obs.room is not None and obs.room < ahead
 
 
 class Beat:
@@ -151,15 +175,21 @@ class GoTo(Behaviour):
             self._phase = Phase.aim
             self._watch = None
             return self._aim(obs, distance)
-        return self._refresh(obs, distance) if self._beat.due(obs.t) else []
+        if self._beat.due(obs.t) or hemmed(obs, self._ahead(obs)):
+            return self._refresh(obs, distance)
+        return []
+
+    def _ahead(self, obs: Observation) -> float:
+        """How far the target is ahead along the robot's heading."""
+        return (self.x - obs.x) * math.cos(obs.theta) + (self.y - obs.y) * math.sin(obs.theta)
 
     def _refresh(self, obs: Observation, distance: float) -> list[str]:
-        """The translation and steering processes of §4.2, every `refresh` seconds."""
+        """The translation and steering processes of §4.2, every `refresh` seconds (every
+        cycle while an obstacle hems the move in)."""
         self._beat.last = obs.t
         dx, dy = self.x - obs.x, self.y - obs.y
-        ahead = dx * math.cos(obs.theta) + dy * math.sin(obs.theta)
         error = wrap(math.atan2(dy, dx) - obs.theta) if distance > STEER_RANGE else None
-        return translate_and_steer(ahead, error, obs.v_s, self.motion)
+        return translate_and_steer(self._ahead(obs), error, obs.v_s, self.motion, obs.room)
 
     def _arrive(self, obs: Observation) -> list[str]:
         if self.heading is None:

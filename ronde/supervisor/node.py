@@ -130,10 +130,11 @@ class SupervisorNode:
 
     def _room(self, batch: wire.Batch, obs: Observation) -> float | None:
         """Ask perception how far is free ahead (ronde.supervisor.ahead), taking only the
-        answer from its model of the batch the lockstep fixes for this one, asking again
-        while perception is not there yet; the robot's room, or None when perception does
-        not answer (none is there, or its model has not come to that batch in ANSWER_WAIT
-        wall seconds: it is not asked again)."""
+        answer from its model of the batch the lockstep fixes for this one (a model time
+        after the batch before it: the batch's time, or that of a reading in it), asking
+        again while perception is not there yet; the robot's room, or None when perception
+        does not answer (none is there, or its model has not come to that batch in
+        ANSWER_WAIT wall seconds: it is not asked again)."""
         if self.unanswered:
             return None
         question = wire.encode(ahead.query(obs, ROBOT))
@@ -148,7 +149,7 @@ class SupervisorNode:
             except wire.WireError as exc:
                 self._no_answer(f"perception's free distance: {exc}")
                 return None
-            if answer.t >= wanted - batch.dt / 2:
+            if answer.t > wanted - (ROBOT.report_every - 0.5) * batch.dt:  # after the last
                 return ahead.room(answer, ROBOT)
             if time.monotonic() >= deadline:
                 self._no_answer(

@@ -78,5 +78,5 @@ def test_the_scenario_of_a_users_tests_folder_is_collected_as_the_readme_says(
     assert [line for line in done.outlines if "::" in line] == [
         f"tests/night-round.scenario.yaml::r1-{task}[seed{seed}]"
         for seed in (0, 1)
-        for task in ("t1", "t2")
+        for task in ("t1", "t2", "contacts")
     ]

@@ -168,7 +168,10 @@ def planned(scenario: Scenario, spec: RunSpec) -> list[Outcome] | None:
 
 
 def judged(
-    scenario: Scenario, seed: int, verdicts: dict[str, list[Verdict]], report: dict[str, Any]
+    scenario: Scenario,
+    seed: int,
+    verdicts: dict[str, list[Verdict]],
+    report: dict[str, Any] | None = None,
 ) -> list[Outcome]:
     """Every task's outcome in a run that flew (its `report` as report.json holds it), and
     the contacts of each robot whose scenario expects a number of them (task CONTACTS)."""
@@ -185,7 +188,7 @@ def judged(
         for verdict in verdicts[robot.name]
     ]
     for robot in scenario.robots:
-        if robot.contacts is None:
+        if robot.contacts is None or report is None:
             continue
         found = report["robots"][robot.name]["contacts"]
         touched = "; ".join(

@@ -128,9 +128,8 @@ def save_report(
 
 def write_report(
     result: RunResult, console: Console, picture: RunPicture | None = None
-) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
-    """Write report.json and run.png into the run's folder, print the verdicts; the
-    verdicts and the report."""
+) -> dict[str, list[Verdict]]:
+    """Write report.json and run.png into the run's folder, print and return the verdicts."""
     judged, report = save_report(result, picture)
     out = result.spec.out
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
@@ -163,4 +162,4 @@ def write_report(
             f"({report['real_time_factor']:.0f}x); wrote report.json, run.png and run.mcap "
             f"in {escape(str(out))}"
         )
-    return judged, report
+    return judged

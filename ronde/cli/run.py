@@ -242,8 +242,9 @@ def _outcomes(found: Scenario, seed: int, spec: RunSpec, explain: bool, level: L
     """Fly one seed of a scenario: every task's outcome, as plain data."""
     from ronde.flight import judged
 
-    flown = fly(spec, explain, level)
-    return [dataclasses.asdict(outcome) for outcome in judged(found, seed, flown)]
+    verdicts = fly(spec, explain, level)
+    report = json.loads((spec.out / "report.json").read_text())
+    return [dataclasses.asdict(o) for o in judged(found, seed, verdicts, report)]
 
 
 @app.command()

@@ -337,6 +337,6 @@ def report(
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CommandError(f"--out: cannot write {out_dir}: {exc.strerror or exc}") from None
-    judged, _ = write_report(result, out)
+    judged = write_report(result, out)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)

@@ -19,6 +19,7 @@ import msgspec
 
 from ronde.launch import in_child
 from ronde.missions.planner import Infeasible
+from ronde.missions.times import format_time
 from ronde.run import Interrupted, RobotRun, RunSpec, plan_robots, run
 from ronde.scenario import Bound, Scenario
 from ronde.scoring import Verdict
@@ -27,6 +28,7 @@ INFEASIBLE = "infeasible"  # what a task comes to when the planner refuses its m
 FEASIBLE = "feasible"  # what missions expected infeasible come to when it does not
 LOCALIZATION = "localization"  # the outcome of a robot's localization bound, beside its tasks'
 WITHIN, BEYOND = "within", "beyond"  # what it comes to
+CONTACTS = "contacts"  # the task of the outcome that counts a robot's contacts
 
 
 @dataclass(frozen=True)
@@ -195,8 +197,9 @@ def judged(
     verdicts: dict[str, list[Verdict]],
     report: dict[str, Any] | None = None,
 ) -> list[Outcome]:
-    """Every task's outcome in a run that flew, and (from its report) the localization's of
-    every robot the scenario bounds."""
+    """Every task's outcome in a run that flew (its `report` as report.json holds it), the
+    localization's of every robot the scenario bounds, and the contacts of each robot whose
+    scenario expects a number of them (task CONTACTS)."""
     outcomes = [
         Outcome(
             seed,
@@ -213,6 +216,23 @@ def judged(
         if robot.localization is not None and report is not None:
             found = report["robots"][robot.name]["localization"]
             outcomes.append(localized(seed, robot.name, robot.localization, found))
+        if robot.contacts is None or report is None:
+            continue
+        found = report["robots"][robot.name]["contacts"]
+        touched = "; ".join(
+            f"{format_time(c['t'])} {c['with']} at ({c['x']:.2f}, {c['y']:.2f})"
+            for c in found["list"]
+        )
+        outcomes.append(
+            Outcome(
+                seed,
+                robot.name,
+                CONTACTS,
+                f"{robot.contacts} contacts",
+                f"{found['count']} contacts",
+                touched or "the robot touched nothing",
+            )
+        )
     return outcomes
 
 

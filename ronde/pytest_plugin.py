@@ -3,7 +3,8 @@
 Every `*.scenario.yaml` pytest finds under its test paths is collected as one test per seed
 and robot task, named `ROBOT-TASK[seedN]` (`r1-t2[seed0]`) under the file, so that `-k`
 selects by file (`-k door-closed`), task (`-k "r1-t2"`) or seed (`-k seed1`); a robot
-whose localization the file bounds has one more, `ROBOT-localization[seedN]`. A scenario
+whose localization the file bounds has one more, `ROBOT-localization[seedN]`, and a robot
+whose scenario expects a number of contacts one more, `ROBOT-contacts[seedN]`. A scenario
 whose planner must refuse its missions is one test a seed, `infeasible[seedN]`. A test
 fails when its task comes to anything but the verdict the file expects, saying both and
 the verdict's detail; a scenario file with mistakes is a collection error naming each one's
@@ -98,6 +99,7 @@ class ScenarioFile(pytest.File):
 
     def collect(self) -> Iterator[ScenarioItem]:
         from ronde.diagnostics import InvalidInput
+        from ronde.flight import CONTACTS
         from ronde.scenario import load_scenario
 
         try:
@@ -112,6 +114,8 @@ class ScenarioFile(pytest.File):
                 tasks = [task.id for task in robot.mission.tasks]
                 if robot.localization is not None:
                     tasks.append("localization")
+                if robot.contacts is not None:
+                    tasks.append(CONTACTS)
                 for task in tasks:
                     name = f"{robot.name}-{task}[seed{seed}]"
                     yield ScenarioItem.from_parent(

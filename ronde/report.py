@@ -45,6 +45,17 @@ def travelled(log: RobotLog) -> float:
     return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in pairwise(log.truths))
 
 
+def contacts(log: RobotLog) -> dict[str, Any]:
+    """Every time the robot's body began touching something (the sim's "collision"
+    events): how many, and each one's time, what it touched and where."""
+    touched = [
+        {"t": e.t, "with": e.detail.get("with"), "x": e.detail.get("x"), "y": e.detail.get("y")}
+        for e in log.sim_events
+        if e.kind == "collision"
+    ]
+    return {"count": len(touched), "list": touched}
+
+
 def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
     network = result.spec.network
     judged = {}
@@ -81,6 +92,7 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
             "distance_m": travelled(log),
             "planned": _planned(log.plan),
             "localization": localization(log),
+            "contacts": contacts(log),
             "alarms": [{"t": a.t, "event": a.event, "region": a.region} for a in log.alarms],
             "percepts": len(log.percepts),
             "events": len(log.events),
@@ -134,7 +146,8 @@ def write_report(
         where = robot["localization"]
         console.print(
             f"{name}: {robot['distance_m']:.1f} m driven; localization error "
-            f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m"
+            f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m; "
+            f"{robot['contacts']['count']} contact(s)"
         )
         for line in robot["explain"]:
             console.print(escape(f"{name}: {line}"))

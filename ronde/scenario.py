@@ -12,6 +12,7 @@ verdict expected of each task, a scripted world and the seeds to run, in one YAM
         calibrated: false     # true: each seed's robot is calibrated (`ronde calibrate`'s
                               # own measurement) and its vehicle takes that calibration
         localization: {rms: 0.05, max: 0.15}  # optional: m the estimate may be off truth
+        contacts: 0           # how many times its body touches anything (default: not judged)
     seeds: [1, 2]             # one run per seed (default [0])
     world:                    # the world script every robot's sim plays (sim.script)
       - {at: 5, door: d-vision, open: false}
@@ -72,6 +73,7 @@ class RobotEntry(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_field
     expect: dict[str, Verdict] = {}
     calibrated: bool = False
     localization: Bound | None = None
+    contacts: int | None = None
 
 
 class ScenarioFile(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
@@ -97,6 +99,7 @@ class RobotSpec:
     expect: dict[str, Verdict]  # every task's verdict; empty when the planner must refuse
     calibrated: bool = False  # its vehicle takes the calibration of each seed's robot
     localization: Bound | None = None  # the estimate's error the run must stay within
+    contacts: int | None = None  # how many contacts its run must count; None: not judged
 
 
 @dataclass(frozen=True)
@@ -247,6 +250,10 @@ class _Reader:
             return
         mission, text = found
         self._expect(index, robot.get("expect"), mission)
+        contacts = robot.get("contacts")
+        if isinstance(contacts, int) and contacts < 0:
+            source.report((*path, "contacts"), f"must be 0 or more, got {contacts}")
+            return
         if not fits:
             return
         entry = msgspec.convert(robot, RobotEntry, strict=True)
@@ -269,6 +276,7 @@ class _Reader:
                 expect,
                 entry.calibrated,
                 entry.localization,
+                entry.contacts,
             )
         )
 

@@ -33,6 +33,7 @@ LAYERS = [
     {"sim", "perception"},
     {"supervisor"},
     {"run", "runfile", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
+    {"closed_loop"},
     {"rebuild", "replay"},
     {"cli", "__main__", "testing", "pytest_plugin"},
 ]

@@ -15,6 +15,7 @@ import ctypes
 import gc
 import json
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -56,6 +57,7 @@ class Forked:
     returncode: int | None = None
     cpu: float = 0.0  # user + system seconds, once reaped
     peak_mb: float = 0.0  # its largest resident set, once reaped
+    pidfd: int | None = None  # readable once it has exited (closed when it is reaped)
 
     def poll(self) -> int | None:
         """Its exit code once it has exited (reaping it), else None."""
@@ -65,6 +67,9 @@ class Forked:
                 self.returncode = os.waitstatus_to_exitcode(status)
                 self.cpu = usage.ru_utime + usage.ru_stime
                 self.peak_mb = usage.ru_maxrss / 1024  # kB on Linux
+                if self.pidfd is not None:
+                    os.close(self.pidfd)
+                    self.pidfd = None
         return self.returncode
 
     def send_signal(self, signum: int) -> None:
@@ -126,8 +131,17 @@ class Launch:
             _child(node, log, parent)
         os.close(log)
         gc.unfreeze()
-        forked = self.processes[name] = Forked(pid)
+        forked = self.processes[name] = Forked(pid, pidfd=_pidfd(pid))
         return forked
+
+    def wait_any(self, timeout: float, also: Sequence[int] = ()) -> None:
+        """Wait up to `timeout` s for a forked node to exit or a file descriptor of `also`
+        to become readable (without polling: its pidfd, where the system has them)."""
+        running = [p for p in self.processes.values() if p.returncode is None]
+        fds = [p.pidfd for p in running if isinstance(p, Forked) and p.pidfd is not None]
+        if len(fds) < len(running):
+            timeout = min(timeout, POLL)  # one it has no pidfd of: look again soon
+        select.select([*fds, *also], [], [], timeout)
 
     def failed(self) -> dict[str, int]:
         """The processes that have already exited, with their exit codes."""
@@ -273,6 +287,15 @@ def _life(work: Callable[[], object], parent: int) -> None:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
+
+
+def _pidfd(pid: int) -> int | None:
+    """A file descriptor readable once the process `pid` has exited (Linux 5.3 on); None
+    where the system has none."""
+    try:
+        return os.pidfd_open(pid)
+    except (AttributeError, OSError):
+        return None
 
 
 def _prctl(option: int, value: int | bytes) -> None:

@@ -16,10 +16,12 @@ sim attaches to the recording and the run answers on each robot's `run/descripti
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
 import math
+import os
 import queue
 import signal
 import struct
@@ -49,7 +51,7 @@ if TYPE_CHECKING:
 
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
-POLL = 0.01  # s between two looks at the node processes
+LAST_EVENTS = 0.01  # s the run listens on once the sim has ended, for its last events
 ELLIPSE_EVERY = 5.0  # s of sim time between two estimates kept with their covariance
 FRAME_MESSAGES = 1000  # messages filed in one frame
 FRAME = struct.Struct("<I")  # the length of a frame, before it
@@ -276,7 +278,8 @@ def read_filed(path: Path, robots: list[str]) -> tuple[dict[str, RobotLog], dict
 class Progress:
     """The sims' clocks (asked for, not subscribed to: a subscriber would cost every tick a
     delivery) and, as they come, the messages on the robots' `told` topics (the supervisors'
-    events always: they say when a mission has finished)."""
+    events always: they say when a mission has finished), each also a byte on the pipe
+    `woken`, for the run to wait on."""
 
     def __init__(
         self, session: zenoh.Session, robots: list[str], told: tuple[str, ...] = ()
@@ -284,17 +287,20 @@ class Progress:
         self.session = session
         self.t = {name: 0.0 for name in robots}
         self.finished: set[str] = set()
-        # a Queue, not a SimpleQueue: SimpleQueue.get(timeout) interrupted by a signal past
-        # its deadline waits forever (CPython 3.11), and Ctrl-C comes while the run waits here
-        self.events: queue.Queue[tuple[str, bytes]] = queue.Queue()
+        self.events: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self.woken, self._wake = os.pipe()  # a byte for each message: the run waits on it
+        os.set_blocking(self.woken, False)
+        os.set_blocking(self._wake, False)
         self._status = wire.encode(wire.LockstepRequest(op="status", node="run"))
         self._subscribers = [
-            session.declare_subscriber(
-                f"{wire.ROOT}/*/{topic}",
-                lambda s: self.events.put((str(s.key_expr), s.payload.to_bytes())),
-            )
+            session.declare_subscriber(f"{wire.ROOT}/*/{topic}", self._on_message)
             for topic in dict.fromkeys(("supervisor/events", *told))
         ]
+
+    def _on_message(self, sample: zenoh.Sample) -> None:
+        self.events.put((str(sample.key_expr), sample.payload.to_bytes()))
+        with contextlib.suppress(BlockingIOError):  # full: the run has yet to look, and will
+            os.write(self._wake, b"m")
 
     def ask(self, timeout: float = 0.25) -> None:
         """Every sim's time, kept where a sim does not answer."""
@@ -308,28 +314,30 @@ class Progress:
                 if answer.ok and answer.t is not None:
                     self.t[name] = max(self.t[name], answer.t)
 
-    def news(self, wait: float) -> list[tuple[str, bytes]]:
-        """The messages (key, payload) that came from the robots, waiting up to `wait` s for
-        the first."""
+    def news(self) -> list[tuple[str, bytes]]:
+        """The messages (key, payload) that came from the robots (a readable `woken` says
+        some did)."""
+        with contextlib.suppress(BlockingIOError):
+            while os.read(self.woken, 4096):
+                pass
         found = []
-        try:
-            key, payload = self.events.get(timeout=wait)
-            while True:
-                robot = key.split("/")[1]
-                if robot in self.t:
-                    found.append((key, payload))
-                    if key.endswith("/supervisor/events"):
-                        event = wire.decode(payload, wire.SupervisorEvent)
-                        self.t[robot] = max(self.t[robot], event.t)
-                        if event.kind == "mission-finished":
-                            self.finished.add(robot)
-                key, payload = self.events.get_nowait()
-        except queue.Empty:
-            return found
+        while not self.events.empty():
+            key, payload = self.events.get()
+            robot = key.split("/")[1]
+            if robot in self.t:
+                found.append((key, payload))
+                if key.endswith("/supervisor/events"):
+                    event = wire.decode(payload, wire.SupervisorEvent)
+                    self.t[robot] = max(self.t[robot], event.t)
+                    if event.kind == "mission-finished":
+                        self.finished.add(robot)
+        return found
 
     def close(self) -> None:
         for subscriber in self._subscribers:
             subscriber.undeclare()
+        os.close(self.woken)
+        os.close(self._wake)
 
 
 def hosted_robots(spec: RunSpec) -> list[tuple[str, str, Calibration | None]]:
@@ -513,10 +521,11 @@ def _follow(
 ) -> str:
     """Tell the events as they come and the sim time every ASK s, until the sim stops
     (every mission has finished, or the time is up), a node exits or the run is
-    terminated; which of those stopped it."""
+    terminated; which of those stopped it. In between it sleeps until a message comes or
+    a node exits."""
     asked = 0.0
     while not terminated.is_set():
-        for key, payload in progress.news(POLL):
+        for key, payload in progress.news():
             on_event(key, payload)
         if time.monotonic() >= asked + ASK:
             asked = time.monotonic()
@@ -524,11 +533,13 @@ def _follow(
             on_progress(min(progress.t.values()), deadline)
         failed = launch.failed()
         if failed:
-            for key, payload in progress.news(POLL):  # the last, sent as the sim ended
+            time.sleep(LAST_EVENTS)
+            for key, payload in progress.news():  # the last, sent as the sim ended
                 on_event(key, payload)
             if failed.get("sim") != 0:
                 return "a node exited"
             return "finished" if progress.finished >= set(progress.t) else "deadline"
+        launch.wait_any(max(asked + ASK - time.monotonic(), 0.0), also=(progress.woken,))
     return "terminated"
 
 

@@ -28,6 +28,7 @@ import unicodedata
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 
 from ronde.diagnostics import did_you_mean
@@ -123,6 +124,9 @@ TURN_LIMITS = Limits(unit="deg", d=3600.0, speed=180.0, accel=360.0)
 DECIMALS = 3  # a move or turn is written to the millimetre, the thousandth of a degree
 MIN_RATE = 10.0**-DECIMALS  # the smallest speed or acceleration a move or turn is written with
 
+Vector3 = tuple[float, float, float]
+_CORRECTION = msgspec.json.Decoder(tuple[Vector3, tuple[Vector3, Vector3, Vector3]])  # finite
+
 NAMES = ("move", "turn", "stop", "GetEstPos", "GetEstSpeed", "CorrectPos", "ResetPos")
 _WORDS = {
     **{w: "move" for w in ("m", "mo", "mov", "move")},
@@ -151,6 +155,11 @@ def parse(text: str | bytes) -> Command:
     if name in ("move", "turn"):
         return _motion(name, rest)
     if name == "CorrectPos":
+        try:  # a well-formed correction, read at once (what perception sends every cycle)
+            innovation, gain = _CORRECTION.decode(f"[{rest}]")
+            return CorrectPos(innovation=innovation, gain=gain)
+        except msgspec.DecodeError:
+            pass  # read again below, to say what is wrong
         y, k = _arrays(name, rest, ("Y", "K"), required=2)
         return CorrectPos(innovation=_vector(name, "Y", y), gain=_matrix(name, "K", k))
     if name == "ResetPos":

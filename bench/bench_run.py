@@ -6,7 +6,9 @@ simulated second, each process's CPU per tick and its peak memory.
 Run: .venv/bin/python bench/bench_run.py [--repeat N]
 A factor is simulated seconds over wall seconds from the command's start to its exit,
 process start-up included. The first tick is timed from the command's start, the exit from
-the moment the run saw its sim end. Targets: the demo >= 200x and >= 0.4 of the sim alone
+the moment the run saw its sim end. ronde's modules are compiled to bytecode first, as an
+installed package has them (an environment with PYTHONDONTWRITEBYTECODE set would have
+every start compile them again). Targets: the demo >= 200x and >= 0.4 of the sim alone
 (below 150x a defect); three robots >= 80x; ten robots >= 25x; <= 150 MB a process; first
 tick within 0.5 s; exit within 0.3 s.
 """
@@ -14,6 +16,7 @@ tick within 0.5 s; exit within 0.3 s.
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
 import statistics
@@ -27,6 +30,7 @@ from pathlib import Path
 
 from bench_sim import bench_core
 
+import ronde
 from ronde.demo import DEMO_MISSION, DEMO_WORLD
 from ronde.recording import read_recording
 from ronde.sim.core import DEFAULT_CONFIG
@@ -142,6 +146,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs of each (the best is shown)")
     repeat = parser.parse_args().repeat
+    compileall.compile_dir(Path(ronde.__file__).parent, quiet=1)
     demo = [_fly(["run"], "report.json") for _ in range(repeat)]
     sim_alone = bench_core(sonars=True)
     _show("ronde run on the demo", demo, TARGETS[1])

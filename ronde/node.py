@@ -170,8 +170,9 @@ class Node:
     def offer(self, key: str, message: Any) -> bytes:
         """Publish `message` on `key` if anything subscribes to it; the payload either way."""
         payload = wire.encode(message)
-        if self.heard(key):
-            self._publishers[key].put(payload)
+        publisher = self._publishers.get(key) or self.publisher(key)
+        if self._matched[key]:
+            publisher.put(payload)
         return payload
 
     def peers(self) -> tuple[str, set[str]]:

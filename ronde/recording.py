@@ -77,6 +77,7 @@ class Recording:
         date = datetime.fromtimestamp(self.start / 1e9, UTC).isoformat()
         self._writer.add_metadata(TIME, {"start_ns": str(self.start), "start": date})
         self._channels: dict[tuple[str, str], int] = {}  # (key, encoding) -> channel
+        self._json: dict[str, int] = {}  # key -> its JSON channel, once there is one
         self._schemas: dict[type, int] = {}
         self._sequence = 0
         self._beside = beside(self.start) if beside is not None else None
@@ -96,6 +97,8 @@ class Recording:
                     self._schemas[kind] = schema
             channel = self._writer.register_channel(key, encoding, schema)
             self._channels[(key, encoding)] = channel
+            if encoding == JSON:
+                self._json[key] = channel
         return channel
 
     def add(self, key: str, payload: bytes, t: float, checked: bool = False) -> None:
@@ -103,10 +106,13 @@ class Recording:
         a message of its key's type (the sim's own)."""
         if len(payload) > wire.MAX_PAYLOAD:
             return
-        encoding = JSON if checked or _is_message(key, payload) else RAW
+        channel = self._json.get(key) if checked else None
+        encoding = JSON
+        if channel is None:
+            encoding = JSON if checked or _is_message(key, payload) else RAW
+            channel = self._channel(key, encoding)
         stamp = self.start + int(max(t, 0.0) * 1e9)
         self._sequence += 1
-        channel = self._channel(key, encoding)
         self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
         if self._beside is not None and encoding == JSON:
             self._carry(self._beside.take(key, payload, t))

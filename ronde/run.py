@@ -227,10 +227,14 @@ class FilingRecording(Recording):
         super().__init__(path, beside=beside)
         self._filed = filed.open("wb")
         self._kept: list[tuple[str, bytes]] = []
+        self._filing: dict[str, bool] = {}  # whether a key's messages are filed
 
     def add(self, key: str, payload: bytes, t: float, checked: bool = False) -> None:
         super().add(key, payload, t, checked)
-        if wire.topic_type(key) in FILED:
+        filing = self._filing.get(key)
+        if filing is None:
+            filing = self._filing[key] = wire.topic_type(key) in FILED
+        if filing:
             self._kept.append((key, payload))
             if len(self._kept) >= FRAME_MESSAGES:
                 self.file(Filed(messages=self._kept))

@@ -7,8 +7,8 @@ zenoh endpoint (the nodes find each other through it). Forked, they start with t
 building, missions and plans the run has already read. The sim records the robots' traffic
 into `run.mcap` (one JSON channel per key) and stops once every mission has finished or the
 time is up; the run process follows the sim's clocks and the supervisors' events meanwhile,
-and then reads back what the sim filed for it: the logs the verdicts and pictures are made
-from. The plan a report gives is the one each supervisor announced on `supervisor/plan`;
+and reads what the sim files for it as it is written: the logs the verdicts and pictures
+are made from. The plan a report gives is the one each supervisor announced on `supervisor/plan`;
 the run plans only to refuse an infeasible mission before a process starts and to know how
 long to wait. What the run flies is described in its `run.json` (ronde.runfile), which the
 sim attaches to the recording and the run answers on each robot's `run/description`.
@@ -250,33 +250,48 @@ class FilingRecording(Recording):
         super().close()
 
 
-def read_filed(path: Path, robots: list[str]) -> tuple[dict[str, RobotLog], dict[str, float]]:
-    """Each robot's log and the sim's clock from what it filed in `path`, as far as it
-    got (nothing, when it did not start); a message that is no message of its key is
-    skipped."""
-    logs = {name: RobotLog() for name in robots}
-    clock: dict[str, float] = {}
-    decoder = msgspec.msgpack.Decoder(Filed)
-    try:
-        stream = path.open("rb")
-    except OSError:
-        return logs, clock
-    with stream:
-        while len(head := stream.read(FRAME.size)) == FRAME.size:
-            data = stream.read(FRAME.unpack(head)[0])
-            try:
-                frame = decoder.decode(data)
-            except msgspec.DecodeError:
-                break  # the sim was stopped while filing it
-            clock |= frame.clock
-            for key, payload in frame.messages:
-                log = logs.get(key.split("/")[1])
-                if log is not None:
-                    try:
-                        _file_message(log, key, payload)
-                    except wire.WireError:
-                        continue
-    return logs, clock
+class FiledReader:
+    """What the sim of a run files for it (FilingRecording), read as it is written: each
+    robot's log and the sim's clock, from the frames it has written whole so far; a
+    message that is no message of its key is skipped."""
+
+    def __init__(self, path: Path, robots: list[str]) -> None:
+        self.path = path
+        self.logs = {name: RobotLog() for name in robots}
+        self.clock: dict[str, float] = {}
+        self._decoder = msgspec.msgpack.Decoder(Filed)
+        self._offset = 0  # where the first frame not read yet starts
+
+    def read(self) -> None:
+        """File the frames written whole since the last read (none before the sim starts;
+        a frame cut short, the sim stopped while filing it, is never read)."""
+        try:
+            stream = self.path.open("rb")
+        except OSError:
+            return
+        with stream:
+            stream.seek(self._offset)
+            while len(head := stream.read(FRAME.size)) == FRAME.size:
+                size = FRAME.unpack(head)[0]
+                data = stream.read(size)
+                if len(data) < size:
+                    return  # still being written
+                try:
+                    frame = self._decoder.decode(data)
+                except msgspec.DecodeError:
+                    return
+                self._offset = stream.tell()
+                self._file(frame)
+
+    def _file(self, frame: Filed) -> None:
+        self.clock |= frame.clock
+        for key, payload in frame.messages:
+            log = self.logs.get(key.split("/")[1])
+            if log is not None:
+                try:
+                    _file_message(log, key, payload)
+                except wire.WireError:
+                    continue
 
 
 class Progress:
@@ -463,6 +478,7 @@ def run(
     filed = (spec.out / "logs" / "filed.msgpack").resolve()
     for stale in (record, filed):
         stale.unlink(missing_ok=True)
+    filing = FiledReader(filed, names)
     description = wire.encode(describe(spec))
     (spec.out / NAME).write_bytes(description)
     started, written = time.monotonic(), time.time() - FILE_TIMES
@@ -493,16 +509,17 @@ def run(
                 progress = Progress(session, names, told)
                 try:
                     stopped_by = _follow(
-                        launch, progress, deadline, terminated, on_event, on_progress
+                        launch, progress, filing, deadline, terminated, on_event, on_progress
                     )
                     if explain and not terminated.is_set():
                         explained = {name: _status(session, name) for name in names}
                 finally:
                     progress.close()
                     t = min(progress.t.values())
-            launch.terminate()  # the members end while the logs are read
-            logs, sim_clock = read_filed(filed, names)
-            clock |= sim_clock
+            launch.terminate()  # the members end while the last logs are read
+            filing.read()
+            logs = filing.logs
+            clock |= filing.clock
             exits = launch.stop()
             usage = launch.usage()
     finally:
@@ -518,15 +535,16 @@ def run(
 def _follow(
     launch: Launch,
     progress: Progress,
+    filing: FiledReader,
     deadline: float,
     terminated: threading.Event,
     on_event: Callable[[str, bytes], None],
     on_progress: Callable[[float, float], None],
 ) -> str:
-    """Tell the events as they come and the sim time every ASK s, until the sim stops
-    (every mission has finished, or the time is up), a node exits or the run is
-    terminated; which of those stopped it. In between it sleeps until a message comes or
-    a node exits."""
+    """Tell the events as they come and the sim time every ASK s, reading what the sim
+    filed meanwhile, until the sim stops (every mission has finished, or the time is up),
+    a node exits or the run is terminated; which of those stopped it. In between it
+    sleeps until a message comes or a node exits."""
     asked = 0.0
     while not terminated.is_set():
         for key, payload in progress.news():
@@ -535,6 +553,7 @@ def _follow(
             asked = time.monotonic()
             progress.ask()
             on_progress(min(progress.t.values()), deadline)
+            filing.read()
         failed = launch.failed()
         if failed:
             time.sleep(LAST_EVENTS)

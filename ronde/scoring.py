@@ -70,9 +70,10 @@ def _survey(network: PlaceNetwork, truths: list[Truth], task: Task) -> Verdict:
     missed, visits = [], {}
     for name in network.regions[task.region or ""]:
         place = network.places[name]
-        inside = [s.t for s in samples if math.hypot(s.x - place.x, s.y - place.y) <= place.radius]
-        if inside:
-            visits[name] = inside[0]
+        inside = (s.t for s in samples if math.hypot(s.x - place.x, s.y - place.y) <= place.radius)
+        first = next(inside, None)
+        if first is not None:
+            visits[name] = first
         else:
             missed.append(name)
     if missed:

@@ -10,9 +10,9 @@ client's command is applied at once, between two cycles), its estimate on `vehic
 
 The other nodes are lockstep members (ronde.sim.lockstep): each joins on the robot's
 `sim/lockstep` queryable, gets one Batch on `sim/batch/<node>` on each of its ticks and
-answers it with one Ack, which carries the vehicle commands it computed on that tick. The
-world's physics of tick j runs while the members work; the vehicle's cycle of tick j waits
-only for the acknowledgements whose commands take effect by then. Before the first tick
+answers it with one Ack, which carries the vehicle commands it computed on that tick. Every
+robot's world runs its physics of tick j while the members work; each vehicle's cycle of
+tick j waits only for the acknowledgements whose commands take effect by then. Before the first tick
 every expected member must have joined (its batch subscription seen by the sim: a zenoh
 matching listener) and acknowledged its batch of tick 0, whose commands take effect before
 the first cycle; in a run, the sessions linked to the run's hub (a watcher or a recorder
@@ -528,8 +528,8 @@ class SimNode:
         while not self._done():
             tick = self.tick + 1
             self.now = tick * self._dt()
-            for robot in self.robots:
-                out = robot.core.tick()  # the physics, while the members work
+            ahead = [robot.core.tick() for robot in self.robots]  # while the members work
+            for robot, out in zip(self.robots, ahead, strict=True):
                 if not self._wait(robot, tick):
                     return
                 self._cycle(robot, out)

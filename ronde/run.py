@@ -55,7 +55,7 @@ LAST_EVENTS = 0.01  # s the run listens on once the sim has ended, for its last 
 ELLIPSE_EVERY = 5.0  # s of sim time between two estimates kept with their covariance
 FRAME_MESSAGES = 1000  # messages filed in one frame
 FRAME = struct.Struct("<I")  # the length of a frame, before it
-ASK = 0.1  # s between two questions to the sim about its clock
+ASK = 0.25  # s between two questions to the sim about its clock (each one costs it a callback)
 FILE_TIMES = 1.0  # s: how much earlier than the clock a file's time may be (it is coarser)
 FILED = {  # what the run's report is made from
     wire.Truth,

@@ -241,8 +241,8 @@ class FreeDistanceQuery(Message, kw_only=True, omit_defaults=True):
     x: float
     y: float
     theta: float
-    width: Annotated[float, msgspec.Meta(gt=0.0, le=10.0)]
-    reach: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)]
+    width: float
+    reach: float
     obstacles_only: bool = False
     at: Time | None = None
 
@@ -264,7 +264,7 @@ class NearQuery(Message, kw_only=True, omit_defaults=True):
 
     x: float
     y: float
-    radius: Annotated[float, msgspec.Meta(gt=0.0, le=100.0)]
+    radius: float
     at: Time | None = None
 
 

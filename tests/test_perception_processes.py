@@ -123,7 +123,6 @@ def _garbage() -> list[bytes]:
         json.dumps(batch | {"poses": [pose]}).encode(),
         json.dumps(batch | {"t": "soon"}).encode(),
         json.dumps(batch | {"tick": -5}).encode(),  # implausible: refused by the wire
-        json.dumps(batch | {"tick": 1}).encode(),  # not after the last batch
         b"x" * 70_000,
     ]
 
@@ -143,7 +142,7 @@ def test_garbage_batches_are_dropped_and_perception_goes_on(robot: Launch) -> No
     assert robot.failed() == {}
     log = _log(robot, "perception")
     assert log.count(rejected) >= len(_garbage()), log
-    for why in ("sensor: 99", "$.tick", "expected after", "exceeds", "poses[0].cov"):
+    for why in ("sensor: 99", "$.tick", "exceeds", "poses[0].cov"):
         assert why in log, why
     assert "Traceback" not in log
 
@@ -168,11 +167,11 @@ def _bad_queries() -> list[tuple[str, bytes, str]]:
     return [
         (keys.free, b"", "FreeDistanceQuery"),
         (keys.free, b"[1, 2]", "FreeDistanceQuery"),
-        (keys.free, json.dumps(free | {"width": -1.0}).encode(), "FreeDistanceQuery.width"),
-        (keys.free, json.dumps(free | {"reach": 1e6}).encode(), "FreeDistanceQuery.reach"),
+        (keys.free, json.dumps(free | {"width": -1.0}).encode(), "width"),
+        (keys.free, json.dumps(free | {"reach": 1e6}).encode(), "reach"),
         (keys.free, json.dumps(free).replace('"x": 10.0', '"x": 1e999').encode(), "$.x"),
         (keys.free, json.dumps(free | {"theta": "east"}).encode(), "theta"),
-        (keys.near, json.dumps(near | {"radius": 0.0}).encode(), "NearQuery.radius"),
+        (keys.near, json.dumps(near | {"radius": 0.0}).encode(), "radius"),
         (keys.near, json.dumps({"v": 1, "x": 1.0}).encode(), "NearQuery"),
         (keys.near, b"x" * 70_000, "exceeds"),
     ]

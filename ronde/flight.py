@@ -119,8 +119,8 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
     runs = {}
     for seed in scenario.seeds:
         robots = []
-        for robot in scenario.robots:
-            calibration = calibration_file(out, seed) if robot.calibrated else None
+        for i, robot in enumerate(scenario.robots):  # robot i flies sim seed `seed + i`
+            calibration = calibration_file(out, seed + i) if robot.calibrated else None
             robots.append(
                 RobotRun(robot.name, robot.start, robot.mission, missions[robot.name], calibration)
             )
@@ -137,8 +137,8 @@ def scenario_runs(scenario: Scenario, out: Path) -> dict[int, RunSpec]:
 
 
 def calibration_file(out: Path, seed: int) -> Path:
-    """The calibration file of the robot the sim builds for `seed`, measured as `ronde
-    calibrate` measures it, written into `out` once."""
+    """The calibration file of the robot the sim builds for sim seed `seed`, measured as
+    `ronde calibrate` measures it, written into `out` once."""
     from ronde.calibrate import calibrate
     from ronde.calibration import dump_calibration
     from ronde.robot import RobotConfig

@@ -69,6 +69,9 @@ def test_events_the_model_and_corrections_reach_the_bus(robot: Launch) -> None:
                 keys.ack("perception"): acks.append,
             },
         )
+        # perception reports the box once, seconds of sim time but a fraction of a second
+        # of wall time after the clock starts: its session must know this subscription first
+        time.sleep(2.0)
         drive(robot, "ResetPos [10.0, 10.0, 0.0]")  # the sim ticks on with perception after it
         while not acks:  # perception's acknowledgements heard: its samples reach us
             assert listener.run_once(10.0), "nothing heard from perception in 10 s"

@@ -510,8 +510,6 @@ def test_the_room_is_the_free_distance_less_the_front_and_the_stop_margin() -> N
     answer = wire.FreeDistance(t=1.0, distance=3.0, blocked_by=4)
     assert ahead.room(answer, robot) == pytest.approx(3.0 - 0.9 - ahead.STOP_MARGIN)
     obs = Observation(1.0, 2.0, 3.0, 0.5, 0.4, 0.0, "MOVE", "HOLD")
-    asked = ahead.query(obs, robot)
-    assert (asked.x, asked.y, asked.theta, asked.width) == (2.0, 3.0, 0.5, 1.0)
+    asked = ahead.query(obs, robot, at=0.8)
+    assert (asked.x, asked.y, asked.theta, asked.width, asked.at) == (2.0, 3.0, 0.5, 1.0, 0.8)
     assert asked.obstacles_only and asked.reach == ahead.REACH
-    # the supervisor on tick 10 (lag 2) takes perception's model of tick 9, by tick 11
-    assert [ahead.model_tick(j, 2, 3) for j in (2, 4, 6, 8, 10)] == [3, 3, 6, 9, 9]

@@ -1,11 +1,12 @@
 """The supervisor's reaction to what perception sees, through real processes: `ronde sim`
 and `ronde supervisor` on the demo, and a plain zenoh session in perception's place (a
-lockstep member that answers `perception/free` and reports a closed door once the robot's
-estimate comes within sight of it). The robot stops short, the route is replanned through
-the other lab door from where the robot stands (back along the corridor), it touches
-nothing, and the supervisor asked the free distance ahead and took its answers from the
-model of the tick the lockstep fixes. The stand-in corrects no pose, so the run is cut
-after the robot has turned back: a whole mission needs the real perception (the scenarios)."""
+lockstep member that answers `perception/free` as the contract says and reports a closed
+door once the robot's estimate comes within sight of it). The robot stops short, the route
+is replanned through the other lab door from where the robot stands (back along the
+corridor), it touches nothing, and the supervisor asked the free distance ahead once a
+cycle, naming its tick's time, so that every answer came from the model of then. The
+stand-in corrects no pose, so the run is cut after the robot has turned back: a whole
+mission needs the real perception (the scenarios)."""
 
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ EVERY = 3  # ticks: the stand-in perception's cadence, the real one's (report_ev
 class StandIn:
     """Perception's part, played by a plain zenoh session: it joins the lockstep for the
     vehicle's estimates, reports "door-closed" on corridor-3 → vision-door once, and answers
-    the free distance along a ray to the closed door, at the time of its last batch."""
+    the free distance along a ray to the closed door, from its latest batch at or before the
+    time the question names, once it has had every batch by then."""
 
     def __init__(self, hub: str) -> None:
         config = zenoh.Config.from_json5(
@@ -52,11 +54,11 @@ class StandIn:
         )
         self.session = zenoh.open(config)
         self.keys = wire.Keys("r1")
-        self.lock = threading.Lock()
-        self.t = 0.0  # the time of its last batch: its model's
+        self.lock = threading.Condition()
+        self.t = -1.0  # the time of its last batch: its model's
         self.told: float | None = None  # when it reported the door
-        self.asked: list[tuple[tuple[float, float, float], float, float]] = []  # (the pose
-        # asked from, its model's t, the distance answered), in order
+        self.asked: list[tuple[tuple[float, float, float], float | None, float]] = []  # (the
+        # pose asked from, the time named, the distance answered), in order
         self.session.declare_queryable(self.keys.free, self._on_free)
         self.session.declare_subscriber(self.keys.batch("perception"), self._on_batch)
 
@@ -90,6 +92,7 @@ class StandIn:
             )
         with self.lock:
             self.t = batch.t
+            self.lock.notify_all()
         ack = wire.Ack(node="perception", tick=batch.tick, percepts=percepts)
         self.session.put(self.keys.ack("perception"), wire.encode(ack))
 
@@ -100,9 +103,11 @@ class StandIn:
         a, b = (R @ (np.array(end) - (asked.x, asked.y)) for end in DOOR)
         u = crossing(a, b, asked.width / 2)
         distance = asked.reach if u is None else min(float(u), asked.reach)
-        with self.lock:
-            t = self.t
-            self.asked.append(((asked.x, asked.y, asked.theta), t, distance))
+        at = asked.at if asked.at is not None else self.t
+        with self.lock:  # its next batch comes after `at`: it has all it will have by then
+            self.lock.wait_for(lambda: self.t + EVERY * 0.08 > at + 1e-6, timeout=10.0)
+            t = EVERY * 0.08 * math.floor(at / (EVERY * 0.08) + 1e-6)  # its batch by then
+            self.asked.append(((asked.x, asked.y, asked.theta), asked.at, distance))
         answer = wire.FreeDistance(t=t, distance=distance)
         query.reply(query.key_expr, wire.encode(answer))
 
@@ -137,7 +142,7 @@ def test_a_door_seen_closed_stops_the_robot_short_and_it_goes_round(tmp_path: Pa
         topic = key.split("/", 2)[2]
         if topic == "vehicle/pose":
             pose = wire.decode(payload, wire.Pose)
-            ticks[(pose.x, pose.y, pose.theta)] = round(pose.t / 0.08)
+            ticks.setdefault((pose.x, pose.y, pose.theta), set()).add(round(pose.t / 0.08))
         elif topic == "supervisor/events":
             events.append(wire.decode(payload, wire.SupervisorEvent))
         elif topic == "sim/truth":
@@ -160,15 +165,9 @@ def test_a_door_seen_closed_stops_the_robot_short_and_it_goes_round(tmp_path: Pa
     assert max(s.x for s in truths) < 18.75 - 3.0  # never near corridor-3 and the door
     assert truths[-1].x < 12.5 and truths[-1].t >= DURATION - 0.1  # back west, to corridor-2
     assert collisions == []
-    # asked while driving, from the estimate of the tick it acts on; asked again until the
-    # answer came from perception's model of the batch the lockstep fixes, never a later one
+    # asked once a cycle while driving, from the estimate of the tick it acted on, naming it
     assert len(stand_in.asked) > 50
-    taken: dict[int, float] = {}
-    for pose, t, _ in stand_in.asked:
-        tick = ticks[pose]
-        wanted = ahead.model_tick(tick, 2, EVERY) * 0.08
-        assert t <= wanted + 1e-6, (tick, t, wanted)
-        taken[tick] = t
-    assert all(t == pytest.approx(ahead.model_tick(k, 2, EVERY) * 0.08) for k, t in taken.items())
-    print(f"{len(stand_in.asked)} asks for {len(taken)} cycles")
+    named = [at for _, at, _ in stand_in.asked]
+    assert all(at is not None for at in named) and len(set(named)) == len(named)
+    assert all(round(at / 0.08) in ticks[pose] for pose, at, _ in stand_in.asked)
     assert max(d for _, _, d in stand_in.asked) == ahead.REACH

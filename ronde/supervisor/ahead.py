@@ -8,11 +8,11 @@ surface explains: the routes are drivable between the map's walls). The robot's 
 that distance less its front and STOP_MARGIN: a behaviour drives no further than its room,
 and no faster than it can stop within it after LATENCY (`stopping_speed`).
 
-In lockstep the answer must not depend on how fast the processes ran. The supervisor acting
-on tick j takes only the answer from the model of perception's batch `model_tick(j)`: the
-last batch (perception gets one every `report_every` ticks) the sim can have sent before
-this supervisor's acknowledgement of tick j, which holds up the sim's cycle of tick j + lag.
-Perception cannot be past that model, and comes to it without waiting for the supervisor.
+In lockstep the answer must not depend on how fast the processes ran: the question names
+the sim time of the tick the supervisor acts on (`at`), and perception answers from its
+model of its latest cycle at or before then, waiting until it has got there. The sim sent
+perception that cycle's batch by that tick, before this supervisor's acknowledgement holds
+it up, so perception gets there without waiting for the supervisor.
 """
 
 from __future__ import annotations
@@ -33,8 +33,9 @@ LATENCY = 0.4  # s from the model's time to a command taking effect and the next
 # the model's age (a tick), the command's lag (two), a behaviour cycle (two)
 
 
-def query(obs: Observation, robot: RobotConfig) -> wire.FreeDistanceQuery:
-    """The question for perception: free distance ahead of the estimated pose `obs`."""
+def query(obs: Observation, robot: RobotConfig, at: float | None) -> wire.FreeDistanceQuery:
+    """The question for perception: free distance ahead of the estimated pose `obs`, from
+    its model as it was at sim time `at` (None: its latest)."""
     return wire.FreeDistanceQuery(
         x=obs.x,
         y=obs.y,
@@ -42,6 +43,7 @@ def query(obs: Observation, robot: RobotConfig) -> wire.FreeDistanceQuery:
         width=robot.width + 2 * SIDE_MARGIN,
         reach=REACH,
         obstacles_only=True,
+        at=at,
     )
 
 
@@ -49,12 +51,6 @@ def room(answer: wire.FreeDistance, robot: RobotConfig) -> float:
     """How far the robot may drive on: the free distance from its wheel axis, less its
     front and STOP_MARGIN (negative: it is already closer than that)."""
     return answer.distance - (robot.length - robot.rear_overhang) - STOP_MARGIN
-
-
-def model_tick(tick: int, lag: int, every: int) -> int:
-    """The tick of the perception model a supervisor acting on `tick` with `lag` takes its
-    answer from: perception's last batch (one every `every` ticks) by tick + lag - 1."""
-    return every * ((tick + lag - 1) // every)
 
 
 def stopping_speed(room: float, accel: float) -> float:

@@ -4,8 +4,8 @@ It acts every EVERY ticks (the behaviour cycle) and its commands take effect EVE
 later, so the sim runs on while it works: each batch brings the vehicle's estimate of the
 tick, the perception events forwarded to it and the vehicle's answers to its last
 commands; while a route behaviour drives, the node asks perception's `perception/free`
-how far is free ahead, from the model the lockstep fixes for the tick (ronde.supervisor.
-ahead); the core steps on them, and the acknowledgement carries its vehicle commands,
+how far is free ahead, from its model as it was at the tick (ronde.supervisor.ahead); the
+core steps on them, and the acknowledgement carries its vehicle commands,
 goal changes and alarms, which also go out on `supervisor/events` and `supervisor/alarms`
 for whoever watches. Its batch of tick 0 tells the vehicle where it was put and announces
 the mission's plan (`supervisor/plan`). Once the mission is finished it says so, and the
@@ -36,8 +36,7 @@ from ronde.vehicle import protocol
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
 ROBOT = RobotConfig()  # the robot the sim simulates and perception perceives
-ANSWER_WAIT = 2.0  # wall s perception may take to come to the model an answer is wanted of
-RETRY = 0.001  # wall s between two asks while perception is not there yet
+ANSWER_WAIT = 10.0  # wall s perception may take to answer (it may wait to reach the tick)
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (docs/design.md §1.1: behaviours 80-200 ms)
 WANTS = ("pose", "percepts")
 SHOWN = 80  # characters of a bad request quoted back
@@ -129,36 +128,26 @@ class SupervisorNode:
         return ack
 
     def _room(self, batch: wire.Batch, obs: Observation) -> float | None:
-        """Ask perception how far is free ahead (ronde.supervisor.ahead), taking only the
-        answer from its model of the batch the lockstep fixes for this one (a model time
-        after the batch before it: the batch's time, or that of a reading in it), asking
-        again while perception is not there yet; the robot's room, or None when perception
-        does not answer (none is there, or its model has not come to that batch in
-        ANSWER_WAIT wall seconds: it is not asked again)."""
+        """Ask perception how far is free ahead (ronde.supervisor.ahead), naming the time of
+        this tick: perception answers from its model of its latest cycle at or before it,
+        once it has got there, so the answer does not depend on how fast the processes ran.
+        The robot's room, or None when perception does not answer: none is there, or it
+        refuses the question or takes ANSWER_WAIT wall seconds (it is not asked again)."""
         if self.unanswered:
             return None
-        question = wire.encode(ahead.query(obs, ROBOT))
-        wanted = ahead.model_tick(batch.tick, EVERY, ROBOT.report_every) * batch.dt
-        deadline = time.monotonic() + ANSWER_WAIT
-        while not self.node.stopping.is_set():
-            answers = self.node.get(self.node.keys.free, question, timeout=ANSWER_WAIT)
-            if not answers:
-                return None
-            try:
-                answer = wire.decode(answers[0], wire.FreeDistance)
-            except wire.WireError as exc:
-                self._no_answer(f"perception's free distance: {exc}")
-                return None
-            if answer.t > wanted - (ROBOT.report_every - 0.5) * batch.dt:  # after the last
-                return ahead.room(answer, ROBOT)
-            if time.monotonic() >= deadline:
-                self._no_answer(
-                    f"perception's model stayed at t = {answer.t:.3f} s, "
-                    f"the batch at {wanted:.3f} s is wanted"
-                )
-                return None
-            time.sleep(RETRY)
-        return None
+        question = wire.encode(ahead.query(obs, ROBOT, at=batch.t))
+        asked = time.monotonic()
+        answers = self.node.get(self.node.keys.free, question, timeout=ANSWER_WAIT)
+        if not answers:
+            if time.monotonic() - asked >= ANSWER_WAIT:
+                self._no_answer(f"perception did not answer in {ANSWER_WAIT:g} s")
+            return None
+        try:
+            answer = wire.decode(answers[0], wire.FreeDistance)
+        except wire.WireError as exc:
+            self._no_answer(f"perception's answer: {exc}: {answers[0][:SHOWN]!r}")
+            return None
+        return ahead.room(answer, ROBOT)
 
     def _no_answer(self, why: str) -> None:
         told = f"{self.node.name}: {why}; the free distance ahead is no longer asked"

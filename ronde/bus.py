@@ -12,9 +12,11 @@ milliseconds while those come up.
 from __future__ import annotations
 
 import json
+import socket
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +28,8 @@ HUB_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
 ANY_LOOPBACK = "tcp/127.0.0.1:0"
 RETRY = 1.0  # s: the longest a session waits between two tries to connect to an endpoint
 EAGER_RETRY = 0.02  # s: the same, for a session whose endpoints are starting too
+REFUSED_AFTER = 2.0  # s a listening endpoint may leave a waiting session unlinked
+LOOK_EVERY = 0.5  # s between two looks at whether a waiting session is linked
 
 
 class BusError(Exception):
@@ -49,13 +53,25 @@ class BusOptions:
     multicast: bool = False
     listening: bool = True  # False: no endpoint of its own, it only links to others'
     eager: bool = False  # its endpoints are starting as it does: look for them often
+    defaulted: frozenset[str] = frozenset()  # "listen", "connect": ronde's, not the user's
+
+
+def _defaulted(**given: tuple[str, ...]) -> frozenset[str]:
+    """The endpoint lists not given, which take ronde's defaults unless a config file
+    names its own."""
+    return frozenset(name for name, endpoints in given.items() if not endpoints)
 
 
 def hub_options(
     listen: tuple[str, ...] = (), connect: tuple[str, ...] = (), config_file: Path | None = None
 ) -> BusOptions:
     """Options for the node others connect to (the sim): listens on the hub endpoint."""
-    return BusOptions(listen=listen or (HUB_ENDPOINT,), connect=connect, config_file=config_file)
+    return BusOptions(
+        listen=listen or (HUB_ENDPOINT,),
+        connect=connect,
+        config_file=config_file,
+        defaulted=_defaulted(listen=listen),
+    )
 
 
 def peer_options(
@@ -72,20 +88,23 @@ def peer_options(
         connect=connect or (HUB_ENDPOINT,),
         config_file=config_file,
         eager=eager,
+        defaulted=_defaulted(listen=listen, connect=connect),
     )
 
 
-def run_options(listen: tuple[str, ...], connect: tuple[str, ...]) -> BusOptions:
+def run_options(
+    listen: tuple[str, ...], connect: tuple[str, ...], config_file: Path | None = None
+) -> BusOptions:
     """Options for the run process and its sim: listening on `listen`, linked to
-    `connect` as soon as it is up."""
-    return BusOptions(listen=listen, connect=connect, eager=True)
+    `connect` as soon as it is up; a secure run's role gives its `config_file`."""
+    return BusOptions(listen=listen, connect=connect, config_file=config_file, eager=True)
 
 
-def member_options(connect: tuple[str, ...]) -> BusOptions:
+def member_options(connect: tuple[str, ...], config_file: Path | None = None) -> BusOptions:
     """Options for a run's member (perception, supervisor): linked to `connect` (the sim
     and the run) as soon as they are up, listening on no endpoint of its own, so that the
     members do not link to one another (peers learn of one another by gossip)."""
-    return BusOptions(connect=connect, listening=False, eager=True)
+    return BusOptions(connect=connect, config_file=config_file, listening=False, eager=True)
 
 
 def _insert(config: zenoh.Config, tree: dict[str, Any], prefix: str = "") -> None:
@@ -121,6 +140,8 @@ def _read_config_file(path: Path) -> dict[str, Any]:
 
 def zenoh_config(options: BusOptions) -> zenoh.Config:
     """The zenoh Config for these options (docs/wire.md §1: peer, loopback, no multicast)."""
+    tree = _read_config_file(options.config_file) if options.config_file is not None else {}
+    options = resolved(options, tree)
     config = zenoh.Config()
     retry = {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}
     if options.eager:  # its endpoints are starting too: look often
@@ -137,14 +158,39 @@ def zenoh_config(options: BusOptions) -> zenoh.Config:
             "connect": {"retry": retry},
         },
     )
-    if options.config_file is not None:
-        _insert(config, _read_config_file(options.config_file))
+    _insert(config, tree)
     endpoints = {"listen": options.listen, "connect": options.connect}
     chosen = {k: list(v) for k, v in endpoints.items() if v}
     if not options.listening:
         chosen["listen"] = []
     _insert(config, {k: {"endpoints": v} for k, v in chosen.items()})
     return config
+
+
+def authenticated(options: BusOptions) -> bool:
+    """Whether the config file gives the session credentials to prove (a secure network's,
+    whose access control lets subscribers hear per node prefix only)."""
+    if options.config_file is None:
+        return False
+    tree = _read_config_file(options.config_file)
+    try:
+        return bool(tree["transport"]["auth"]["usrpwd"]["user"])
+    except (KeyError, TypeError):
+        return False
+
+
+def resolved(options: BusOptions, tree: dict[str, Any] | None = None) -> BusOptions:
+    """The options with each default endpoint list replaced by the one the config file
+    (read into `tree`, else from its file) names, if it names one."""
+    if tree is None:
+        tree = _read_config_file(options.config_file) if options.config_file is not None else {}
+    named = {}
+    for which in options.defaulted:
+        section = tree.get(which)
+        endpoints = section.get("endpoints") if isinstance(section, dict) else None
+        if isinstance(endpoints, list):
+            named[which] = tuple(str(endpoint) for endpoint in endpoints)
+    return replace(options, defaulted=options.defaulted - set(named), **named)
 
 
 @contextmanager
@@ -156,7 +202,7 @@ def open_session(options: BusOptions) -> Iterator[zenoh.Session]:
     except BusError:
         raise
     except Exception as exc:
-        raise BusError(_unopened(options, str(exc))) from None
+        raise BusError(_unopened(resolved(options), str(exc))) from None
     try:
         yield session
     finally:
@@ -172,4 +218,69 @@ def _unopened(options: BusOptions, error: str) -> str:
             f"cannot listen on {', '.join(taken or options.listen)}: the address is in use "
             "(by another ronde run, sim or replay?); choose another with --listen ENDPOINT"
         )
+    if "Unable to connect to any of" in error:  # a client's session, which must link
+        return unlinked(options)
     return f"cannot open zenoh session: {error}"
+
+
+def linked(session: zenoh.Session) -> bool:
+    """Whether the session is linked to another (a peer, or a client's router or peer)."""
+    info = session.info
+    return bool(list(info.peers_zid()) or list(info.routers_zid()))
+
+
+def unlinked(options: BusOptions) -> str:
+    """Why a session of these options linked to nothing, endpoint by endpoint."""
+    options = resolved(options)
+    return "; ".join(_unlinked(endpoint, options) for endpoint in options.connect)
+
+
+class Refusal:
+    """Tells a session that waits for its endpoints (a watcher, a recorder) that one of them
+    refuses it: they accept TCP connections, yet it has linked to nothing for REFUSED_AFTER s."""
+
+    def __init__(self, session: zenoh.Session, options: BusOptions) -> None:
+        self.session = session
+        self.options = resolved(options)
+        self.since: float | None = None  # when it was first seen refused
+        self.looked = 0.0
+
+    def check(self) -> None:
+        """A BusError once the session has been refused for REFUSED_AFTER s."""
+        now = time.monotonic()
+        if now < self.looked + LOOK_EVERY:
+            return
+        self.looked = now
+        if linked(self.session) or not any(_listening(e) for e in self.options.connect):
+            self.since = None
+            return
+        self.since = self.since if self.since is not None else now
+        if now - self.since >= REFUSED_AFTER:
+            raise BusError(unlinked(self.options))
+
+
+def _unlinked(endpoint: str, options: BusOptions) -> str:
+    """Why a client's session could not link to `endpoint`: nothing listens there, or what
+    listens refused the session (its credentials, when the network asks for some)."""
+    if not _listening(endpoint):
+        return f"no zenoh session: nothing listens on {endpoint} (is the run started?)"
+    if options.config_file is None:
+        return (
+            f"no zenoh session: {endpoint} refused it; it asks for credentials (a secure "
+            "run's are in its OUT/secure/: --zenoh-config OUT/secure/viewer.json5)"
+        )
+    return (
+        f"no zenoh session: {endpoint} refused the credentials of --zenoh-config "
+        f"{options.config_file} (wrong, or not this run's)"
+    )
+
+
+def _listening(endpoint: str) -> bool:
+    """Whether a TCP connection to the host and port of `endpoint` is accepted."""
+    address = endpoint.split("/", 1)[-1].split("#")[0].split("?")[0]
+    host, _, port = address.rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=1.0):
+            return True
+    except (OSError, ValueError):
+        return False

@@ -47,6 +47,7 @@ from ronde.recording import Beside, Recording, read_recording
 from ronde.runfile import MEDIA_TYPE, NAME, describe
 
 if TYPE_CHECKING:
+    from ronde.access import Tls
     from ronde.calibration import Calibration
 
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
@@ -94,6 +95,8 @@ class RunSpec:
     listen: str | None = None  # the run's zenoh endpoint; default: a free loopback port
     foxglove: int | None = None  # the port of a live Foxglove WebSocket on localhost, if any
     walls: bool = True  # perception corrects the pose from the walls (False: beacons alone)
+    secure: bool = False  # access control: per-role credentials and rules (ronde.access)
+    tls: Tls | None = None  # and mutual TLS with these certificates
 
 
 class Estimate(msgspec.Struct, frozen=True):
@@ -386,10 +389,11 @@ def _fork_nodes(
     description: bytes,
     record: Path,
     filed: Path,
-) -> None:
+) -> dict[str, Path]:
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
-    supervisor. Their modules are imported here first, once for all of them."""
+    supervisor. Their modules are imported here first, once for all of them. A secure
+    run's roles' configuration files (ronde.secure), written first; none otherwise."""
     from ronde.foxglove.scene import Scene
     from ronde.perception.node import serve as perceive
     from ronde.perception.perceiver import Settings
@@ -401,14 +405,19 @@ def _fork_nodes(
     from ronde.supervisor.node import serve as supervise
 
     run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
-    member = member_options(connect=(*sim_endpoint, *run))
+    roles = {}
+    if spec.secure:
+        from ronde.secure import write_secure
+
+        roles = write_secure(spec.out / "secure", launch.hub, sim_endpoint[0], spec.tls)
+    members = (*sim_endpoint, *run)
     network = spec.network
     world = load_world(spec.world, network) if spec.world is not None else None
     robots = hosted_robots(spec)
 
     def sim() -> None:
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
-        options = run_options(listen=sim_endpoint, connect=run)
+        options = run_options(sim_endpoint, run, roles.get("sim"))
         scene = functools.partial(Scene, network)  # Foxglove's messages beside ronde's
         with FilingRecording(record, filed, scene) as recording:
             recording.attach(NAME, description, MEDIA_TYPE)
@@ -416,21 +425,26 @@ def _fork_nodes(
             recording.file(Filed(clock=clock))
 
     def perception(robot: RobotRun) -> None:
+        member = member_options(members, roles.get("perception"))
         perceive(network, robot.name, member, Settings(walls=spec.walls), leave_with_clock=False)
 
     def supervisor(robot: RobotRun) -> None:
         core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)
         place = network.places[robot.start]
         pose = (place.x, place.y, math.radians(place.heading or 0.0))
+        member = member_options(members, roles.get("supervisor"))
         supervise(core, pose, robot.name, member, leave_with_clock=False)
 
     launch.fork("sim", sim)
     if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it
         viewer = peer_options(connect=(*sim_endpoint, *run), eager=True)
+        if spec.secure:  # the viewer's credentials: linked to the hub alone
+            viewer = peer_options(connect=run, config_file=roles["viewer"], eager=True)
         launch.fork("foxglove", functools.partial(_show, spec, viewer, time.time_ns()))
     for robot in spec.robots:
         launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))
         launch.fork(f"{robot.name}-supervisor", functools.partial(supervisor, robot))
+    return roles
 
 
 def _show(spec: RunSpec, options: BusOptions, start_ns: int) -> None:
@@ -495,9 +509,10 @@ def run(
     t = 0.0
     try:
         with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
-            _fork_nodes(launch, spec, graph, plans, description, record, filed)
+            roles = _fork_nodes(launch, spec, graph, plans, description, record, filed)
             on_started()
-            with open_session(run_options(listen=(launch.hub,), connect=())) as session:
+            hub = run_options((launch.hub,), (), roles.get("run"))
+            with open_session(hub) as session:
                 for name in names:  # for a recorder that joins
                     session.declare_queryable(
                         wire.Keys(name).run, lambda query: query.reply(query.key_expr, description)

@@ -1,7 +1,8 @@
 """Hearing a network: the samples on some key expressions, handed from zenoh's threads to
 one loop with the wall time each was heard at. A sample the loop only needs the latest of
 (`keep_latest`) replaces the one before it on its key instead of queueing, so a slow loop
-never falls behind a flood of high-rate topics."""
+never falls behind a flood of high-rate topics. A tap may be given a `check` that every
+`take` runs first (bus.Refusal's: it raises once the network refuses the session)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ class Tap:
         session: zenoh.Session,
         scopes: list[str],
         keep_latest: Callable[[str, bytes], bool] | None = None,
+        check: Callable[[], None] = lambda: None,
     ) -> None:
         # not a SimpleQueue: its get(timeout) interrupted by a signal past its deadline
         # waits forever (CPython 3.11), and the signal that stops a watcher comes while it waits
@@ -30,6 +32,7 @@ class Tap:
         self._latest: dict[str, Heard] = {}
         self._lock = threading.Lock()
         self._keep_latest = keep_latest
+        self._check = check
         self._subscribers = [session.declare_subscriber(s, self._on_sample) for s in scopes]
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -43,6 +46,7 @@ class Tap:
 
     def take(self, wait: float) -> list[Heard]:
         """The queued samples, waiting up to `wait` s for the first."""
+        self._check()
         found = []
         try:
             found.append(self._queue.get(timeout=wait) if wait > 0 else self._queue.get_nowait())

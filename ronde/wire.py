@@ -19,6 +19,13 @@ WIRE_VERSION = 1
 ROOT = "ronde"
 MAX_PAYLOAD = 64 * 1024
 ROBOT_NAME = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
+NODES = (
+    "sim",
+    "vehicle",
+    "perception",
+    "supervisor",
+    "run",
+)  # a robot's keys: ROOT/<robot>/<node>/...
 RUN_PEERS = f"{ROOT}/run/peers"  # queryable: the ids of the sessions linked to a run's hub
 
 
@@ -31,6 +38,22 @@ Row = Annotated[list[float], msgspec.Meta(min_length=3, max_length=3)]
 Covariance = Annotated[list[Row], msgspec.Meta(min_length=3, max_length=3)]  # of (x, y, theta)
 Row2 = Annotated[list[float], msgspec.Meta(min_length=2, max_length=2)]
 Covariance2 = Annotated[list[Row2], msgspec.Meta(min_length=2, max_length=2)]  # of (rho, alpha)
+
+
+def by_node(scope: str) -> list[str]:
+    """The key expression `scope` as one per node of NODES where it spans several
+    (`ronde/**`, `ronde/r1/**`, `ronde/r1/*/events`), else itself: the same keys, heard
+    where an access control allows subscribers per node prefix only."""
+    parts = scope.split("/")
+    if parts[0] != ROOT or len(parts) < 2:
+        return [scope]
+    if parts[1:] == ["**"]:
+        parts = [ROOT, "*", "*", "**"]
+    elif parts[2:] == ["**"]:
+        parts = [ROOT, parts[1], "*", "**"]
+    if len(parts) < 4 or parts[2] != "*":
+        return [scope]
+    return ["/".join([ROOT, parts[1], node, *parts[3:]]) for node in NODES]
 
 
 class WireError(ValueError):

@@ -23,6 +23,7 @@ from ronde.cli import CommandError
 from ronde.diagnostics import did_you_mean
 
 if TYPE_CHECKING:
+    from ronde.access import Tls
     from ronde.cli.console import Level
     from ronde.places.model import PlaceNetwork
     from ronde.wire import Keys
@@ -95,6 +96,13 @@ KeyExpr = Annotated[
 Explain = Annotated[
     bool, typer.Option("--explain", help="Print what held back every goal not dispatched.")
 ]
+TlsFile = Annotated[
+    Path | None,
+    typer.Option(
+        help="With --secure and a tls/ --listen endpoint, mutual TLS: the certificate "
+        "authority, and the certificate and key (PEM) every process of the run presents.",
+    ),
+]
 CalibrationFile = Annotated[
     Path | None,
     typer.Option("--calibration", help="The robot's calibration file (`ronde calibrate --out`)."),
@@ -157,6 +165,33 @@ def node_options(command: Callable[..., None]) -> Callable[..., None]:
 
     with_node_options.__signature__ = own.replace(parameters=[*parameters, *_NODE_OPTIONS])
     return with_node_options
+
+
+def tls(
+    secure: bool, listen: str, ca: Path | None, cert: Path | None, key: Path | None
+) -> Tls | None:
+    """The mutual TLS of `--tls-ca`, `--tls-cert` and `--tls-key` (None: none of them); a
+    CommandError unless all three are given, readable, with --secure and a tls/ endpoint."""
+    from ronde.access import Tls
+
+    given = {"--tls-ca": ca, "--tls-cert": cert, "--tls-key": key}
+    if all(path is None for path in given.values()):
+        return None
+    missing = [name for name, path in given.items() if path is None]
+    if missing:
+        raise CommandError(f"{', '.join(missing)}: mutual TLS needs all of {', '.join(given)}")
+    if not secure:
+        raise CommandError("--tls-ca, --tls-cert, --tls-key: they go with --secure")
+    if not listen.startswith("tls/"):
+        address = listen.split("/", 1)[-1]
+        raise CommandError(f"--listen {listen}: mutual TLS needs a tls/ endpoint: tls/{address}")
+    for name, path in given.items():
+        try:
+            path.read_bytes()
+        except OSError as exc:
+            raise CommandError(f"{name}: cannot read {path}: {exc.strerror or exc}") from None
+    ca, cert, key = (path.resolve() for path in given.values() if path is not None)
+    return Tls(ca, cert, key)
 
 
 def key_expressions(keyexpr: str | None, default: list[str]) -> list[str]:

@@ -145,13 +145,18 @@ def send(
 ) -> None:
     """Send one text command to the vehicle and print its JSON reply on one line; exit 2
     when it is refused or none comes."""
+    from ronde.bus import linked, unlinked
     from ronde.node import Node
+    from ronde.secure import unanswered
     from ronde.vehicle.client import NoAnswer, VehicleClient
 
     with Node("send", node.robot, node.bus()) as bus:
         answer = VehicleClient(bus, timeout).send(command)
+        alone = isinstance(answer, NoAnswer) and bus.session is not None and not linked(bus.session)
+    if alone:
+        raise CommandError(unlinked(node.bus()))
     if isinstance(answer, NoAnswer):
-        raise CommandError(answer.error)
+        raise CommandError(answer.error + unanswered(node.keys().cmd, node.zenoh_config))
     print(json.dumps(msgspec.to_builtins(answer)))
     if not answer.ok:
         raise typer.Exit(2)

@@ -85,7 +85,7 @@ def _ask(key: str, text: str, timeout: float, bus: BusOptions, who: str) -> None
 
     import zenoh
 
-    from ronde.bus import open_session
+    from ronde.bus import linked, open_session, unlinked
 
     deadline = time.monotonic() + timeout
     answers: list[zenoh.Sample] = []
@@ -96,8 +96,14 @@ def _ask(key: str, text: str, timeout: float, bus: BusOptions, who: str) -> None
             answers = [r.ok for r in replies if r.ok is not None]
             if not answers:
                 time.sleep(0.05)
+        alone = not answers and not linked(session)
+    if alone:
+        raise CommandError(unlinked(bus))
     if not answers:
-        raise CommandError(f"no {who} answered on {key} within {timeout:g} s")
+        from ronde.secure import unanswered
+
+        why = unanswered(key, bus.config_file)
+        raise CommandError(f"no {who} answered on {key} within {timeout:g} s{why}")
     reply = msgspec.json.decode(answers[0].payload.to_bytes())
     print(json.dumps(reply))
     if not reply.get("ok"):
@@ -125,6 +131,17 @@ def run(
     foxglove: options.Foxglove = None,
     verbose: options.Verbose = False,
     quiet: options.Quiet = False,
+    secure: Annotated[
+        bool,
+        typer.Option(
+            "--secure",
+            help="Access control: per-role passwords and rules; the operator's and the "
+            "viewer's zenoh configs in OUT/secure/.",
+        ),
+    ] = False,
+    tls_ca: options.TlsFile = None,
+    tls_cert: options.TlsFile = None,
+    tls_key: options.TlsFile = None,
 ) -> None:
     """Fly a mission: the sim (hosting the vehicle controller), perception and supervisor
     as processes on zenoh; exit 0 if and only if every task succeeded."""
@@ -153,6 +170,8 @@ def run(
 
         load_calibration(calibration)  # and a calibration file the vehicle would refuse
         calibration = calibration.resolve()
+    hub = hub_endpoint(listen)
+    tls = options.tls(secure, hub, tls_ca, tls_cert, tls_key)
     robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
     spec = RunSpec(
         places=places.resolve(),
@@ -163,8 +182,10 @@ def run(
         realtime=realtime,
         rules=tuple(r.resolve() for r in rules or ()),
         world=world.resolve() if world else None,
-        listen=hub_endpoint(listen),
+        listen=hub,
         foxglove=options.foxglove_port(foxglove),
+        secure=secure,
+        tls=tls,
     )
     judged = fly(spec, explain, level)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
@@ -194,6 +215,8 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
     if level is not Level.quiet:
         watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
         hub = escape(str(spec.listen))
+        if spec.secure:
+            watch = f"ronde watch --zenoh-config {spec.out / 'secure' / 'viewer.json5'}"
         out.print(f"listening on {hub}: [bold]{escape(watch)}[/bold] shows the events")
         if spec.foxglove is not None:
             out.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{spec.foxglove}[/bold]")

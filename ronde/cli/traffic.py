@@ -21,6 +21,7 @@ from ronde.cli import CommandError, app, errors, options
 if TYPE_CHECKING:
     import zenoh
 
+    from ronde.bus import BusOptions
     from ronde.tap import Tap
     from ronde.watch import Filter, Palette, Status
 
@@ -39,8 +40,23 @@ def _stop_on_signals() -> threading.Event:
     return stopping
 
 
-def _where(connect: tuple[str, ...]) -> str:
-    return ", ".join(connect)
+def _where(bus: BusOptions, which: str = "connect") -> str:
+    """The endpoints the session connects to (or listens on), the config file's if ronde's
+    defaults gave way to them."""
+    from ronde.bus import resolved
+
+    return ", ".join(getattr(resolved(bus), which))
+
+
+def _per_node(scopes: list[str], bus: BusOptions) -> list[str]:
+    """The scopes, one per node prefix when the session proves credentials: a secure
+    network's access control lets subscribers hear per node prefix only (ronde.access)."""
+    from ronde.bus import authenticated
+    from ronde.wire import by_node
+
+    if not authenticated(bus):
+        return scopes
+    return [split for scope in scopes for split in by_node(scope)]
 
 
 @app.command()
@@ -66,19 +82,20 @@ def watch(
 ) -> None:
     """Print a running network's events as they come, one line each, and a status line per
     robot; it waits for a run, and outlives it."""
-    from ronde.bus import open_session, peer_options
+    from ronde.bus import Refusal, open_session, peer_options
     from ronde.tap import Tap
     from ronde.watch import Filter, folded, read
 
     shown = Filter(frozenset(robot or ()), frozenset(node or ()), frozenset(topic or ()))
     scopes = options.key_expressions(keyexpr, shown.key_expressions())
     bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
+    scopes = _per_node(scopes, bus)
     stopping = _stop_on_signals()
     with open_session(bus) as session:
         keep = None if as_json else (lambda key, payload: folded(read(key, payload)))
-        tap = Tap(session, scopes, keep)
+        tap = Tap(session, scopes, keep, Refusal(session, bus).check)
         errors.print(
-            f"watching {escape(' '.join(scopes))} on {escape(_where(bus.connect))}; Ctrl-C stops",
+            f"watching {escape(' '.join(scopes))} on {escape(_where(bus))}; Ctrl-C stops",
             style="dim",
         )
         try:
@@ -167,7 +184,7 @@ def record(
 ) -> None:
     """Record a running network's traffic into an MCAP file until SIGINT or SIGTERM; the
     file is flushed every second, so a recorder killed leaves it readable to then."""
-    from ronde.bus import open_session, peer_options
+    from ronde.bus import Refusal, open_session, peer_options
     from ronde.recorder import Stamps
     from ronde.recording import Recording
     from ronde.runfile import MEDIA_TYPE, NAME
@@ -175,6 +192,7 @@ def record(
 
     scopes = options.key_expressions(keyexpr, ["ronde/**"])
     bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
+    scopes = _per_node(scopes, bus)
     stopping = _stop_on_signals()
     try:
         out_file.parent.mkdir(parents=True, exist_ok=True)
@@ -186,9 +204,9 @@ def record(
     described: set[bytes] = set()
     count = 0
     with recording, open_session(bus) as session:
-        tap = Tap(session, scopes)
+        tap = Tap(session, scopes, check=Refusal(session, bus).check)
         errors.print(
-            f"recording {escape(' '.join(scopes))} on {escape(_where(bus.connect))} into "
+            f"recording {escape(' '.join(scopes))} on {escape(_where(bus))} into "
             f"{escape(str(out_file))}; Ctrl-C stops",
             style="dim",
         )
@@ -297,7 +315,7 @@ def replay(
                 live.take(key, payload)
 
         try:
-            where = escape(_where(bus.listen))
+            where = escape(_where(bus, "listen"))
             if wait:
                 waiting = "a subscriber" + (" or a Foxglove client" if live else "")
                 errors.print(f"replaying {escape(str(file))} on {where}: waiting for {waiting}")

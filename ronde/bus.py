@@ -219,7 +219,7 @@ def _unopened(options: BusOptions, error: str) -> str:
             "(by another ronde run, sim or replay?); choose another with --listen ENDPOINT"
         )
     if "Unable to connect to any of" in error:  # a client's session, which must link
-        return unlinked(options)
+        return f"no zenoh session: {unlinked(options)}"
     return f"cannot open zenoh session: {error}"
 
 
@@ -256,22 +256,22 @@ class Refusal:
             return
         self.since = self.since if self.since is not None else now
         if now - self.since >= REFUSED_AFTER:
-            raise BusError(unlinked(self.options))
+            raise BusError(f"linked to nothing: {unlinked(self.options)}")
 
 
 def _unlinked(endpoint: str, options: BusOptions) -> str:
-    """Why a client's session could not link to `endpoint`: nothing listens there, or what
-    listens refused the session (its credentials, when the network asks for some)."""
+    """Why a session could not link to `endpoint`: nothing listens there, or what listens
+    refused the session (its credentials, when the network asks for some)."""
     if not _listening(endpoint):
-        return f"no zenoh session: nothing listens on {endpoint} (is the run started?)"
+        return f"nothing listens on {endpoint} (is the run started?)"
     if options.config_file is None:
         return (
-            f"no zenoh session: {endpoint} refused it; it asks for credentials (a secure "
-            "run's are in its OUT/secure/: --zenoh-config OUT/secure/viewer.json5)"
+            f"{endpoint} refused the session; it asks for credentials (a secure run's are in "
+            "its OUT/secure/: --zenoh-config OUT/secure/viewer.json5)"
         )
     return (
-        f"no zenoh session: {endpoint} refused the credentials of --zenoh-config "
-        f"{options.config_file} (wrong, or not this run's)"
+        f"{endpoint} refused the credentials of --zenoh-config {options.config_file} "
+        "(wrong, or not this run's)"
     )
 
 

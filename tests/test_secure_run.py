@@ -96,7 +96,7 @@ def test_a_secure_run_lets_the_operator_command_and_the_viewer_watch_alone(
         assert "the viewer" in refused.stderr, refused.stderr
     unknown = done["no credentials"]
     assert unknown.returncode == 2 and "Traceback" not in unknown.stderr
-    assert f"{hub} refused it; it asks for credentials" in unknown.stderr
+    assert f"{hub} refused the session; it asks for credentials" in unknown.stderr
     for name in ("wrong password", "wrong password watch"):
         assert done[name].returncode == 2 and "Traceback" not in done[name].stderr
         assert f"{hub} refused the credentials of --zenoh-config {wrong}" in done[name].stderr

@@ -152,11 +152,14 @@ def send(
 
     with Node("send", node.robot, node.bus()) as bus:
         answer = VehicleClient(bus, timeout).send(command)
-        alone = isinstance(answer, NoAnswer) and bus.session is not None and not linked(bus.session)
-    if alone:
-        raise CommandError(unlinked(node.bus()))
+        alone = bus.session is not None and not linked(bus.session)
     if isinstance(answer, NoAnswer):
-        raise CommandError(answer.error + unanswered(node.keys().cmd, node.zenoh_config))
+        why = (
+            f"; linked to nothing: {unlinked(node.bus())}"
+            if alone
+            else unanswered(node.keys().cmd, node.zenoh_config)
+        )
+        raise CommandError(answer.error + why)
     print(json.dumps(msgspec.to_builtins(answer)))
     if not answer.ok:
         raise typer.Exit(2)

@@ -97,12 +97,10 @@ def _ask(key: str, text: str, timeout: float, bus: BusOptions, who: str) -> None
             if not answers:
                 time.sleep(0.05)
         alone = not answers and not linked(session)
-    if alone:
-        raise CommandError(unlinked(bus))
     if not answers:
         from ronde.secure import unanswered
 
-        why = unanswered(key, bus.config_file)
+        why = f"; linked to nothing: {unlinked(bus)}" if alone else unanswered(key, bus.config_file)
         raise CommandError(f"no {who} answered on {key} within {timeout:g} s{why}")
     reply = msgspec.json.decode(answers[0].payload.to_bytes())
     print(json.dumps(reply))

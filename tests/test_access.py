@@ -5,6 +5,7 @@ and the clients of a run, without the run)."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import time
@@ -29,6 +30,8 @@ from ronde.access import (
     role_config,
 )
 from ronde.bus import BusOptions, authenticated, peer_options, resolved
+from ronde.cli import CommandError
+from ronde.cli.options import tls as tls_options
 from ronde.launch import free_port
 from ronde.secure import unanswered, write_secure
 
@@ -153,6 +156,30 @@ def test_a_role_s_config_file_gives_its_endpoints_and_asks_for_per_node_subscrib
     assert "refused" in refused and "viewer" in refused and "ronde/*/run/description" in refused
     assert unanswered("ronde/r1/vehicle/cmd", files["operator"]) == ""
     assert unanswered("ronde/r1/vehicle/cmd", None) == ""
+
+
+def test_mutual_tls_needs_its_three_files_secure_and_a_tls_endpoint(tmp_path: Path) -> None:
+    ca, cert, key = (tmp_path / name for name in ("ca.pem", "cert.pem", "key.pem"))
+    for path in (ca, cert, key):
+        path.write_text("PEM\n")
+    hub = "tls/127.0.0.1:7447"
+    assert tls_options(True, hub, None, None, None) is None
+    assert tls_options(True, hub, ca, cert, key) == Tls(ca, cert, key)
+    refusals = {
+        "--tls-key: mutual TLS needs all of": (True, hub, ca, cert, None),
+        "they go with --secure": (False, hub, ca, cert, key),
+        "needs a tls/ endpoint: tls/127.0.0.1:7447": (True, "tcp/127.0.0.1:7447", ca, cert, key),
+        f"--tls-ca: cannot read {tmp_path / 'none.pem'}": (
+            True,
+            hub,
+            tmp_path / "none.pem",
+            cert,
+            key,
+        ),
+    }
+    for message, given in refusals.items():
+        with pytest.raises(CommandError, match=re.escape(message)):
+            tls_options(*given)
 
 
 def test_the_keys_are_split_per_node_where_a_scope_spans_several() -> None:
@@ -311,6 +338,11 @@ def test_real_sessions_over_mutual_tls_refuse_a_client_without_a_certificate(
         (tmp_path / name).write_text(texts[name])
     with _open(texts["run"]), _open(texts["sim"]) as node:
         node.declare_queryable("ronde/r1/vehicle/cmd", lambda q: q.reply(q.key_expr, b"ok"))
+        with _open(texts["supervisor"]) as member:  # a member links to the sim and the hub
+            deadline = time.monotonic() + 5.0
+            while len(list(member.info.peers_zid())) < 2:
+                assert time.monotonic() < deadline, "the supervisor did not link to both"
+                time.sleep(0.05)
         with _open(texts["operator"]) as operator:
             deadline = time.monotonic() + 5.0
             while not (answers := _asked(operator, "ronde/r1/vehicle/cmd")):

@@ -32,6 +32,7 @@ from ronde import wire
 NODE_ROLES = ("sim", "perception", "supervisor")  # a run's processes besides the run itself
 CLIENT_ROLES = ("operator", "viewer")  # people's tools: `ronde watch`, `send`, `mission`
 ROLES = NODE_ROLES + CLIENT_ROLES
+RUN_VIEWER = "foxglove"  # the run's own viewer node: a viewer that waits for the hub
 
 READ = [f"{wire.ROOT}/*/{node}/**" for node in wire.NODES]  # what anyone may hear
 DESCRIPTION = f"{wire.ROOT}/*/run/description"
@@ -181,7 +182,12 @@ def _tls(tls: Tls, listens: bool) -> dict[str, Any]:
 
 
 def role_config(role: str, network: Network) -> dict[str, Any]:
-    """The zenoh configuration of `role`, or of the run itself (`run`, the hub)."""
+    """The zenoh configuration of `role`, of the run itself (`run`, the hub) or of its own
+    viewer (RUN_VIEWER: the viewer's, whose session waits for the hub to come up)."""
+    if role == RUN_VIEWER:
+        viewer = role_config("viewer", network)
+        viewer["connect"] |= {"timeout_ms": -1, "exit_on_failure": False}
+        return viewer
     usrpwd: dict[str, Any] = {}
     if role != "run":
         usrpwd = {"user": role, "password": network.passwords[role]}
@@ -209,10 +215,11 @@ def role_config(role: str, network: Network) -> dict[str, Any]:
 
 
 def configs(network: Network) -> dict[str, str]:
-    """Every role's configuration (and the run's, `run`) as JSON5 text, and the hub's and
-    the sim's dictionaries (`hub.dict`, `sim.dict`)."""
+    """Every role's configuration (and the run's, `run`, and its viewer's, RUN_VIEWER) as
+    JSON5 text, and the hub's and the sim's dictionaries (`hub.dict`, `sim.dict`)."""
     texts = {
-        role: json.dumps(role_config(role, network), indent=2) + "\n" for role in ("run", *ROLES)
+        role: json.dumps(role_config(role, network), indent=2) + "\n"
+        for role in ("run", *ROLES, RUN_VIEWER)
     }
     texts["hub.dict"] = dictionary(network.passwords, ROLES)
     texts["sim.dict"] = dictionary(network.passwords, NODE_ROLES[1:])

@@ -439,7 +439,7 @@ def _fork_nodes(
     if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it
         viewer = peer_options(connect=(*sim_endpoint, *run), eager=True)
         if spec.secure:  # the viewer's credentials: linked to the hub alone
-            viewer = peer_options(connect=run, config_file=roles["viewer"], eager=True)
+            viewer = peer_options(connect=run, config_file=roles["foxglove"], eager=True)
         launch.fork("foxglove", functools.partial(_show, spec, viewer, time.time_ns()))
     for robot in spec.robots:
         launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))

@@ -70,8 +70,8 @@ def test_the_configurations_are_a_pure_function_zenoh_accepts(tmp_path: Path) ->
     network = _network(tmp_path, Tls(tmp_path / "ca.pem", tmp_path / "c.pem", tmp_path / "k.pem"))
     texts = configs(network)
     assert texts == configs(network)
-    assert set(texts) == {"run", *ROLES, "hub.dict", "sim.dict"}
-    for role in ("run", *ROLES):
+    assert set(texts) == {"run", *ROLES, "foxglove", "hub.dict", "sim.dict"}
+    for role in ("run", *ROLES, "foxglove"):
         tree = json5.loads(texts[role])
         config = zenoh.Config()
         for key, value in tree.items():  # zenoh refuses an unknown or mistyped field
@@ -101,6 +101,14 @@ def test_each_role_proves_itself_and_only_the_hub_and_the_sim_check(tmp_path: Pa
         assert config["mode"] == "client" and config["connect"]["endpoints"] == [network.hub]
         assert config["listen"]["endpoints"] == []
     assert role_config("supervisor", network)["connect"]["endpoints"] == [network.sim, network.hub]
+    # the run's own viewer (its Foxglove node) is the viewer, whose session waits for the hub
+    waits = role_config("foxglove", network)
+    assert waits.pop("connect") == {
+        "endpoints": [network.hub],
+        "timeout_ms": -1,
+        "exit_on_failure": False,
+    }
+    assert waits == {k: v for k, v in role_config("viewer", network).items() if k != "connect"}
 
 
 def test_a_password_a_dictionary_could_not_hold_is_refused() -> None:
@@ -131,7 +139,7 @@ def test_the_rules_say_who_commands_who_publishes_the_sim_and_that_the_viewer_re
 
 def test_the_run_writes_its_files_for_its_owner_alone(tmp_path: Path) -> None:
     files = write_secure(tmp_path / "secure", "tcp/127.0.0.1:7600", "tcp/127.0.0.1:7601")
-    assert set(files) == {"run", *ROLES}
+    assert set(files) == {"run", *ROLES, "foxglove"}
     assert (tmp_path / "secure").stat().st_mode & 0o777 == 0o700
     for path in (tmp_path / "secure").iterdir():
         assert path.stat().st_mode & 0o777 == 0o600

@@ -1,18 +1,22 @@
 """`ronde run --secure` and real clients: the viewer watches and is refused commands, the
 operator sends and asks the mission, no or wrong credentials get no session; the run
-flies its mission as an open one does."""
+flies its mission as an open one does, and its Foxglove node hears it as a viewer."""
 
 from __future__ import annotations
 
 import json
 import signal
 import socket
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 
+from ronde.launch import free_port
+
+from foxglove_client import Heard, listen
 from helpers import DATA, run_ronde, start_ronde
 
 pytestmark = pytest.mark.processes
@@ -108,3 +112,22 @@ def test_a_secure_run_lets_the_operator_command_and_the_viewer_watch_alone(
     heard = {json.loads(line)["key"] for line in (tmp_path / "watch").read_text().splitlines()}
     assert {"ronde/r1/sim/clock", "ronde/r1/vehicle/pose", "ronde/r1/supervisor/events"} <= heard
     assert "Traceback" not in (tmp_path / "watch-errors").read_text()
+
+
+@pytest.mark.timeout(300)
+def test_a_secure_run_s_foxglove_node_hears_the_robot_as_a_viewer(tmp_path: Path, hub: str) -> None:
+    port = free_port()
+    heard: list[Heard] = []
+    client = threading.Thread(
+        target=lambda: heard.append(listen(f"ws://127.0.0.1:{port}", lambda h: False, 90))
+    )
+    client.start()
+    out = tmp_path / "flown"
+    args = ["--start", "dock", "--secure", "--foxglove", str(port), "--listen", hub]
+    done = run_ronde("run", MISSION, *args, "--out", out, timeout=200)
+    client.join(timeout=30)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    moves = [t for m in heard[0].messages["/tf"] for t in m.transforms if t.child_frame_id == "r1"]
+    assert len(moves) > 20  # the robot's pose and truth, heard through the hub
+    assert heard[0].messages["/r1/sonar"] and heard[0].messages["/map"]
+    assert "Traceback" not in (out / "logs" / "foxglove.log").read_text()

@@ -14,7 +14,8 @@ roles may do, at the hub:
 - perception and the supervisor publish their own node's keys and their own `sim/ack`;
 - only the supervisor and the operator query `vehicle/cmd` and `supervisor/mission`;
 - the viewer subscribes, per node prefix (`ronde/*/sim/**`, ...: a subscriber on `ronde/**`
-  is refused, since no rule names it), and queries `run/description`, nothing else.
+  is refused, since no rule names it), and queries `run/description`, nothing else (the
+  run's own Foxglove node, RUN_VIEWER, is a viewer whose session waits for the hub).
 
 A refused query is not answered: the asker hears no reply, at once.
 """
@@ -134,8 +135,8 @@ def queries(role: str) -> list[str]:
 
 
 def access_control() -> dict[str, Any]:
-    """The hub's `access_control` section: one rule per role and flow, one subject per
-    role (its username), everything else denied."""
+    """The hub's `access_control` section: each role's permissions as its rules, one
+    subject per role (its username), everything else denied."""
     rules, policies = [], []
     for role, permissions in PERMISSIONS.items():
         ids = []

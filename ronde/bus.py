@@ -220,7 +220,7 @@ def _unopened(options: BusOptions, error: str) -> str:
         )
     if "Unable to connect to any of" in error:  # a client's session, which must link
         return f"no zenoh session: {unlinked(options)}"
-    return f"cannot open zenoh session: {error}"
+    return f"cannot open zenoh session: {error.split(' at /')[0]}"  # not zenoh's source line
 
 
 def linked(session: zenoh.Session) -> bool:

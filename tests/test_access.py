@@ -169,7 +169,9 @@ def test_a_role_s_config_file_gives_its_endpoints_and_asks_for_per_node_subscrib
 def test_mutual_tls_needs_its_three_files_secure_and_a_tls_endpoint(tmp_path: Path) -> None:
     ca, cert, key = (tmp_path / name for name in ("ca.pem", "cert.pem", "key.pem"))
     for path in (ca, cert, key):
-        path.write_text("PEM\n")
+        path.write_text("-----BEGIN CERTIFICATE-----\n")
+    none, mission = tmp_path / "none.pem", tmp_path / "night.mission"
+    mission.write_text("be at dock during +1s-+2s\n")
     hub = "tls/127.0.0.1:7447"
     assert tls_options(True, hub, None, None, None) is None
     assert tls_options(True, hub, ca, cert, key) == Tls(ca, cert, key)
@@ -177,13 +179,8 @@ def test_mutual_tls_needs_its_three_files_secure_and_a_tls_endpoint(tmp_path: Pa
         "--tls-key: mutual TLS needs all of": (True, hub, ca, cert, None),
         "they go with --secure": (False, hub, ca, cert, key),
         "needs a tls/ endpoint: tls/127.0.0.1:7447": (True, "tcp/127.0.0.1:7447", ca, cert, key),
-        f"--tls-ca: cannot read {tmp_path / 'none.pem'}": (
-            True,
-            hub,
-            tmp_path / "none.pem",
-            cert,
-            key,
-        ),
+        f"--tls-ca: cannot read {none}": (True, hub, none, cert, key),
+        f"--tls-key: {mission}: expected a PEM file": (True, hub, ca, cert, mission),
     }
     for message, given in refusals.items():
         with pytest.raises(CommandError, match=re.escape(message)):

@@ -187,9 +187,11 @@ def tls(
         raise CommandError(f"--listen {listen}: mutual TLS needs a tls/ endpoint: tls/{address}")
     for name, path in given.items():
         try:
-            path.read_bytes()
+            pem = path.read_bytes()
         except OSError as exc:
             raise CommandError(f"{name}: cannot read {path}: {exc.strerror or exc}") from None
+        if b"-----BEGIN " not in pem:
+            raise CommandError(f"{name}: {path}: expected a PEM file (-----BEGIN ...)")
     ca, cert, key = (path.resolve() for path in given.values() if path is not None)
     return Tls(ca, cert, key)
 

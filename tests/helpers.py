@@ -71,3 +71,19 @@ def drive(launch: Launch, *script: str, robot: str = "r1") -> Drive:
 def always_clear(p: object, q: object) -> bool:
     """A line of sight between any two points: nothing blocks it."""
     return True
+
+
+def certificates(folder: Path) -> tuple[Path, Path, Path]:
+    """A certificate authority, and a certificate it signed for 127.0.0.1 and its key, made
+    by openssl in `folder`: (ca.pem, cert.pem, key.pem)."""
+
+    def openssl(*args: str) -> None:
+        subprocess.run(["openssl", *args], cwd=folder, check=True, capture_output=True)
+
+    new = ("-newkey", "rsa:2048", "-nodes", "-days", "2")
+    openssl("req", "-x509", *new, "-keyout", "ca.key", "-out", "ca.pem", "-subj", "/CN=ronde CA")
+    openssl("req", *new[:3], "-keyout", "key.pem", "-out", "cert.csr", "-subj", "/CN=ronde")
+    (folder / "san.cnf").write_text("subjectAltName=IP:127.0.0.1\n")
+    signed = ("-CA", "ca.pem", "-CAkey", "ca.key", "-CAcreateserial", "-extfile", "san.cnf")
+    openssl("x509", "-req", "-in", "cert.csr", *signed, "-out", "cert.pem", "-days", "2")
+    return folder / "ca.pem", folder / "cert.pem", folder / "key.pem"

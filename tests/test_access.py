@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import subprocess
 import time
 from collections.abc import Iterator
 from contextlib import ExitStack
@@ -34,6 +33,8 @@ from ronde.cli import CommandError
 from ronde.cli.options import tls as tls_options
 from ronde.launch import free_port
 from ronde.secure import unanswered, write_secure
+
+from helpers import certificates
 
 PASSWORDS = {role: f"{role}-secret" for role in ROLES}
 SETTLE = 0.5  # s for declarations to reach the hub and the sim
@@ -276,66 +277,11 @@ def test_real_sessions_without_or_with_wrong_credentials_get_none(secured: tuple
     assert hub != sim
 
 
-def _certificates(folder: Path) -> Tls:
-    """A certificate authority and one certificate it signed for 127.0.0.1, made by
-    openssl."""
-
-    def openssl(*args: str) -> None:
-        subprocess.run(["openssl", *args], cwd=folder, check=True, capture_output=True)
-
-    openssl(
-        "req",
-        "-x509",
-        "-newkey",
-        "rsa:2048",
-        "-nodes",
-        "-keyout",
-        "ca.key",
-        "-out",
-        "ca.pem",
-        "-days",
-        "2",
-        "-subj",
-        "/CN=ronde test authority",
-    )
-    openssl(
-        "req",
-        "-newkey",
-        "rsa:2048",
-        "-nodes",
-        "-keyout",
-        "key.pem",
-        "-out",
-        "cert.csr",
-        "-subj",
-        "/CN=ronde",
-    )
-    (folder / "san.cnf").write_text("subjectAltName=IP:127.0.0.1\n")
-    openssl(
-        "x509",
-        "-req",
-        "-in",
-        "cert.csr",
-        "-CA",
-        "ca.pem",
-        "-CAkey",
-        "ca.key",
-        "-CAcreateserial",
-        "-out",
-        "cert.pem",
-        "-days",
-        "2",
-        "-extfile",
-        "san.cnf",
-    )
-    return Tls(folder / "ca.pem", folder / "cert.pem", folder / "key.pem")
-
-
 @pytest.mark.skipif(shutil.which("openssl") is None, reason="openssl makes the certificates")
 def test_real_sessions_over_mutual_tls_refuse_a_client_without_a_certificate(
     tmp_path: Path,
 ) -> None:
-    tls = _certificates(tmp_path)
+    tls = Tls(*certificates(tmp_path))
     hub, sim = f"tls/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     network = Network(hub, sim, PASSWORDS, tmp_path / "hub.dict", tmp_path / "sim.dict", tls)
     texts = configs(network)

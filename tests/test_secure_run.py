@@ -1,10 +1,12 @@
 """`ronde run --secure` and real clients: the viewer watches and is refused commands, the
 operator sends and asks the mission, no or wrong credentials get no session; the run
-flies its mission as an open one does, and its Foxglove node hears it as a viewer."""
+flies its mission as an open one does, its Foxglove node hears it as a viewer, and over
+mutual TLS a client without the certificates gets no session."""
 
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import socket
 import threading
@@ -17,7 +19,7 @@ import pytest
 from ronde.launch import free_port
 
 from foxglove_client import Heard, listen
-from helpers import DATA, run_ronde, start_ronde
+from helpers import DATA, certificates, run_ronde, start_ronde
 
 pytestmark = pytest.mark.processes
 
@@ -131,3 +133,33 @@ def test_a_secure_run_s_foxglove_node_hears_the_robot_as_a_viewer(tmp_path: Path
     assert len(moves) > 20  # the robot's pose and truth, heard through the hub
     assert heard[0].messages["/r1/sonar"] and heard[0].messages["/map"]
     assert "Traceback" not in (out / "logs" / "foxglove.log").read_text()
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="openssl makes the certificates")
+@pytest.mark.timeout(300)
+def test_a_secure_run_over_mutual_tls_answers_the_operator_and_no_client_without_it(
+    tmp_path: Path,
+) -> None:
+    ca, cert, key = certificates(tmp_path)
+    hub = f"tls/127.0.0.1:{free_port()}"
+    out = tmp_path / "flown"
+    tls = ["--tls-ca", ca, "--tls-cert", cert, "--tls-key", key]
+    args = ["--start", "dock", "--secure", *tls, "--listen", hub, "--out", out, "--realtime", PACE]
+    with (tmp_path / "run").open("wb") as log:
+        flying = start_ronde("run", MISSION, *args, stdout=log, stderr=log)
+        try:
+            _wait_for(out / "secure" / "operator.json5", hub)
+            operator = out / "secure" / "operator.json5"
+            config = json.loads(operator.read_text())
+            del config["transport"]["link"]  # its user and password, without the certificates
+            untrusted = tmp_path / "untrusted.json5"
+            untrusted.write_text(json.dumps(config))
+            sent = run_ronde("send", "GetEstPos", "--zenoh-config", operator, timeout=60)
+            refused = run_ronde("send", "GetEstPos", "--zenoh-config", untrusted, timeout=60)
+            assert flying.wait(timeout=200) == 0, (tmp_path / "run").read_text()[-3000:]
+        finally:
+            if flying.poll() is None:
+                flying.kill()
+    assert sent.returncode == 0 and json.loads(sent.stdout)["ok"] is True, sent.stderr
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    assert f"no zenoh session: {hub} refused" in refused.stderr

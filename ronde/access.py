@@ -5,13 +5,14 @@ Every process proves its role to the one it links to by zenoh's user/password
 authentication (`transport.auth.usrpwd`); over `tls/` endpoints with certificates given,
 mutual TLS as well. The run's hub checks every role against the dictionary of all of
 them and filters what each may send and be sent by zenoh's `access_control` rules
-(default: deny). The sim's own endpoint knows only the run's members, so the operator and
-the viewer can link to the hub alone, as zenoh clients; the run's nodes link to explicit
-endpoints with gossip off, so that no node links to a process it did not choose. What the
-roles may do, at the hub:
+(default: deny). The sim's own endpoint (and any a member listens on) knows only the run's
+members, so the operator and the viewer can link to the hub alone, as zenoh clients; the
+run's nodes link to explicit endpoints with gossip off, so that no node links to a process
+it did not choose. What the roles may do, at the hub:
 
 - the sim publishes `sim/**` and `vehicle/**` and answers `vehicle/cmd` and `sim/lockstep`;
 - perception and the supervisor publish their own node's keys and their own `sim/ack`;
+  perception answers `perception/free` and `perception/near`, which the supervisor asks;
 - only the supervisor and the operator query `vehicle/cmd` and `supervisor/mission`;
 - the viewer subscribes, per node prefix (`ronde/*/sim/**`, ...: a subscriber on `ronde/**`
   is refused, since no rule names it), and queries `run/description`, nothing else (the
@@ -39,6 +40,7 @@ READ = [f"{wire.ROOT}/*/{node}/**" for node in wire.NODES]  # what anyone may he
 DESCRIPTION = f"{wire.ROOT}/*/run/description"
 COMMANDS = [f"{wire.ROOT}/*/vehicle/cmd", f"{wire.ROOT}/*/supervisor/mission"]
 LOCKSTEP = f"{wire.ROOT}/*/sim/lockstep"
+PERCEIVED = [f"{wire.ROOT}/*/perception/free", f"{wire.ROOT}/*/perception/near"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,7 @@ PERMISSIONS: dict[str, list[Rule]] = {
     ],
     "perception": [
         _publishes(f"{wire.ROOT}/*/perception/**", f"{wire.ROOT}/*/sim/ack/perception"),
+        *_answers(*PERCEIVED),
         *_asks(LOCKSTEP),
         *NODE_HEARS,
         LEARNS,
@@ -114,7 +117,7 @@ PERMISSIONS: dict[str, list[Rule]] = {
     "supervisor": [
         _publishes(f"{wire.ROOT}/*/supervisor/**", f"{wire.ROOT}/*/sim/ack/supervisor"),
         *_answers(f"{wire.ROOT}/*/supervisor/mission"),
-        *_asks(LOCKSTEP, *COMMANDS),
+        *_asks(LOCKSTEP, *PERCEIVED, *COMMANDS),
         *NODE_HEARS,
         LEARNS,
     ],
@@ -192,7 +195,7 @@ def role_config(role: str, network: Network) -> dict[str, Any]:
     usrpwd: dict[str, Any] = {}
     if role != "run":
         usrpwd = {"user": role, "password": network.passwords[role]}
-    if role in ("run", "sim"):
+    if role in ("run", *NODE_ROLES):  # an endpoint a member may listen on checks as the sim's
         dictionary = network.hub_dictionary if role == "run" else network.sim_dictionary
         usrpwd["dictionary_file"] = str(dictionary)
     listen = {"run": [network.hub], "sim": [network.sim]}.get(role, [])

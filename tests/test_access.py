@@ -86,7 +86,7 @@ def test_each_role_proves_itself_and_only_the_hub_and_the_sim_check(tmp_path: Pa
     for role in ROLES:
         usrpwd = role_config(role, network)["transport"]["auth"]["usrpwd"]
         assert (usrpwd["user"], usrpwd["password"]) == (role, PASSWORDS[role])
-        assert ("dictionary_file" in usrpwd) == (role == "sim")
+        assert ("dictionary_file" in usrpwd) == (role in ("sim", "perception", "supervisor"))
     run = role_config("run", network)
     assert run["transport"]["auth"]["usrpwd"] == {"dictionary_file": str(network.hub_dictionary)}
     assert run["listen"]["endpoints"] == [network.hub] and run["access_control"]["enabled"]

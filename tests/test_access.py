@@ -124,6 +124,9 @@ def test_the_rules_say_who_commands_who_publishes_the_sim_and_that_the_viewer_re
     for key in ("ronde/r1/vehicle/cmd", "ronde/r1/supervisor/mission"):
         askers = {role for role in ROLES if _may(role, "ingress", "query", key)}
         assert askers == {"supervisor", "operator"}
+    free = "ronde/r1/perception/free"  # the look ahead: perception answers the supervisor
+    assert {role for role in ROLES if _may(role, "ingress", "query", free)} == {"supervisor"}
+    assert {role for role in ROLES if _may(role, "ingress", "reply", free)} == {"perception"}
     for key in ("ronde/r1/sim/clock", "ronde/r1/sim/doors", "ronde/r1/sim/batch/perception"):
         assert {role for role in ROLES if _may(role, "ingress", "put", key)} == {"sim"}
     for member in ("perception", "supervisor"):  # a member acknowledges the sim's ticks

@@ -23,6 +23,8 @@ LAYERS = [
         "node",
         "calibration",
         "consistency",
+        "access",
+        "secure",
     },
     {"recording", "recorder", "tap", "watch", "launch", "demo"},
     {"places"},

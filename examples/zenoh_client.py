@@ -1,10 +1,13 @@
 """Drive ronde's robot by its wire contract alone: zenoh and json, no ronde import.
 
-Start a simulated robot, then run this client against the sim's endpoint:
+Start a simulated robot (the sim hosts its vehicle controller), then run this client
+against the sim's endpoint (paced on the wall clock: nothing else steps its lockstep):
 
-    ronde sim --places tests/data/robot/arena.yaml --start centre --listen tcp/127.0.0.1:7447 &
-    ronde vehicle --connect tcp/127.0.0.1:7447 &
+    ronde sim --places tests/data/robot/arena.yaml --start centre --realtime \\
+        --listen tcp/127.0.0.1:7447 &
     python examples/zenoh_client.py tcp/127.0.0.1:7447
+
+(with `ronde sim --vehicle external`, start `ronde vehicle --connect tcp/127.0.0.1:7447` too).
 
 It follows `ronde/r1/sim/truth` and `ronde/r1/vehicle/pose`, sends text commands to the
 `ronde/r1/vehicle/cmd` queryable (a 2 m move, a 90 deg turn), then sends malformed commands

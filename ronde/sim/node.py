@@ -295,6 +295,14 @@ class SimNode:
             if ack.model is not None:
                 self._record(keys.model, wire.encode(ack.model))
 
+    def _record_ending(self, robot: RobotSim) -> None:
+        """The acknowledgements of the members that end the run, left waiting for a cycle
+        the ended clock will not run: their last one (the mission's end) is recorded too.
+        Other members' are not, whether or not they came in time, so runs stay the same."""
+        ending = {name for name, member in robot.lockstep.members.items() if member.ends}
+        robot.acks = [a for a in robot.acks if a[2] in ending]
+        self._record_acks(robot, sys.maxsize)
+
     def _batches(self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None) -> None:
         """The tick's batch to every member due, with the parts it wants."""
         tick = out.clock.tick
@@ -511,6 +519,8 @@ class SimNode:
         finally:
             for token in tokens:  # the members leave
                 token.undeclare()
+        for robot in self.robots:
+            self._record_ending(robot)
         self.clock["ended"] = time.time()
         self._say(f"clock ended at {self.now:.2f} s: {self._why_ended()}")
 

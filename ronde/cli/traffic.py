@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
     from ronde.bus import BusOptions
     from ronde.tap import Tap
-    from ronde.watch import Filter, Palette, Status
+    from ronde.watch import Filter, Palette, Sample, Status
 
 out = Console(highlight=False, soft_wrap=True)
 STATUS_EVERY = 2.0  # wall s between two status lines of a robot, off a terminal
@@ -152,24 +152,30 @@ def _show_plain(
 
 def _take(tap: Tap, shown: Filter, palette: Palette, status: Status, console: Console) -> None:
     """Print the events heard, fold the rest into the status lines."""
-    from rich.text import Text
-
     from ronde.watch import event_line, read
 
     for key, payload, _ in tap.take(REFRESH):
         sample = read(key, payload)
         if not shown.admits(sample.key):
             continue
-        notice = status.update(sample)
-        if notice is not None:
-            console.print(Text(f"{sample.key.robot}: {notice}", style="bold"))
+        _fold(sample, status, console)
         line = event_line(sample, palette)
         if line is not None:
             console.print(line)
     for key, payload, _ in tap.latest():
         sample = read(key, payload)
         if shown.admits(sample.key):
-            status.update(sample)
+            _fold(sample, status, console)
+
+
+def _fold(sample: Sample, status: Status, console: Console) -> None:
+    """Fold a sample into its robot's status line; say when it tells of a new run (a
+    high-rate sample is as likely as an event to be the first of one)."""
+    from rich.text import Text
+
+    notice = status.update(sample)
+    if notice is not None:
+        console.print(Text(f"{sample.key.robot}: {notice}", style="bold"))
 
 
 @app.command()

@@ -243,18 +243,7 @@ def _spawned(work: Callable[[], Any]) -> tuple[int, Any]:
 
 def _answer(work: Callable[[], Any], send: Any) -> None:
     """A spawned child's life: send `work()`'s JSON value, or the traceback to stderr."""
-    code = 1
-    try:
-        send.send(json.dumps(work()))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    except BaseException:
-        traceback.print_exc()
-    finally:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
+    _exit_after(lambda: send.send(json.dumps(work())))
 
 
 def _child(node: Callable[[], None], log: int, parent: int) -> None:
@@ -268,15 +257,24 @@ def _child(node: Callable[[], None], log: int, parent: int) -> None:
 
 def _life(work: Callable[[], object], parent: int) -> None:
     """Run `work` as a forked child: signals as a new process has them, SIGTERM when the
-    parent dies; exit 0 when it returns, its code on SystemExit, 1 and the traceback when
-    it raises."""
-    code = 1
-    try:
+    parent dies."""
+
+    def life() -> None:
         for signum in (signal.SIGTERM, signal.SIGINT):
             signal.signal(signum, signal.SIG_DFL)
         _die_with_parent()
         if os.getppid() != parent:  # it died before the request took
-            return
+            raise SystemExit(1)
+        work()
+
+    _exit_after(life)
+
+
+def _exit_after(work: Callable[[], object]) -> None:
+    """End the child process after `work`: exit 0 when it returns, its code on SystemExit,
+    1 and the traceback when it raises."""
+    code = 1
+    try:
         work()
         code = 0
     except SystemExit as exc:

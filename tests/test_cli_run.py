@@ -53,6 +53,17 @@ def test_bad_places_start_seed_world_and_rules_exit_2(tmp_path: Path) -> None:
         assert "Traceback" not in done.stderr, args
 
 
+def test_an_out_folder_that_is_a_file_exits_2_naming_it(tmp_path: Path) -> None:
+    taken = tmp_path / "taken"
+    taken.write_text("a user's file")
+    scenario = next(SCENARIOS.glob("*.yaml"))
+    for command in (["run", str(MISSIONS / "patrol.mission")], ["scenario", str(scenario)]):
+        done = run_ronde(*command, "--out", str(taken))
+        assert done.returncode == 2, (command, done.stderr)
+        assert done.stderr == f"error: --out: cannot write {taken}: File exists\n", command
+    assert taken.read_text() == "a user's file"
+
+
 def test_explain_says_why_goals_were_never_dispatched(tmp_path: Path) -> None:
     scenario = SCENARIOS / "doors-locked.scenario.yaml"
     done = run_ronde("scenario", str(scenario), "--out", str(tmp_path), "--explain", timeout=600)

@@ -3,8 +3,8 @@ takes (`--robot`, `--listen`, `--connect`, `--zenoh-config`, given to a command 
 NodeOptions by `node_options`), the building and the start place (`--places`, `--start`),
 the simulated world (`--seed`, `--world`, `--realtime`, whose factor may be left out),
 `--rules`, `--timeout`, `--explain`, `--calibration`, a run's `--listen`, the KEYEXPR a
-listener hears, `--foxglove` (whose port may be left out), `--verbose` and `--quiet`, and
-what a command makes of them."""
+listener hears, `--foxglove` (whose port may be left out), `--verbose` and `--quiet`, the folder a
+command writes into, and what a command makes of them."""
 
 from __future__ import annotations
 
@@ -286,3 +286,13 @@ def _number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def out_folder(folder: Path) -> Path:
+    """The folder `--out` names, made if it is not there; refused when it cannot be (a file
+    of that name, no permission)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CommandError(f"--out: cannot write {folder}: {exc.strerror or exc}") from None
+    return folder

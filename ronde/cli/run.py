@@ -175,7 +175,7 @@ def run(
         places=places.resolve(),
         network=building,
         robots=robots,
-        out=out_dir,
+        out=options.out_folder(out_dir),
         seed=seed,
         realtime=realtime,
         rules=tuple(r.resolve() for r in rules or ()),
@@ -290,7 +290,7 @@ def scenario(
     found = load_scenario(file)
     mismatches = []
     hub = hub_endpoint(listen)
-    for seed, spec in scenario_runs(found, out_dir).items():
+    for seed, spec in scenario_runs(found, options.out_folder(out_dir)).items():
         spec = replace(spec, listen=hub)
         out.print(f"[bold]{escape(found.name)}[/bold], seed {seed}")
         outcomes = planned(found, spec)

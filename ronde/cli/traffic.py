@@ -357,10 +357,7 @@ def report(
         result = rebuild(file, out_dir)
     except (RecordingError, NotARun) as exc:
         raise CommandError(str(exc)) from None
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CommandError(f"--out: cannot write {out_dir}: {exc.strerror or exc}") from None
+    options.out_folder(out_dir)
     judged = write_report(result, out)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)

@@ -38,6 +38,14 @@ def supervisor(
     places: options.Places = None,
     start: options.Start = None,
     rules: options.Rules = None,
+    journal: Annotated[
+        Path | None,
+        typer.Option(
+            "--journal",
+            help="SQLite file journaling the mission's goals; one that holds this mission "
+            "already is resumed from (docs/runs.md).",
+        ),
+    ] = None,
 ) -> None:
     """Run the supervisor: plan the mission, then fly it with the rule base (a node)."""
     import math
@@ -59,7 +67,7 @@ def supervisor(
     core = SupervisorCore(building, graph, tasks, plan, rule_dirs=tuple(rules or ()))
     place = building.places[start]
     pose = (place.x, place.y, math.radians(place.heading or 0.0))
-    serve(core, pose, node.robot, node.bus())
+    serve(core, pose, node.robot, node.bus(), journal=journal)
 
 
 @app.command()

@@ -27,6 +27,7 @@ from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, Di
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.explain import explain, task_label
 from ronde.supervisor.goal import Goal
+from ronde.supervisor.resume import GoalState, resume
 from ronde.supervisor.rulebase import RaisedCost, Request, RuleBase
 
 MAX_ROUNDS = 8  # rule cycles in one step while the rules keep making requests
@@ -72,6 +73,9 @@ class SupervisorCore:
         self._active: dict[str, Behaviour] = {}  # goal id -> its running behaviour
         self._moving: str | None = None  # the goal whose behaviour moves the robot
         self._tasks = [task.id for task in mission.tasks]
+        self.windows = {task.id: float(task.window.end) for task in mission.tasks}
+        self._where = {name: (place.x, place.y) for name, place in network.places.items()}
+        self._changed: dict[str, None] = {}  # the goals changed since the journal was told
         self._t = 0.0
         self._at = (start.x, start.y)  # where the robot was last seen
         self._pending = StepOutput()  # the goals formulated, told with the first step
@@ -142,6 +146,27 @@ class SupervisorCore:
             if task is None or self._goals[goal].task == task:
                 self._end(goal, "failed", "cancelled", None)
         return cancelled
+
+    def resume(self, goals: Sequence[GoalState], since: float, obs: Observation) -> None:
+        """Take up the mission from the goals a supervisor before this one journaled, last
+        at sim time `since`, the robot now at `obs` (ronde.supervisor.resume): their states
+        are asserted into the rules before the first step; the goals the resume changed
+        are told with it, after a "resumed" event."""
+        self._t, self._at = obs.t, (obs.x, obs.y)
+        states = resume(goals, self.windows, since, obs.t, self._at, self._where)
+        self._rules.restore_goals(states)
+        self._rules.settle()
+        self._goals = {goal.id: _view(goal) for goal in goals}
+        self._pending = StepOutput()
+        detail = {"since": since, "goals": len(goals)}
+        self._pending.events.append(wire.SupervisorEvent(t=obs.t, kind="resumed", detail=detail))
+        self._report_changes(self._pending, self._rules.take_changes())
+
+    def journal_changes(self) -> list[GoalState]:
+        """Every slot of each goal changed since the last call (the first call: every goal
+        as formulated), for the journal."""
+        changed, self._changed = list(self._changed), {}
+        return self._rules.goal_states(changed)
 
     @property
     def looks_ahead(self) -> bool:
@@ -265,6 +290,7 @@ class SupervisorCore:
         for goal in changes:
             before = self._goals.get(goal.id)
             self._goals[goal.id] = goal
+            self._changed[goal.id] = None
             if before and before.status == goal.status and before.verdict == goal.verdict:
                 continue  # a change of places or order, not of the lifecycle
             detail = {"goal": goal.id, "kind": goal.kind, "status": goal.status}
@@ -277,6 +303,21 @@ class SupervisorCore:
             )
         for line in self._rules.take_output():
             out.events.append(wire.SupervisorEvent(t=self._t, kind="rules", detail={"text": line}))
+
+
+def _view(goal: GoalState) -> Goal:
+    """A goal's state as the events and the explanation show it."""
+    return Goal(
+        goal.id,
+        goal.task,
+        goal.kind,
+        goal.status,
+        goal.verdict,
+        goal.reason,
+        goal.places,
+        goal.start,
+        goal.end,
+    )
 
 
 def _plain(value: object) -> object:

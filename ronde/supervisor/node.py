@@ -12,6 +12,11 @@ the mission's plan (`supervisor/plan`). Once the mission is finished it says so,
 sim stops. The `supervisor/mission` queryable
 answers `status` with every goal and, for those not dispatched, what held them back, and
 takes `cancel` (the whole mission) or `cancel TASK`.
+
+With a journal (ronde.supervisor.journal) each step's goal changes are journaled before
+its acknowledgement goes out; a supervisor started on a journal that holds its mission
+resumes it (ronde.supervisor.resume) with its first batch that brings a pose, and sends no
+start position: the vehicle was put there by the supervisor before it.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 
 import msgspec
 
@@ -32,6 +38,7 @@ from ronde.robot import RobotConfig
 from ronde.supervisor import ahead
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
+from ronde.supervisor.journal import Journal, Journaled
 from ronde.vehicle import protocol
 
 START_SIGMA = (0.01, 0.01, math.radians(1.0))  # how well the robot was put on its start place
@@ -40,15 +47,29 @@ ANSWER_WAIT = 10.0  # wall s perception may take to answer (it may wait to reach
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (docs/design.md §1.1: behaviours 80-200 ms)
 WANTS = ("pose", "percepts")
 SHOWN = 80  # characters of a bad request quoted back
+JOURNAL_EVERY = 1.0  # s of sim time: the journal is told the supervisor got this far
 
 
 class SupervisorNode:
     """Runs a SupervisorCore on the bus."""
 
-    def __init__(self, node: Node, core: SupervisorCore, start: tuple[float, float, float]) -> None:
+    def __init__(
+        self,
+        node: Node,
+        core: SupervisorCore,
+        start: tuple[float, float, float],
+        journal: Journal | None = None,
+        resuming: Journaled | None = None,
+    ) -> None:
+        """`journal`: where the mission's goals are journaled; `resuming`: what it held of
+        the mission when the node started, resumed from with the first batch that brings a
+        pose."""
         self.node = node
         self.core = core
         self.start = start
+        self.journal = journal
+        self.resuming = resuming
+        self.journaled_t = -math.inf  # the sim time last journaled
         self.pose: wire.Pose | None = None
         self.sent: list[str] = []  # the commands of the last acknowledgement
         self.finished_told = False
@@ -104,6 +125,10 @@ class SupervisorNode:
                 print(f"{self.node.name}: ignored a percept: {exc}", file=sys.stderr)
         if batch.poses:
             self.pose = batch.poses[-1]
+        if self.resuming is not None and self.pose is not None:
+            obs = Observation.from_pose(self.pose)
+            self.core.resume(self.resuming.goals, self.resuming.t, obs)
+            self.resuming = None
         ack = wire.Ack(node=self.node.name, tick=batch.tick, events=events)
         if batch.tick == 0:
             ack.commands = [self._placement()]
@@ -175,6 +200,7 @@ class SupervisorNode:
         try:
             while (batch := self.node.next_batch()) is not None:
                 ack = self._step(batch)
+                self._journal(batch.t)
                 for event in ack.events:
                     self._event(event)
                 for alarm in ack.alarms:
@@ -185,6 +211,31 @@ class SupervisorNode:
                 self.node.put(self.node.keys.ack(self.node.name), ack)
         finally:
             self.node.leave_lockstep()
+
+    def _journal(self, t: float) -> None:
+        """The goals changed by the step at sim time t, journaled before it is acted on;
+        and every JOURNAL_EVERY s of sim time, that the supervisor got there."""
+        changes = self.core.journal_changes()
+        if self.journal is not None and (changes or t >= self.journaled_t + JOURNAL_EVERY):
+            self.journal.write(t, changes)
+            self.journaled_t = t
+
+
+def _journaled(journal: Journal, core: SupervisorCore) -> Journaled | None:
+    """What the journal holds of the core's mission, to resume from; None when it holds no
+    mission for the robot, and it is begun with the core's. InvalidInput for a journal of
+    another mission."""
+    journaled = journal.read()
+    if journaled is None:
+        journal.begin(core.plan, core.windows, core.journal_changes())
+        return None
+    if journaled.plan != core.plan or journaled.windows != core.windows:
+        raise InvalidInput.single(
+            journal.path,
+            f"the journal holds another mission for {journal.robot} (its plan differs from "
+            "this one's): give a new journal, or the mission it was written for",
+        )
+    return journaled
 
 
 def plan_message(plan: Plan, t: float) -> wire.MissionPlan:
@@ -199,8 +250,16 @@ def serve(
     robot: str,
     options: BusOptions,
     leave_with_clock: bool = True,
+    journal: Path | None = None,
 ) -> None:
-    """The supervisor node's life: its session open, it flies the mission until it stops
-    (or the sim's clock ends, `leave_with_clock`)."""
-    with Node("supervisor", robot, options, leave_with_clock) as node:
-        SupervisorNode(node, core, start).run()
+    """The supervisor node's life: its journal read (resumed from if it holds the mission,
+    begun if not), its session open, it flies the mission until it stops (or the sim's
+    clock ends, `leave_with_clock`). InvalidInput for a journal it cannot use."""
+    book = Journal(journal, robot) if journal is not None else None
+    try:
+        resuming = _journaled(book, core) if book is not None else None
+        with Node("supervisor", robot, options, leave_with_clock) as node:
+            SupervisorNode(node, core, start, book, resuming).run()
+    finally:
+        if book is not None:
+            book.close()

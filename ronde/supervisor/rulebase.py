@@ -30,6 +30,7 @@ from ronde.missions.times import format_time
 from ronde.places.model import PlaceNetwork, Point
 from ronde.places.regions import REGION_MARGIN, in_area, region_points
 from ronde.supervisor.goal import Goal
+from ronde.supervisor.resume import GoalState
 
 MAIN_FILE = "main.clp"
 CONTEXT_FILES = (  # each context's file first; EVALUATE's rules by concern
@@ -279,6 +280,38 @@ class RuleBase:
         """When each route found blocked may be tried again (the `until` of `blocked`)."""
         return [float(fact["until"]) for fact in self._templates["blocked"].facts()]
 
+    def goal_states(self, ids: Sequence[str]) -> list[GoalState]:
+        """Every slot of the goals `ids` (those the rules have), in that order."""
+        facts = {str(fact["id"]): fact for fact in self._templates["goal"].facts()}
+        return [_goal_state(facts[goal]) for goal in ids if goal in facts]
+
+    def restore_goals(self, goals: Sequence[GoalState]) -> None:
+        """Put the goals' facts in these states (a supervisor resuming from its journal):
+        a goal the rules have is modified, any other asserted; the rules hear of them with
+        the next `settle` or cycle."""
+        facts = {str(fact["id"]): fact for fact in self._templates["goal"].facts()}
+        for goal in goals:
+            slots = {
+                "task": clips.Symbol(goal.task),
+                "kind": clips.Symbol(goal.kind),
+                "places": _symbols(goal.places),
+                "region": _symbol(goal.region),
+                "start": float(goal.start),
+                "end": float(goal.end),
+                "after": clips.Symbol(goal.after),
+                "origin": clips.Symbol(goal.origin),
+                "attempt": int(goal.attempt),
+                "on": _symbols(goal.on),
+                "status": clips.Symbol(goal.status),
+                "verdict": clips.Symbol(goal.verdict),
+                "reason": goal.reason,
+            }
+            fact = facts.get(goal.id)
+            if fact is None:
+                self._templates["goal"].assert_fact(id=clips.Symbol(goal.id), **slots)
+            else:
+                fact.modify_slots(**slots)
+
     def hold_backs(self) -> dict[str, list[str]]:
         """Goal id -> the conditions holding it back, in the order they were recorded."""
         held: dict[str, list[str]] = {}
@@ -389,6 +422,26 @@ def _diagnostics(path: Path, message: str) -> list[Diagnostic]:
         text = part[match.end() :] if match else part
         found.append(Diagnostic(str(path), line, None, None, text))
     return found
+
+
+def _goal_state(fact: clips.TemplateFact) -> GoalState:
+    region = str(fact["region"])
+    return GoalState(
+        id=str(fact["id"]),
+        task=str(fact["task"]),
+        kind=str(fact["kind"]),
+        places=tuple(str(place) for place in fact["places"]),
+        region=None if region == "nil" else region,
+        start=float(fact["start"]),
+        end=float(fact["end"]),
+        after=str(fact["after"]),
+        origin=str(fact["origin"]),
+        attempt=int(fact["attempt"]),
+        on=tuple(str(place) for place in fact["on"]),
+        status=str(fact["status"]),
+        verdict=str(fact["verdict"]),
+        reason=str(fact["reason"]),
+    )
 
 
 def _symbol(value: str | None) -> clips.Symbol:

@@ -50,6 +50,7 @@ if TYPE_CHECKING:
     from ronde.access import Tls
     from ronde.calibration import Calibration
 
+JOURNAL = "journal.sqlite"  # the supervisors' journal in the run's folder (docs/runs.md §6)
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
 LAST_EVENTS = 0.01  # s the run listens on once the sim has ended, for its last events
@@ -402,6 +403,7 @@ def _fork_nodes(
     from ronde.sim.node import simulated
     from ronde.sim.script import load_world
     from ronde.supervisor.core import SupervisorCore
+    from ronde.supervisor.journal import remove as remove_journal
     from ronde.supervisor.node import serve as supervise
 
     run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
@@ -428,12 +430,15 @@ def _fork_nodes(
         member = member_options(members, roles.get("perception"))
         perceive(network, robot.name, member, Settings(walls=spec.walls), leave_with_clock=False)
 
+    journal = spec.out / JOURNAL
+    remove_journal(journal)  # a run starts its missions anew; a supervisor started again resumes
+
     def supervisor(robot: RobotRun) -> None:
         core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)
         place = network.places[robot.start]
         pose = (place.x, place.y, math.radians(place.heading or 0.0))
         member = member_options(members, roles.get("supervisor"))
-        supervise(core, pose, robot.name, member, leave_with_clock=False)
+        supervise(core, pose, robot.name, member, leave_with_clock=False, journal=journal)
 
     launch.fork("sim", sim)
     if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it

@@ -105,7 +105,9 @@ def test_a_core_on_the_shipped_rules_resumes_without_redoing_a_finished_task() -
     core = supervisor(TWO_VISITS)
     core.resume(goals, 150.0, observe(151.0))
     events = [e for _, out in run(core, 300.0, start=151.0) for e in out.events]
-    assert events[0].kind == "resumed" and events[0].detail == {"since": 150.0, "goals": 6}
+    verdicts = {"g1": "done", "g2": "done", "g3": "done"}
+    assert events[0].kind == "resumed"
+    assert events[0].detail == {"since": 150.0, "goals": 6, "verdicts": verdicts}
     assert core.finished
     assert [(g.id, g.verdict) for g in core.goals()] == [(f"g{n}", "done") for n in range(1, 7)]
     redone = {e.detail["goal"] for e in events if e.kind == "goal"}

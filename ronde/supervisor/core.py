@@ -151,14 +151,16 @@ class SupervisorCore:
         """Take up the mission from the goals a supervisor before this one journaled, last
         at sim time `since`, the robot now at `obs` (ronde.supervisor.resume): their states
         are asserted into the rules before the first step; the goals the resume changed
-        are told with it, after a "resumed" event."""
+        are told with it, after a "resumed" event that repeats the verdicts journaled (the
+        last of them may have been journaled but never told)."""
         self._t, self._at = obs.t, (obs.x, obs.y)
         states = resume(goals, self.windows, since, obs.t, self._at, self._where)
         self._rules.restore_goals(states)
         self._rules.settle()
         self._goals = {goal.id: _view(goal) for goal in goals}
         self._pending = StepOutput()
-        detail = {"since": since, "goals": len(goals)}
+        verdicts = {goal.id: goal.verdict for goal in goals if goal.status == "evaluated"}
+        detail = {"since": since, "goals": len(goals), "verdicts": verdicts}
         self._pending.events.append(wire.SupervisorEvent(t=obs.t, kind="resumed", detail=detail))
         self._report_changes(self._pending, self._rules.take_changes())
 

@@ -147,8 +147,9 @@ class SupervisorNode:
             ack.commands, ack.alarms = out.commands, out.alarms
             ack.wake = self._wake(batch)
             events += out.events
-            if self.core.finished and not self.finished_told:
-                self.finished_told = ack.done = True
+            ack.done = self.core.finished  # on every acknowledgement: one the sim refused
+            if ack.done and not self.finished_told:  # (owed to a node before) loses nothing
+                self.finished_told = True
                 events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
         return ack
 

@@ -35,6 +35,14 @@ def _nothing(payload: bytes) -> None:
     """A job that only wakes the node's loop."""
 
 
+def _reply(query: zenoh.Query, answer: Callable[[bytes], bytes], payload: bytes) -> None:
+    """Answer a query kept for the node's loop, and let it go (its final reply)."""
+    try:
+        query.reply(query.key_expr, answer(payload))
+    finally:
+        query.drop()
+
+
 class Node:
     """A node's session, its work queue and its stop flag."""
 
@@ -128,12 +136,17 @@ class Node:
         )
         self._declared.append(subscriber)
 
-    def queryable(self, key: str, answer: Callable[[bytes], bytes]) -> None:
-        """Answer queries on `key` from the zenoh thread, under the caller's own locking."""
+    def queryable(self, key: str, answer: Callable[[bytes], bytes], on_loop: bool = False) -> None:
+        """Answer queries on `key` from the zenoh thread, under the caller's own locking;
+        `on_loop`: from the node's loop instead, the zenoh thread only queueing each query
+        (a query not answered by the time it times out gets no reply)."""
 
         def on_query(query: zenoh.Query) -> None:
             payload = query.payload.to_bytes() if query.payload is not None else b""
-            query.reply(query.key_expr, answer(payload))
+            if on_loop:
+                self.work.put((key, functools.partial(_reply, query, answer), payload))
+            else:
+                query.reply(query.key_expr, answer(payload))
 
         self._declared.append(self._session().declare_queryable(key, on_query))
 

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from ronde import wire
+from ronde.bus import open_session, peer_options
 from ronde.demo import DEMO_BUILDING
 from ronde.launch import Launch
 
@@ -52,3 +54,39 @@ def test_status_then_cancel_a_task(tmp_path: Path) -> None:
         }
         assert all(g["verdict"] == "none" for g in goals if g["task"] == "t2")
         assert launch.failed() == {}
+
+
+LIFECYCLE = {"formulated", "selected", "expanded", "committed", "dispatched", "finished"}
+
+
+@pytest.mark.timeout(180)
+def test_status_asked_without_pause_during_a_mission_is_always_answered_whole(
+    tmp_path: Path,
+) -> None:
+    """The status is built on the supervisor's loop, between two steps: each reply is a
+    whole picture of one moment, its time never going back, `finished` true exactly when
+    every goal is evaluated."""
+    mission = tmp_path / "two.mission"
+    mission.write_text(MISSION)
+    places = ["--places", str(DEMO_BUILDING), "--start", "corridor-2"]
+    replies = []
+    with Launch() as launch:
+        sim = launch.start("sim", ["sim", *places, "--expect", "supervisor"], hub=True)
+        launch.start("supervisor", ["supervisor", *places, "--mission", str(mission)])
+        with open_session(peer_options(connect=(launch.hub,))) as session:
+            while sim.poll() is None:
+                for reply in session.get(wire.Keys("r1").mission, payload=b"status", timeout=5.0):
+                    assert reply.ok is not None
+                    replies.append(json.loads(reply.ok.payload.to_bytes()))
+        assert sim.wait(timeout=10) == 0
+    assert len(replies) >= 50
+    times = [reply["t"] for reply in replies]
+    assert times == sorted(times) and times[-1] > 300.0
+    for reply in replies:
+        ids = [g["id"] for g in reply["goals"]]  # the plan's, then any retry the rules made
+        assert reply["ok"] and ids[:6] == [f"g{n}" for n in range(1, 7)]
+        evaluated = [g["status"] == "evaluated" for g in reply["goals"]]
+        assert reply["finished"] == all(evaluated)
+        for goal in reply["goals"]:
+            assert goal["status"] in LIFECYCLE | {"evaluated"}
+            assert (goal["verdict"] != "none") == (goal["status"] == "evaluated"), goal

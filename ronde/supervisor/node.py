@@ -11,7 +11,8 @@ for whoever watches. Its batch of tick 0 tells the vehicle where it was put and 
 the mission's plan (`supervisor/plan`). Once the mission is finished it says so, and the
 sim stops. The `supervisor/mission` queryable
 answers `status` with every goal and, for those not dispatched, what held them back, and
-takes `cancel` (the whole mission) or `cancel TASK`.
+takes `cancel` (the whole mission) or `cancel TASK`; the zenoh thread hands each query to
+the node's loop, which answers it between two steps.
 
 With a journal (ronde.supervisor.journal) each step's goal changes are journaled before
 its acknowledgement goes out; a supervisor started on a journal that holds its mission
@@ -74,11 +75,11 @@ class SupervisorNode:
         self.sent: list[str] = []  # the commands of the last acknowledgement
         self.finished_told = False
         self.unanswered = False  # perception stopped answering for the free distance ahead
-        node.queryable(node.keys.mission, self._on_mission)
+        node.queryable(node.keys.mission, self._on_mission, on_loop=True)
 
     def _on_mission(self, payload: bytes) -> bytes:
-        """`status`, or `cancel [TASK]` (carried out by the node's loop, before its next
-        step); answered from the zenoh thread."""
+        """`status`, or `cancel [TASK]` (carried out before the next step), answered from
+        the node's loop, between two steps."""
         text = payload.decode("utf-8", "replace")
         words = text.split()
         if words == ["status"]:
@@ -95,7 +96,7 @@ class SupervisorNode:
                 hint = did_you_mean(task, tasks)
                 error = f"cancel: no task {task[:SHOWN]!r} in the mission{hint}"
                 return msgspec.json.encode({"ok": False, "error": error})
-            self.node.work.put((self.node.keys.mission, lambda _: self._cancel(task), b""))
+            self._cancel(task)
             cancelled = tasks if task is None else [task]
             return msgspec.json.encode({"ok": True, "command": "cancel", "tasks": cancelled})
         error = f"expected 'status', 'cancel' or 'cancel TASK', got {text[:SHOWN]!r}"

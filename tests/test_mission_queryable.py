@@ -87,6 +87,7 @@ def test_status_asked_without_pause_during_a_mission_is_always_answered_whole(
         assert reply["ok"] and ids[:6] == [f"g{n}" for n in range(1, 7)]
         evaluated = [g["status"] == "evaluated" for g in reply["goals"]]
         assert reply["finished"] == all(evaluated)
+        assert reply["degraded"] is False  # flown without perception: none was lost
         for goal in reply["goals"]:
             assert goal["status"] in LIFECYCLE | {"evaluated"}
             assert (goal["verdict"] != "none") == (goal["status"] == "evaluated"), goal

@@ -25,6 +25,7 @@ from ronde.places.model import PlaceNetwork
 from ronde.supervisor.behaviours import Behaviour, Observation, Status, Wait
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
+from ronde.supervisor.degraded import PerceptionWatch
 from ronde.supervisor.explain import explain, task_label
 from ronde.supervisor.goal import Goal
 from ronde.supervisor.resume import GoalState, resume
@@ -76,6 +77,7 @@ class SupervisorCore:
         self.windows = {task.id: float(task.window.end) for task in mission.tasks}
         self._where = {name: (place.x, place.y) for name, place in network.places.items()}
         self._changed: dict[str, None] = {}  # the goals changed since the journal was told
+        self._perception = PerceptionWatch()
         self._t = 0.0
         self._at = (start.x, start.y)  # where the robot was last seen
         self._pending = StepOutput()  # the goals formulated, told with the first step
@@ -88,6 +90,10 @@ class SupervisorCore:
         """One supervisor cycle at the vehicle's observation `obs`."""
         out, self._pending = self._pending, StepOutput()
         self._t, self._at = obs.t, (obs.x, obs.y)
+        change = self._perception.update(obs.t)
+        if change is not None:
+            detail = {"heard": self._perception.heard, "margin": self._perception.margin}
+            out.events.append(wire.SupervisorEvent(t=obs.t, kind=change, detail=detail))
         self._rules.set_clock(obs.t)
         self._rules.set_robot(obs.x, obs.y, obs.theta, self._leg() or ())
         for goal in list(self._active):
@@ -123,6 +129,17 @@ class SupervisorCore:
             hint = did_you_mean(str(door), self._doors)
             raise ValueError(f"percept {kind!r}: door {door!r} is no door of the network{hint}")
         self._rules.assert_percept(kind, x, y, t, route or (), None if door is None else str(door))
+
+    def hear_perception(self, t: float) -> None:
+        """Perception was heard at sim time t: a percept, or a correction of the vehicle's
+        estimate (ronde.supervisor.degraded)."""
+        self._perception.hear(t)
+
+    @property
+    def degraded(self) -> bool:
+        """Whether perception has gone silent (ronde.supervisor.degraded): the arrival
+        margins of the behaviours dispatched are widened meanwhile."""
+        return self._perception.degraded
 
     def cancel(self, task: str | None = None) -> list[str]:
         """Cancel a task, or the whole mission when None: its goals end failed, "cancelled",
@@ -209,6 +226,8 @@ class SupervisorCore:
             return None
         t = self._t
         times = [t + MAX_SLEEP, *self._rules.retries()]
+        if (silent := self._perception.due()) is not None:
+            times.append(max(silent, t + 1e-6))
         times += [b.until for b in self._active.values() if isinstance(b, Wait)]
         for goal in self._goals.values():
             if goal.status != "evaluated":
@@ -274,7 +293,10 @@ class SupervisorCore:
         """§2.1 activate: the goal's behaviour, stepped at once."""
         view = self._goals[goal]
         self._dispatched.add(goal)
-        request = DispatchRequest(goal, view.task, view.kind, view.places, view.start, view.end)
+        margin = self._perception.margin
+        request = DispatchRequest(
+            goal, view.task, view.kind, view.places, view.start, view.end, margin
+        )
         try:
             behaviour = self._factory(request)
         except ValueError as error:

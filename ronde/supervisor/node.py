@@ -14,6 +14,9 @@ answers `status` with every goal and, for those not dispatched, what held them b
 takes `cancel` (the whole mission) or `cancel TASK`; the zenoh thread hands each query to
 the node's loop, which answers it between two steps.
 
+The node tells the core when it hears perception: a percept forwarded, or a pose whose
+position covariance shrank since the last (ronde.supervisor.degraded).
+
 With a journal (ronde.supervisor.journal) each step's goal changes are journaled before
 its acknowledgement goes out; a supervisor started on a journal that holds its mission
 resumes it (ronde.supervisor.resume) with its first batch that brings a pose, and sends no
@@ -36,7 +39,7 @@ from ronde.diagnostics import InvalidInput, did_you_mean
 from ronde.missions.planner import Plan
 from ronde.node import Node
 from ronde.robot import RobotConfig
-from ronde.supervisor import ahead
+from ronde.supervisor import ahead, degraded
 from ronde.supervisor.behaviours import Observation
 from ronde.supervisor.core import SupervisorCore
 from ronde.supervisor.journal import Journal, Journaled
@@ -86,7 +89,8 @@ class SupervisorNode:
             goals = [dataclasses.asdict(goal) for goal in self.core.goals()]
             explained = self.core.explain()
             t = self.pose.t if self.pose is not None else 0.0
-            status = {"t": t, "finished": self.core.finished, "goals": goals}
+            status = {"t": t, "finished": self.core.finished, "degraded": self.core.degraded}
+            status["goals"] = goals
             status["explain"] = explained
             return msgspec.json.encode({"ok": True, **status})
         if words[:1] == ["cancel"] and len(words) <= 2:
@@ -120,12 +124,15 @@ class SupervisorNode:
                     wire.SupervisorEvent(t=batch.t, kind="command-refused", detail=detail)
                 )
         for percept in batch.percepts:
+            self.core.hear_perception(percept.t)
             try:
                 self.core.percept(percept.kind, percept.x, percept.y, percept.t, percept.detail)
             except ValueError as exc:
                 print(f"{self.node.name}: ignored a percept: {exc}", file=sys.stderr)
-        if batch.poses:
-            self.pose = batch.poses[-1]
+        for pose in batch.poses:
+            if self.pose is not None and degraded.corrected(self.pose.cov, pose.cov):
+                self.core.hear_perception(pose.t)
+            self.pose = pose
         if self.resuming is not None and self.pose is not None:
             obs = Observation.from_pose(self.pose)
             self.core.resume(self.resuming.goals, self.resuming.t, obs)

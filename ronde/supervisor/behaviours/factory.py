@@ -33,6 +33,7 @@ class DispatchRequest:
     places: tuple[str, ...]
     start: float
     end: float
+    margin: float = 0.0  # m the arrival tolerance and a held place's radius are widened by
 
 
 BehaviourFactory = Callable[[DispatchRequest], Behaviour | None]
@@ -55,19 +56,21 @@ class Behaviours:
 
     def __call__(self, request: DispatchRequest) -> Behaviour | None:
         places = request.places
+        margin = request.margin
+        motion = replace(self.motion, tolerance=self.motion.tolerance + margin)
         if request.kind == "route":
-            return self._route(list(places))
+            return self._route(list(places), motion)
         if request.kind == "wait":
             return Wait(until=request.end)
         if request.kind == "hold":
             place = self.network.places[places[0]]
-            return Hold(place.x, place.y, place.radius, request.end, self.motion)
+            return Hold(place.x, place.y, place.radius + margin, request.end, motion)
         if request.kind == "visit":
             surveyed = Surveillance.turn in self.network.places[places[0]].surveillance
-            return Survey(surveyed, self.motion)
+            return Survey(surveyed, motion)
         return None
 
-    def _route(self, places: list[str]) -> RouteLegs:
+    def _route(self, places: list[str], motion: MotionOptions) -> RouteLegs:
         last = self.network.places[places[-1]]
         heading = None if last.heading is None else math.radians(last.heading)
         stretches: list[tuple[list[str], str, float]] = []  # places, procedure, speed
@@ -79,12 +82,12 @@ class Behaviours:
             else:
                 stretches.append(([a, b], procedure, speed))
         if not stretches:
-            stretches.append((places, "straight", self.motion.speed))
+            stretches.append((places, "straight", motion.speed))
         behaviours = []
         for index, (names, procedure, speed) in enumerate(stretches):
             ahead = names if index == 0 else names[1:]  # the first goes to where it starts
             end = heading if index == len(stretches) - 1 else None
             points = [self.positions[name] for name in ahead]
-            motion = replace(self.motion, speed=speed)
-            behaviours.append((names, FollowRoute(points, motion, procedure, end)))
+            leg_motion = replace(motion, speed=speed)
+            behaviours.append((names, FollowRoute(points, leg_motion, procedure, end)))
         return RouteLegs(behaviours, self.positions)

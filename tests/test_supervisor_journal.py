@@ -10,10 +10,13 @@ from pathlib import Path
 import pytest
 from test_supervisor_core import RING, TWO_VISITS, observe, run, supervisor
 
+from ronde.demo import DEMO_BUILDING
 from ronde.diagnostics import InvalidInput
 from ronde.supervisor.core import SupervisorCore
 from ronde.supervisor.journal import Journal, remove
 from ronde.supervisor.resume import DOWN, GoalState, resume
+
+from helpers import run_ronde
 
 WHERE = {name: (place.x, place.y) for name, place in RING.places.items()}
 WINDOWS = {"t1": 120.0, "t2": 270.0}
@@ -130,3 +133,21 @@ def test_a_core_resumed_after_a_window_passed_fails_that_task_and_goes_on() -> N
         ("g6", "done"),
     ]
     assert core.finished
+
+
+@pytest.mark.processes
+def test_a_journal_the_supervisor_cannot_use_exits_2_naming_it(tmp_path: Path) -> None:
+    mission = tmp_path / "one.mission"
+    mission.write_text("be at corridor-3 during 00:01:00-00:01:30\n")
+    places = ["--places", DEMO_BUILDING, "--start", "corridor-2", "--mission", mission]
+    places += ["--connect", "tcp/127.0.0.1:1"]  # refused before any session opens
+    journal = tmp_path / "journal.sqlite"
+    core = supervisor(TWO_VISITS)  # another mission, on another building
+    Journal(journal, "r1").begin(core.plan, core.windows, core.journal_changes())
+    done = run_ronde("supervisor", *places, "--journal", journal)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert f"{journal}: the journal holds another mission for r1" in done.stderr
+    notes = tmp_path / "notes.sqlite"
+    notes.write_text("not a database, " * 100)
+    done = run_ronde("supervisor", *places, "--journal", notes)
+    assert done.returncode == 2 and f"{notes}: not a supervisor journal" in done.stderr

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from test_supervisor_core import RING, SCRIPTED, TWO_VISITS, observe, run, supervisor
 
@@ -26,11 +27,17 @@ from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.degraded import DEGRADED_AFTER, DEGRADED_MARGIN, PerceptionWatch, corrected
 
 
-def test_a_shrinking_position_covariance_is_a_correction() -> None:
+def test_a_shrinking_pose_covariance_is_a_correction_and_odometry_never_shrinks_it() -> None:
     wide = [[0.04, 0.0, 0.0], [0.0, 0.04, 0.0], [0.0, 0.0, 0.01]]
     narrow = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
     assert corrected(wide, narrow) and not corrected(narrow, wide)
     assert not corrected(narrow, narrow)
+    p = np.array([[0.02, 0.0, 0.0], [0.0, 0.02, -0.01], [0.0, -0.01, 0.01]])
+    d, theta = 0.5, 0.0  # a step along heading theta: x and y move by d (cos, sin) theta
+    f = np.array([[1.0, 0.0, -d * np.sin(theta)], [0.0, 1.0, d * np.cos(theta)], [0, 0, 1.0]])
+    predicted = f @ p @ f.T + np.diag([1e-6, 1e-6, 1e-7])
+    assert np.trace(predicted[:2, :2]) < np.trace(p[:2, :2])  # the position's trace can fall
+    assert not corrected(p.tolist(), predicted.tolist())
 
 
 def test_perception_silent_for_a_while_degrades_and_heard_again_recovers() -> None:

@@ -1,7 +1,9 @@
 """Whether the supervisor still hears perception (docs/runs.md §7): a perception event, or
-a correction of the vehicle's estimate by perception (its position covariance shrank
-between two poses: odometry alone only ever grows it, design.md §3.1), counts as hearing
-it.
+a correction of the vehicle's estimate by perception (the determinant of its pose
+covariance shrank between two poses), counts as hearing it. Odometry alone never shrinks
+that determinant: its prediction is F P F^T + Q with a Jacobian F of determinant 1 (the
+pose's x and y do not depend on the pose's own x and y, design.md §3.1) and Q positive
+semidefinite, while a Kalman correction (I - K H) P always does.
 A supervisor that has heard perception and then hears nothing of it for DEGRADED_AFTER s
 of sim time is degraded: the robot runs on odometry, its estimate ever less sure, and the
 supervisor widens the margins within which it counts a place as reached by
@@ -14,14 +16,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 DEGRADED_AFTER = 10.0  # s of sim time without hearing perception
 DEGRADED_MARGIN = 0.5  # m added to the arrival tolerance and the radius a place is held in
+SHRINK = 1e-6  # the relative fall of the covariance's determinant that is a correction
 
 
 def corrected(before: Sequence[Sequence[float]], after: Sequence[Sequence[float]]) -> bool:
-    """Whether the estimate was corrected between two poses: the trace of the position
-    covariance (x, y) shrank."""
-    return after[0][0] + after[1][1] < before[0][0] + before[1][1]
+    """Whether the estimate was corrected between two poses: the determinant of the pose
+    covariance shrank (by more than rounding)."""
+    return bool(np.linalg.det(after) < np.linalg.det(before) * (1.0 - SHRINK))
 
 
 @dataclass

@@ -15,7 +15,7 @@ takes `cancel` (the whole mission) or `cancel TASK`; the zenoh thread hands each
 the node's loop, which answers it between two steps.
 
 The node tells the core when it hears perception: a percept forwarded, or a pose whose
-position covariance shrank since the last (ronde.supervisor.degraded).
+covariance's determinant shrank since the last, a correction (ronde.supervisor.degraded).
 
 With a journal (ronde.supervisor.journal) each step's goal changes are journaled before
 its acknowledgement goes out; a supervisor started on a journal that holds its mission

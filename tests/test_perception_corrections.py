@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ronde import wire
-from ronde.perception import beacons, corrections, segments
+from ronde.perception import beacons, corrections, segments, small
 from ronde.perception.corrections import GATES, pose_space
 from ronde.perception.lines import Line
 from ronde.perception.readings import again
@@ -195,6 +195,40 @@ def test_pose_space_reproduces_the_change_and_refuses_a_singular_estimate() -> N
     assert pytest.approx(gain @ nu) == c.K @ c.Y
     assert pytest.approx(gain @ P.T) == c.K @ C
     assert pose_space(np.diag([4e-4, 1e-4, 0.0]), P, S, nu) is None
+
+
+def _reference_pose_space(
+    C: np.ndarray, P: np.ndarray, S: np.ndarray, nu: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """K and Y as np.linalg gives them: K = P S^-1 H_eff, Y = pinv(H_eff) nu, H_eff =
+    P^T C^-1."""
+    gain = np.linalg.solve(S, P.T).T
+    H_eff = np.linalg.lstsq(C, P, rcond=None)[0].T
+    return gain @ H_eff, np.linalg.pinv(H_eff) @ nu
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_the_closed_form_pose_space_is_the_linear_algebra_one(m: int) -> None:
+    """Over random estimates and observations of one and two dimensions, the closed-form
+    K and Y equal np.linalg's lstsq and pinv to rounding, and so do the window's gate
+    (nu^T S^-1 nu) and the inverses behind them."""
+    rng = np.random.default_rng(m)
+    for _ in range(200):
+        A = rng.normal(size=(3, 3)) * [0.05, 0.05, 0.02]
+        C = A @ A.T + 1e-6 * np.eye(3)
+        H = rng.normal(size=(m, 3))
+        P = C @ H.T
+        B = rng.normal(size=(m, m)) * 0.01
+        S = H @ C @ H.T + B @ B.T + 1e-6 * np.eye(m)
+        nu = rng.normal(size=m) * 0.05
+        c = pose_space(C, P, S, nu)
+        assert c is not None
+        K, Y = _reference_pose_space(C, P, S, nu)
+        assert pytest.approx(K, rel=1e-8, abs=1e-10 * np.abs(K).max()) == c.K
+        assert pytest.approx(Y, rel=1e-8, abs=1e-10 * np.abs(Y).max()) == c.Y
+        assert small.inverse(S) == pytest.approx(np.linalg.inv(S), rel=1e-9)
+        assert small.inverse(C) == pytest.approx(np.linalg.inv(C), rel=1e-8)
+        assert small.quadratic(nu, S) == pytest.approx(nu @ np.linalg.solve(S, nu), rel=1e-9)
 
 
 def test_a_gross_error_is_refused_by_the_gate() -> None:

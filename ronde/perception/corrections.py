@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ronde.angles import wrap
-from ronde.perception import beacons
+from ronde.perception import beacons, small
 from ronde.perception.beacons import PoseCorrection
 from ronde.perception.lines import Line, difference
 from ronde.perception.readings import Reading
@@ -48,7 +48,7 @@ from ronde.perception.segments import Fit
 from ronde.perception.window import PoseWindow
 from ronde.places.model import Beacon
 from ronde.robot import RobotConfig
-from ronde.vehicle.odometry import check_covariance
+from ronde.vehicle.odometry import positive_definite
 from ronde.wire import BeaconSighting
 
 GATES = {1: 10.83, 2: 13.82}  # chi-square, 99.9 %, by dimension
@@ -138,24 +138,34 @@ def pose_space(
 ) -> PoseCorrection | None:
     """`CorrectPos Y, K` for a correction dX = P S^-1 nu, dC = P S^-1 P^T of the current
     estimate (covariance C): K = P S^-1 H_eff, Y = pinv(H_eff) nu, H_eff = P^T C^-1; None
-    when it does not reproduce dX and dC or the vehicle would refuse it."""
-    gain = np.linalg.solve(S, P.T).T  # P S^-1
+    when it does not reproduce dX and dC or the vehicle would refuse it. H_eff has full row
+    rank (m <= 3), so pinv(H_eff) = H_eff^T (H_eff H_eff^T)^-1; S, C and H_eff H_eff^T are
+    inverted in closed form (ronde.perception.small)."""
+    try:
+        gain = P @ small.inverse(S)  # P S^-1
+        H_eff = (small.inverse(C) @ P).T  # P^T C^-1 (C symmetric)
+        Y = H_eff.T @ (small.inverse(H_eff @ H_eff.T) @ nu)  # pinv(H_eff) nu
+    except ZeroDivisionError:
+        return None
     dX = gain @ nu
     dC = gain @ P.T
-    H_eff = np.linalg.lstsq(C, P, rcond=None)[0].T  # P^T C^-1 (C symmetric)
     K = gain @ H_eff
-    Y = np.linalg.pinv(H_eff) @ nu
     scale = max(float(np.max(np.abs(C))), 1e-300)
     if not (
-        np.allclose(K @ Y, dX, rtol=REPRODUCE, atol=REPRODUCE * math.sqrt(scale))
-        and np.allclose(K @ C, dC, rtol=REPRODUCE, atol=REPRODUCE * scale)
+        _close(K @ Y, dX, REPRODUCE * math.sqrt(scale)) and _close(K @ C, dC, REPRODUCE * scale)
     ):
         return None
     try:
-        check_covariance(C - K @ C, "C - K C")
+        positive_definite((C - K @ C).tolist(), "C - K C")
     except ValueError:
         return None
     return PoseCorrection(Y=Y, K=K)
+
+
+def _close(a: np.ndarray, b: np.ndarray, atol: float) -> bool:
+    """np.allclose(a, b, rtol=REPRODUCE, atol=atol) without its overhead: |a - b| <= atol +
+    REPRODUCE |b| everywhere (False where either is not finite)."""
+    return bool(np.all(np.abs(a - b) <= atol + REPRODUCE * np.abs(b)))
 
 
 def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Correction]:
@@ -169,8 +179,9 @@ def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Corre
     for obs in observations:
         if not all(window.holds(i) for i in obs.G):
             continue
-        S = window.innovation_covariance(obs.G, obs.R)
-        nis = float(obs.nu @ np.linalg.solve(S, obs.nu))
+        linearised = window.linearise(obs.G, obs.R)
+        S = linearised.S
+        nis = small.quadratic(obs.nu, S)
         if nis > obs.gate:
             done.append(Correction(obs, S, nis, False, reason="gate"))
             continue
@@ -178,11 +189,10 @@ def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Corre
         if not beacons.usable(C):
             done.append(Correction(obs, S, nis, False, reason="no uncertainty to correct"))
             continue
-        P = window.cross_covariance(obs.G)
-        correction = pose_space(C, P, S, obs.nu)
+        correction = pose_space(C, linearised.P, S, obs.nu)
         if correction is None:
             done.append(Correction(obs, S, nis, False, reason="not in pose space"))
             continue
-        window.condition(obs.G, obs.R, obs.nu)
+        window.condition(linearised, obs.nu)
         done.append(Correction(obs, S, nis, True, correction))
     return done

@@ -30,6 +30,7 @@ import numpy as np
 
 from ronde import wire
 from ronde.angles import wrap
+from ronde.perception import small
 
 FOLLOW_TOLERANCE = 1e-6  # m and rad: an estimate further than this from the last moved by its
 # step did not come from it
@@ -50,6 +51,20 @@ def step_jacobian(X: np.ndarray, dS: float) -> np.ndarray:
     (docs/design.md §3.7), so that the stack's covariance is the one its C grows by."""
     c, s = math.cos(X[2]), math.sin(X[2])
     return np.array([[1.0, 0.0, -dS * s], [0.0, 1.0, dS * c], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class Linearised:
+    """An observation linearised over the window: Sigma G^T (3N x m) and its innovation
+    covariance S = G Sigma G^T + R (m x m)."""
+
+    SG: np.ndarray
+    S: np.ndarray
+
+    @property
+    def P(self) -> np.ndarray:
+        """Cov(X_now, z) = Sigma_now G^T: 3 x m."""
+        return self.SG[-3:, :]
 
 
 @dataclass(frozen=True)
@@ -211,40 +226,36 @@ class PoseWindow:
         )
         return self.Sigma[np.ix_(rows, rows)]
 
-    def innovation_covariance(self, G: dict[int, np.ndarray], R: np.ndarray) -> np.ndarray:
-        """S = G Sigma G^T + R for an observation with Jacobian blocks G[index] (m x 3)."""
-        SG = self._sigma_g(G)
-        S = self._g_rows(G, SG) + R
-        return (S + S.T) / 2
-
-    def cross_covariance(self, G: dict[int, np.ndarray]) -> np.ndarray:
-        """P = Cov(X_now, z) = Sigma_now G^T: 3 x m."""
-        return self._sigma_g(G)[-3:, :]
-
-    def _sigma_g(self, G: dict[int, np.ndarray]) -> np.ndarray:
-        """Sigma G^T: 3N x m."""
-        m = next(iter(G.values())).shape[0]
+    def linearise(self, G: dict[int, np.ndarray], R: np.ndarray) -> Linearised:
+        """Sigma G^T and S = G Sigma G^T + R for an observation with Jacobian blocks
+        G[index] (m x 3) and noise R, over the window as it stands."""
+        m = R.shape[0]
         SG = np.zeros((self.Sigma.shape[0], m))
         for index, block in G.items():
             SG += self.Sigma[:, self._block(index)] @ block.T
-        return SG
+        S = R.copy()
+        for index, block in G.items():
+            S += block @ SG[self._block(index), :]
+        return Linearised(SG, (S + S.T) / 2)
 
-    def _g_rows(self, G: dict[int, np.ndarray], M: np.ndarray) -> np.ndarray:
-        """G M for a 3N x k matrix M: m x k."""
-        return sum(block @ M[self._block(index), :] for index, block in G.items())
+    def innovation_covariance(self, G: dict[int, np.ndarray], R: np.ndarray) -> np.ndarray:
+        """S = G Sigma G^T + R for an observation with Jacobian blocks G[index] (m x 3)."""
+        return self.linearise(G, R).S
 
-    def condition(self, G: dict[int, np.ndarray], R: np.ndarray, nu: np.ndarray) -> None:
-        """Condition the window on an observation: innovation nu, Jacobian blocks G, noise
-        R (eqs. 5-7 on the stack)."""
-        SG = self._sigma_g(G)
-        S = self._g_rows(G, SG) + R
-        S = (S + S.T) / 2
-        gain = np.linalg.solve(S, SG.T).T  # Sigma G^T S^-1
+    def cross_covariance(self, G: dict[int, np.ndarray]) -> np.ndarray:
+        """P = Cov(X_now, z) = Sigma_now G^T: 3 x m."""
+        m = next(iter(G.values())).shape[0]
+        return self.linearise(G, np.zeros((m, m))).P
+
+    def condition(self, linearised: Linearised, nu: np.ndarray) -> None:
+        """Condition the window on an observation linearised over it as it stands (eqs.
+        5-7 on the stack), innovation nu."""
+        gain = linearised.SG @ small.inverse(linearised.S)  # Sigma G^T S^-1
         dX = gain @ nu
-        self.Sigma = self.Sigma - gain @ SG.T
+        self.Sigma = self.Sigma - gain @ linearised.SG.T
         self.Sigma = (self.Sigma + self.Sigma.T) / 2
         self.X = self.X + dX.reshape(-1, 3)
-        self.X[:, 2] = [wrap(th) for th in self.X[:, 2]]
+        self.X[:, 2] = wrap(self.X[:, 2])
 
     def sync(self, X: np.ndarray, C: np.ndarray) -> None:
         """The vehicle's own figures for the current estimate after a correction: they

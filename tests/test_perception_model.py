@@ -234,3 +234,44 @@ def test_a_door_heard_closed_where_the_map_says_open_is_reported_once() -> None:
     p.support.clear()
     p.support.extend(Support(t, (x, 2.0), 6) for t, x in [(1.0, 0.7), (2.0, 1.1)])  # by a jamb
     assert detection.closed_doors([p], watch.doors, np.array([1.8, 0.5]), C, now=3.0) == {}
+
+
+def test_all_surfaces_at_once_agree_with_each_surface_alone() -> None:
+    """The stacked surfaces' overlaps and Mahalanobis distances equal `overlap` and
+    `mahalanobis` of each surface, and `explaining` picks what the loop over them picks."""
+    network = PlaceNetwork(
+        name="s",
+        places={"a": Place(x=1.0, y=1.0)},
+        walls=[
+            [(0.0, 0.0), (6.0, 0.0), (6.0, 4.0), (0.0, 4.0), (0.0, 0.0)],
+            [(3.0, 0.0), (3.0, 1.5)],
+        ],
+        doors={"d": Door(segment=((3.0, 1.5), (3.0, 2.5)), open=False)},
+    )
+    found = walls.surfaces(network)
+    stacked = walls.Surfaces(found)
+    rng = np.random.default_rng(2)
+    explained = 0
+    for _ in range(200):
+        a = rng.uniform([-0.5, -0.5], [6.5, 4.5])
+        b = a + rng.normal(size=2)
+        if rng.random() < 0.5:  # near a surface, nearly along it
+            ends = found[int(rng.integers(len(found)))].segment.ends
+            a, b = (e + rng.normal(size=2) * 0.05 for e in ends)
+        segment = primitive(tuple(a), tuple(b)).segment
+        J = rng.normal(size=(2, 2)) * 0.05
+        C = J @ J.T + walls.POSE_FLOOR
+        alone = [walls.overlap(segment, s) for s in found]
+        assert stacked.overlap(segment) == pytest.approx(alone, abs=1e-12)
+        alone = [walls.mahalanobis(segment, C, s) for s in found]
+        assert stacked.mahalanobis(segment, C) == pytest.approx(alone, rel=1e-9, abs=1e-9)
+        best, best_overlap = None, 0.0
+        for s in found:
+            if (
+                walls.overlap(segment, s) > best_overlap
+                and walls.mahalanobis(segment, C, s) <= walls.GATE_2D_99
+            ):
+                best, best_overlap = s, walls.overlap(segment, s)
+        assert walls.explaining(segment, C, stacked) is best
+        explained += best is not None
+    assert explained > 50

@@ -142,3 +142,26 @@ def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() 
         n = np.array([math.cos(alpha), math.sin(alpha)])
         numeric = (np.array([float(n @ (foot - line.c)), alpha]) - line.z) / 1e-6
         assert numeric == pytest.approx(R[:, k], abs=1e-5)
+
+
+def test_the_energy_from_sums_of_products_is_the_sum_of_squared_residuals() -> None:
+    """The fit's E(alpha) = sum (n . u_k + dr_k)^2 and its derivatives, computed from the
+    sums of products of u and dr, equal the direct sums (and finite differences)."""
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        m = int(rng.integers(2, 10))
+        u = rng.normal(size=(m, 2))
+        dr = rng.normal(size=m) * 0.1
+        x, y = u[:, 0], u[:, 1]
+        moments = tuple(float(v) for v in (x @ x, x @ y, y @ y, x @ dr, y @ dr, dr @ dr))
+        alpha = float(rng.uniform(-math.pi, math.pi))
+        n = np.array([math.cos(alpha), math.sin(alpha)])
+        t = np.array([-math.sin(alpha), math.cos(alpha)])
+        g = u @ n + dr
+        direct = (g @ g, 2 * g @ (u @ t), 2 * ((u @ t) @ (u @ t) - g @ (u @ n)))
+        assert segments._energy(alpha, moments) == pytest.approx(direct, rel=1e-9, abs=1e-12)
+        h = 1e-6
+        E = [segments._energy(alpha + k * h, moments)[0] for k in (-1, 0, 1)]
+        assert segments._energy(alpha, moments)[1] == pytest.approx(
+            (E[2] - E[0]) / (2 * h), rel=1e-5, abs=1e-6
+        )

@@ -76,6 +76,7 @@ class Perceiver:
         self.robot = robot
         self.settings = settings
         self.surfaces = walls.surfaces(network)
+        self._candidates = walls.Surfaces(self.surfaces)
         self.expected = [s for s in self.surfaces if s.expected]
         self._expected = {s.name: s for s in self.expected}
         self.window = PoseWindow(WINDOW)
@@ -311,7 +312,7 @@ class Perceiver:
         self.model.end_cycle(X[:2])
         for p in self.model.primitives:
             C_match = p.line.C + walls.pose_covariance(p.line, X[:2], C)
-            found = walls.explaining(p.segment, C_match, self.surfaces)
+            found = walls.explaining(p.segment, C_match, self._candidates)
             p.explained = None if found is None else found.name
             p.waiting = [r for r in p.waiting if self.window.holds(r.index)]
             if self.settings.walls and p.confidence >= CONFIDENT and p.explained is not None:

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ronde.angles import wrap
+from ronde.perception import small
 from ronde.perception.lines import Line, Segment, normal, tangent
 from ronde.perception.readings import Reading
 from ronde.perception.window import PoseWindow
@@ -87,13 +88,20 @@ def window_of_normals(readings: Sequence[Reading], half_angle: float) -> tuple[f
     return reference + max(offsets) - half_angle, reference + min(offsets) + half_angle
 
 
-def _energy(alpha: float, u: np.ndarray, dr: np.ndarray) -> tuple[float, float, float]:
-    """E(alpha) = sum (n . u_k + dr_k)^2 and its first two derivatives."""
-    n, t = normal(alpha), tangent(alpha)
-    g = u @ n + dr
-    tu = u @ t
-    nu = u @ n
-    return float(g @ g), float(2 * g @ tu), float(2 * (tu @ tu - g @ nu))
+def _energy(
+    alpha: float, moments: tuple[float, float, float, float, float, float]
+) -> tuple[float, float, float]:
+    """E(alpha) = sum g_k^2, g_k = n . u_k + dr_k, and its first two derivatives, from the
+    sums of products of u_k = (x_k, y_k) and dr_k (n = (c, s), dn / d alpha = t = (-s, c)):
+    E = sum g^2, E' = 2 sum g (t . u), E'' = 2 (sum (t . u)^2 - sum g (n . u))."""
+    xx, xy, yy, xd, yd, dd = moments
+    c, s = math.cos(alpha), math.sin(alpha)
+    nn = c * c * xx + 2 * c * s * xy + s * s * yy  # sum (n . u)^2
+    nd = c * xd + s * yd  # sum (n . u) dr
+    energy = nn + 2 * nd + dd
+    g_t = -c * s * xx + (c * c - s * s) * xy + c * s * yy - s * xd + c * yd  # sum g (t . u)
+    tt = s * s * xx - 2 * c * s * xy + c * c * yy  # sum (t . u)^2
+    return energy, 2 * g_t, 2 * (tt - nn - nd)
 
 
 def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
@@ -102,10 +110,12 @@ def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
     ranges = np.array([r.range for r in readings])
     u = s - s.mean(axis=0)
     dr = ranges - ranges.mean()
-    grid = np.linspace(lo, hi, GRID) if hi > lo else np.array([lo])
-    alpha = float(min(grid, key=lambda a: _energy(float(a), u, dr)[0]))
+    x, y = u[:, 0], u[:, 1]
+    moments = tuple(float(v) for v in (x @ x, x @ y, y @ y, x @ dr, y @ dr, dr @ dr))
+    grid = np.linspace(lo, hi, GRID).tolist() if hi > lo else [lo]
+    alpha = min(grid, key=lambda a: _energy(a, moments)[0])
     for _ in range(NEWTON_STEPS):
-        _, d1, d2 = _energy(alpha, u, dr)
+        _, d1, d2 = _energy(alpha, moments)
         if d2 <= 0:
             break
         moved = min(max(alpha - d1 / d2, lo), hi)
@@ -138,7 +148,7 @@ def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit |
     ranges = np.array([r.range for r in readings])
     residuals = (s - c) @ n + ranges  # rho = 0 about the feet's centroid
     J = np.column_stack([-np.ones(len(readings)), (s - c) @ t])
-    L = -np.linalg.solve(J.T @ J, J.T)
+    L = -small.inverse(J.T @ J) @ J.T
     return _fit(readings, alpha, c, feet, residuals, L, sigma_r**2 * (L @ L.T), outside, False)
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ronde.angles import wrap
 from ronde.perception.lines import Line, Segment, difference, rigid_jacobian, segment_between
 from ronde.places.model import PlaceNetwork
 
@@ -83,19 +84,56 @@ def pose_covariance(line: Line, robot_xy: np.ndarray, C_pose: np.ndarray) -> np.
     return J @ C_pose @ J.T + POSE_FLOOR
 
 
+class Surfaces:
+    """Surfaces with their lines' parameters stacked once, n . (p - c) = rho with tangent t
+    and foot f = c + rho n (ronde.perception.lines), so that a segment is tested against all
+    of them at once."""
+
+    def __init__(self, surfaces: list[Surface]) -> None:
+        self.surfaces = surfaces
+        lines = [s.segment.line for s in surfaces]
+        self.c = np.array([line.c for line in lines], dtype=float).reshape(-1, 2)
+        self.rho = np.array([line.rho for line in lines], dtype=float)
+        self.alpha = np.array([line.alpha for line in lines], dtype=float)
+        self.n = np.array([line.n for line in lines], dtype=float).reshape(-1, 2)
+        self.t = np.array([line.t for line in lines], dtype=float).reshape(-1, 2)
+        self.foot = self.c + self.rho[:, None] * self.n
+        self.s0 = np.array([s.segment.s0 for s in surfaces], dtype=float)
+        self.s1 = np.array([s.segment.s1 for s in surfaces], dtype=float)
+
+    def overlap(self, segment: Segment, margin: float = OVERLAP_MARGIN) -> np.ndarray:
+        """`overlap` of the segment with each surface."""
+        a, b = ((self.t * (p - self.foot)).sum(axis=1) for p in segment.ends)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return np.minimum(hi, self.s1 + margin) - np.maximum(lo, self.s0 - margin)
+
+    def mahalanobis(self, segment: Segment, C: np.ndarray) -> np.ndarray:
+        """`mahalanobis` of the segment's line from each surface's: d = difference(line,
+        surface's line) (the surface's facing the segment's normal, about its reference
+        point), d^T C^-1 d."""
+        line = segment.line
+        flip = np.cos(self.alpha - line.alpha) < 0
+        sign = np.where(flip, -1.0, 1.0)
+        alpha = np.where(flip, wrap(self.alpha + math.pi), self.alpha)
+        n = np.column_stack([np.cos(alpha), np.sin(alpha)])
+        rho = sign * self.rho + (n * (self.c - line.c)).sum(axis=1)  # rho' = rho + n . (c - c')
+        d0, d1 = line.rho - rho, wrap(line.alpha - alpha)
+        (a, b), (c, d) = C.tolist()
+        return (d * d0 * d0 - (b + c) * d0 * d1 + a * d1 * d1) / (a * d - b * c)
+
+
 def explaining(
-    segment: Segment, C: np.ndarray, candidates: list[Surface], gate: float = GATE_2D_99
+    segment: Segment, C: np.ndarray, candidates: Surfaces, gate: float = GATE_2D_99
 ) -> Surface | None:
     """Among the `candidates` whose line agrees with the segment's within the gate, the one
     the segment overlaps most (pieces in line, a wall and the door in it, agree alike);
     None when none does."""
     best, best_overlap = None, 0.0
-    for surface in candidates:
-        shared = overlap(segment, surface)
-        if shared <= best_overlap:
-            continue
-        if mahalanobis(segment, C, surface) <= gate:
-            best, best_overlap = surface, shared
+    shared = candidates.overlap(segment).tolist()
+    distance = candidates.mahalanobis(segment, C).tolist()
+    for surface, overlaps, d2 in zip(candidates.surfaces, shared, distance, strict=True):
+        if overlaps > best_overlap and d2 <= gate:
+            best, best_overlap = surface, overlaps
     return best
 
 

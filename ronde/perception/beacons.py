@@ -92,10 +92,11 @@ class PoseCorrection:
 def predict(X: np.ndarray, beacon: Beacon) -> Prediction:
     """z* = (D*, a*), H and J_b for a beacon seen from the estimate X (docs/design.md §3.2,
     paper §5.3)."""
-    dx, dy = beacon.x - X[0], beacon.y - X[1]
+    x, y, theta = X.tolist()
+    dx, dy = beacon.x - x, beacon.y - y
     D2 = dx * dx + dy * dy
     D = math.sqrt(D2)
-    z = np.array([D, wrap(math.atan2(dy, dx) - X[2])])
+    z = np.array([D, wrap(math.atan2(dy, dx) - theta)])
     H = np.array([[-dx / D, -dy / D, 0.0], [dy / D2, -dx / D2, -1.0]])
     J_b = -H[:, :2]  # the beacon moves z* opposite to the robot
     return Prediction(z=z, H=H, J_b=J_b)

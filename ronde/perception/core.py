@@ -29,7 +29,7 @@ TIME_SLACK = 1e-9  # s
 
 
 def _finite(*values: float) -> bool:
-    return all(math.isfinite(v) for v in values)
+    return all(map(math.isfinite, values))
 
 
 def check_pose(pose: wire.Pose) -> None:

@@ -128,8 +128,8 @@ def beacon(
     nu = z - p.z
     if form != "range":
         nu[-1] = wrap(nu[-1])
-    C_b = landmark.sigma**2 * np.eye(2)
-    R = p.J_b @ C_b @ p.J_b.T + beacons.observation_noise(robot)[np.ix_(rows, rows)]
+    noise = beacons.observation_noise(robot)[rows][:, rows]
+    R = landmark.sigma**2 * (p.J_b @ p.J_b.T) + noise  # J_b C_b J_b^T + C_o, C_b = sigma_b^2 I
     return Observation(BEACON_KINDS[form], sighting.beacon, t, nu, {index: p.H}, R)
 
 
@@ -150,7 +150,7 @@ def pose_space(
     dX = gain @ nu
     dC = gain @ P.T
     K = gain @ H_eff
-    scale = max(float(np.max(np.abs(C))), 1e-300)
+    scale = max(float(abs(C).max()), 1e-300)
     if not (
         _close(K @ Y, dX, REPRODUCE * math.sqrt(scale)) and _close(K @ C, dC, REPRODUCE * scale)
     ):
@@ -165,7 +165,7 @@ def pose_space(
 def _close(a: np.ndarray, b: np.ndarray, atol: float) -> bool:
     """np.allclose(a, b, rtol=REPRODUCE, atol=atol) without its overhead: |a - b| <= atol +
     REPRODUCE |b| everywhere (False where either is not finite)."""
-    return bool(np.all(np.abs(a - b) <= atol + REPRODUCE * np.abs(b)))
+    return bool((abs(a - b) <= atol + REPRODUCE * abs(b)).all())
 
 
 def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Correction]:

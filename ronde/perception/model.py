@@ -124,17 +124,20 @@ class CompositeModel:
         dtheta = wrap(float(after[2] - before[2]))
         pivot, to = before[:2], after[:2]
         c, s = math.cos(dtheta), math.sin(dtheta)
+        (px, py), (tx, ty) = pivot.tolist(), to.tolist()
         for p in self.primitives:
             p.line = p.line.moved(pivot, to, dtheta)
-            feet = [np.asarray(u.foot) - pivot for u in p.support]
             p.support = deque(
                 (
                     Support(
                         u.t,
-                        (float(to[0] + c * d[0] - s * d[1]), float(to[1] + s * d[0] + c * d[1])),
+                        (
+                            tx + c * (u.foot[0] - px) - s * (u.foot[1] - py),
+                            ty + s * (u.foot[0] - px) + c * (u.foot[1] - py),
+                        ),
                         u.sensor,
                     )
-                    for u, d in zip(p.support, feet, strict=True)
+                    for u in p.support
                 ),
                 maxlen=SUPPORT,
             )

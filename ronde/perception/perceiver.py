@@ -193,7 +193,7 @@ class Perceiver:
         if instant is None:
             return
         X = step(self.window.estimate(instant.index), instant.dS, instant.dth)
-        sx, sy, axis = echoes.sensor_pose(tuple(float(v) for v in X), self.robot.sonars[r.sensor])
+        sx, sy, axis = echoes.sensor_pose(tuple(X.tolist()), self.robot.sonars[r.sensor])
         self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
 
     def _track(self, reading: Reading) -> None:

@@ -23,6 +23,7 @@ window did not make) starts the window afresh from it.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -146,7 +147,8 @@ class PoseWindow:
         self.Sigma = Sigma
         self.X = np.vstack([self.X, X])
         self._append(pose.t, (pose.v_s, pose.v_theta))
-        self._keep(lambda i, t: t >= pose.t - self.span)
+        if self.times[0] < pose.t - self.span:
+            self._keep([k for k, t in enumerate(self.times) if t >= pose.t - self.span])
 
     def _append(self, t: float, speeds: tuple[float, float]) -> None:
         self._where[self._next] = len(self.indices)
@@ -156,7 +158,8 @@ class PoseWindow:
         self._next += 1
 
     def _replace_last(self, X: np.ndarray, C: np.ndarray) -> None:
-        if not (_same_pose(self.X[-1], X) and np.allclose(self.Sigma[-3:, -3:], C, atol=1e-12)):
+        last = self.Sigma[-3:, -3:]  # np.allclose(last, C, atol=1e-12), without its overhead
+        if not (_same_pose(self.X[-1], X) and (abs(last - C) <= 1e-12 + 1e-5 * abs(C)).all()):
             self._restart(self.times[-1], X, C, self.speeds[-1])
 
     def _restart(self, t: float, X: np.ndarray, C: np.ndarray, speeds: tuple[float, float]) -> None:
@@ -168,15 +171,12 @@ class PoseWindow:
 
     def retain(self, indices: set[int]) -> None:
         """Keep only these estimates and the current one."""
-        self._keep(lambda i, t: i in indices)
+        self._keep([k for k, i in enumerate(self.indices) if i in indices])
 
-    def _keep(self, wanted) -> None:
+    def _keep(self, wanted: list[int]) -> None:
+        """Keep the estimates at these positions of the stack, and the current one."""
         last = len(self.indices) - 1
-        kept = [
-            k
-            for k, (i, t) in enumerate(zip(self.indices, self.times, strict=True))
-            if k == last or wanted(i, t)
-        ]
+        kept = wanted if wanted and wanted[-1] == last else [*wanted, last]
         if len(kept) == len(self.indices):
             return
         rows = np.concatenate([np.arange(3 * k, 3 * k + 3) for k in kept])
@@ -193,7 +193,7 @@ class PoseWindow:
         the last `retain` are all held, so only their instants are found this way."""
         if not self.times or t < self.times[0] - TIME_SLACK:
             return None
-        k = int(np.searchsorted(np.array(self.times), t + TIME_SLACK, side="right")) - 1
+        k = bisect.bisect_right(self.times, t + TIME_SLACK) - 1
         dt = t - self.times[k]
         if dt <= TIME_SLACK:
             return Instant(t, self.indices[k], 0.0, 0.0)

@@ -15,8 +15,9 @@ of the echo), so the sensors lie where n . (p - c) < rho.
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,12 +42,16 @@ class Line:
     rho: float
     alpha: float
     C: np.ndarray  # 2x2 covariance of (rho, alpha)
-    n: np.ndarray = field(init=False, repr=False, compare=False)  # the normal
-    t: np.ndarray = field(init=False, repr=False, compare=False)  # the tangent
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "n", normal(self.alpha))
-        object.__setattr__(self, "t", tangent(self.alpha))
+    @functools.cached_property
+    def n(self) -> np.ndarray:
+        """The normal (computed once, when first asked)."""
+        return normal(self.alpha)
+
+    @functools.cached_property
+    def t(self) -> np.ndarray:
+        """The tangent (computed once, when first asked)."""
+        return tangent(self.alpha)
 
     @property
     def foot(self) -> np.ndarray:

@@ -36,6 +36,7 @@ import itertools
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,9 +62,8 @@ SUPPORT = 16  # readings a segment remembers where they fell
 FIT_SLACK = math.radians(2.0)  # heading error allowed a pair's normal beyond their beams
 
 
-@dataclass(frozen=True)
-class Support:
-    """Where a reading fell on a segment."""
+class Support(NamedTuple):
+    """Where a reading fell on a segment (a named tuple: the model moves thousands)."""
 
     t: float
     foot: tuple[float, float]

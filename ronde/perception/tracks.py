@@ -36,6 +36,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -74,9 +75,9 @@ HISTORY = 10.0  # s of firings kept
 BEFORE = 0.2  # s before a track's first echo whose firings count (the sensors beside it)
 
 
-@dataclass(frozen=True)
-class Firing:
-    """One firing of one sensor, placed from the estimated pose: what it heard, if anything."""
+class Firing(NamedTuple):
+    """One firing of one sensor, placed from the estimated pose: what it heard, if anything
+    (a named tuple: one is made for every firing)."""
 
     t: float
     origin: Point

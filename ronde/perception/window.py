@@ -26,6 +26,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,10 +69,9 @@ class Linearised:
         return self.SG[-3:, :]
 
 
-@dataclass(frozen=True)
-class Instant:
+class Instant(NamedTuple):
     """A time of the window: the estimate at or before it and the odometric step from
-    that estimate to it."""
+    that estimate to it (a named tuple: one is made for every reading)."""
 
     t: float
     index: int  # the window estimate at or before t (its stable index)

@@ -137,8 +137,10 @@ def update(
 def usable(C: np.ndarray) -> bool:
     """Whether C is positive definite and not (near) zero, something to correct: its
     smallest eigenvalue above MIN_VARIANCE, that is C - MIN_VARIANCE I positive definite."""
+    (a, b, c), (d, e, f), (g, h, i) = C.tolist()
+    shifted = ((a - MIN_VARIANCE, b, c), (d, e - MIN_VARIANCE, f), (g, h, i - MIN_VARIANCE))
     try:
-        positive_definite((C - MIN_VARIANCE * np.eye(3)).tolist(), "C")
+        positive_definite(shifted, "C")
     except ValueError:
         return False
     return True

@@ -64,6 +64,7 @@ class WallReadings:
         self.expected = expected
         self.lines = {s.name: [o for o in expected if in_line(s, o)] for s in expected}
         self.pending: dict[str, list[Reading]] = {}
+        self._fits: dict[str, tuple[tuple[Reading, ...], segments.Fit | None]] = {}
         self._surfaces = {s.name: s for s in expected}
 
     def surface_of(
@@ -91,11 +92,12 @@ class WallReadings:
         for name in sorted(self.pending):
             surface = self._surfaces[name]
             readings = self._current(name, window)
-            form = self._form(readings, t)
+            form = self._form(name, readings, t)
             if form is None:
                 self.pending[name] = readings
                 continue
             del self.pending[name]
+            del self._fits[name]
             line = surface.segment.line
             if form == "segment":
                 fitted = self._fit(self._again(readings, window))
@@ -119,14 +121,24 @@ class WallReadings:
             return None
         return segments.fit(readings, self.robot.sonar_half_angle, self.robot.sonar_sigma)
 
-    def _form(self, readings: list[Reading], t: float) -> str | None:
+    def _waiting_fit(self, name: str, readings: list[Reading]) -> segments.Fit | None:
+        """The fit of a surface's waiting readings as they were placed, fitted again only
+        when they change."""
+        kept = self._fits.get(name)
+        if kept is not None and _same(kept[0], readings):
+            return kept[1]
+        fitted = self._fit(readings)
+        self._fits[name] = (tuple(readings), fitted)
+        return fitted
+
+    def _form(self, name: str, readings: list[Reading], t: float) -> str | None:
         """ "segment", "range", or None while the readings should wait. A segment needs its
         readings SPAN apart along the surface and its normal found by them to within
         ALPHA_SIGMA, and linear enough (`_linear`): with less, its direction is a flat
         fit's noise, not the Gaussian its covariance describes."""
         if not readings:
             return None
-        fitted = self._fit(readings)
+        fitted = self._waiting_fit(name, readings)
         if (
             fitted is not None
             and not fitted.square_on
@@ -138,6 +150,11 @@ class WallReadings:
         if t - min(r.t for r in readings) >= HOLD:
             return "range"
         return None
+
+
+def _same(a: tuple[Reading, ...], b: list[Reading]) -> bool:
+    """Whether two sequences hold the same readings (the objects), in order."""
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
 
 
 def _linear(fitted: segments.Fit, readings: list[Reading]) -> bool:

@@ -179,8 +179,8 @@ class PoseWindow:
         kept = wanted if wanted and wanted[-1] == last else [*wanted, last]
         if len(kept) == len(self.indices):
             return
-        rows = np.concatenate([np.arange(3 * k, 3 * k + 3) for k in kept])
-        self.Sigma = self.Sigma[np.ix_(rows, rows)]
+        rows = _rows(kept)
+        self.Sigma = self.Sigma[rows][:, rows]
         self.X = self.X[kept]
         self.indices = [self.indices[k] for k in kept]
         self.times = [self.times[k] for k in kept]
@@ -221,10 +221,8 @@ class PoseWindow:
 
     def covariance(self, indices: list[int]) -> np.ndarray:
         """The joint covariance of the estimates at these stable indices (3k x 3k)."""
-        rows = np.concatenate(
-            [np.arange(3 * self._where[i], 3 * self._where[i] + 3) for i in indices]
-        )
-        return self.Sigma[np.ix_(rows, rows)]
+        rows = _rows([self._where[i] for i in indices])
+        return self.Sigma[rows][:, rows]
 
     def linearise(self, G: dict[int, np.ndarray], R: np.ndarray) -> Linearised:
         """Sigma G^T and S = G Sigma G^T + R for an observation with Jacobian blocks
@@ -262,6 +260,11 @@ class PoseWindow:
         replace the window's (which differ by rounding alone)."""
         self.X[-1] = X
         self.Sigma[-3:, -3:] = C
+
+
+def _rows(positions: list[int]) -> list[int]:
+    """The rows of the stack that the estimates at these positions take."""
+    return [3 * k + j for k in positions for j in range(3)]
 
 
 def _same_pose(a: np.ndarray, b: np.ndarray) -> bool:

@@ -122,13 +122,12 @@ def beacon(
     form: str = "range-bearing",
 ) -> Observation:
     """A sighting of a beacon from the current estimate, in the sensor's form."""
-    rows = beacons.FORMS[form]
     p = beacons.partial(beacons.predict(X, landmark), form)
-    z = np.array([sighting.range, sighting.bearing])[rows]
-    nu = z - p.z
+    z = [sighting.range, sighting.bearing]
+    nu = np.array([z[row] for row in beacons.FORMS[form]]) - p.z
     if form != "range":
         nu[-1] = wrap(nu[-1])
-    noise = beacons.observation_noise(robot)[rows][:, rows]
+    noise = beacons.form_noise(robot, form)
     R = landmark.sigma**2 * (p.J_b @ p.J_b.T) + noise  # J_b C_b J_b^T + C_o, C_b = sigma_b^2 I
     return Observation(BEACON_KINDS[form], sighting.beacon, t, nu, {index: p.H}, R)
 
@@ -165,7 +164,8 @@ def pose_space(
 def _close(a: np.ndarray, b: np.ndarray, atol: float) -> bool:
     """np.allclose(a, b, rtol=REPRODUCE, atol=atol) without its overhead: |a - b| <= atol +
     REPRODUCE |b| everywhere (False where either is not finite)."""
-    return bool((abs(a - b) <= atol + REPRODUCE * abs(b)).all())
+    pairs = zip(a.ravel().tolist(), b.ravel().tolist(), strict=True)
+    return all(abs(x - y) <= atol + REPRODUCE * abs(y) for x, y in pairs)
 
 
 def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Correction]:

@@ -44,14 +44,16 @@ Pose3 = np.ndarray  # (x, y, theta)
 
 def step(X: np.ndarray, dS: float, dth: float) -> np.ndarray:
     """X moved by an odometric step (§4.4): along theta + dtheta/2."""
-    mid = X[2] + dth / 2
-    return np.array([X[0] + dS * math.cos(mid), X[1] + dS * math.sin(mid), X[2] + dth])
+    x, y, theta = np.asarray(X).tolist()
+    mid = theta + dth / 2
+    return np.array([x + dS * math.cos(mid), y + dS * math.sin(mid), theta + dth])
 
 
 def step_jacobian(X: np.ndarray, dS: float) -> np.ndarray:
     """F = [[1, 0, -dS sin theta], [0, 1, dS cos theta], [0, 0, 1]], the vehicle's own
     (docs/design.md §3.7), so that the stack's covariance is the one its C grows by."""
-    c, s = math.cos(X[2]), math.sin(X[2])
+    theta = float(X[2])
+    c, s = math.cos(theta), math.sin(theta)
     return np.array([[1.0, 0.0, -dS * s], [0.0, 1.0, dS * c], [0.0, 0.0, 1.0]])
 
 

@@ -8,15 +8,22 @@ a copy without beacons: walls on and off, the robot uncalibrated (as a user firs
 and calibrated (as `ronde calibrate` measures each seed's robot).
 
 Run: .venv/bin/python bench/bench_perception.py [--seeds N] [--minutes M] [--runs R]
+[--cpu-only] [--reference DIR]
 (defaults 10 seeds of 10 minutes and 3 runs; the figures of issue 8 are --seeds 50). The
 rounds are the closed-loop tests' (tests/test_perception_closed_loop.py): the demo floor
-with its beacons taken away, and the museum floor of tests/data/places.
+with its beacons taken away, and the museum floor of tests/data/places. `--cpu-only` prints
+the CPU per sonar report alone; `--reference DIR` (another revision's tree, say
+`git worktree add /tmp/main main`) also times that revision's perception on the very inputs
+this one was fed, replayed beside this one's in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import pickle
+import subprocess
 import sys
 import tempfile
 import time
@@ -117,24 +124,50 @@ class Timed(Perceiver):
         self.peer = PerceptionCore(network)
         self.ours: list[float] = []
         self.theirs: list[float] = []
+        self.inputs: list[tuple[str, object]] = []  # what it was fed, in order, to replay
         self._pending = [0.0, 0.0]  # CPU since the last report: ours, the peer's
 
     def on_pose(self, pose: wire.Pose) -> None:
+        self.inputs.append(("on_pose", pose))
         self._pending[0] += _timed(super().on_pose, pose)[1]
         self._pending[1] += _timed(self.peer.on_pose, pose)[1]
 
     def on_beacons(self, batch: wire.BeaconBatch) -> list[Correction]:
+        self.inputs.append(("on_beacons", batch))
         found, cpu = _timed(super().on_beacons, batch)
         self._pending[0] += cpu
         self._pending[1] += _timed(self.peer.on_beacons, batch)[1]
         return found
 
     def on_sonar(self, batch: wire.SonarBatch) -> Percepts:
+        self.inputs.append(("on_sonar", batch))
         percepts, cpu = _timed(super().on_sonar, batch)
         self.ours.append(self._pending[0] + cpu)
         self.theirs.append(self._pending[1] + _timed(self.peer.on_sonar, batch)[1])
         self._pending = [0.0, 0.0]
         return percepts
+
+    def on_correction(self, reply: wire.Reply) -> None:
+        self.inputs.append(("on_correction", reply))
+        super().on_correction(reply)
+        self.peer.on_correction(reply)
+
+
+def replayed(network: PlaceNetwork, inputs: list[tuple[str, object]], repeat: int = 3) -> str:
+    """CPU per sonar report of a fresh Perceiver fed `inputs` again (the estimates since the
+    last report counted in): median and mean of the best of `repeat` replays."""
+    best = None
+    for _ in range(repeat):
+        perceiver, cpu, pending = Perceiver(network), [], 0.0
+        for method, arg in inputs:
+            pending += _timed(getattr(perceiver, method), arg)[1]
+            if method == "on_sonar":
+                cpu.append(pending)
+                pending = 0.0
+        if best is None or np.median(cpu) < np.median(best):
+            best = cpu
+    ms = np.array(best) * 1e3
+    return f"median {np.median(ms):.3f} ms, mean {ms.mean():.3f} ms"
 
 
 def _timed(call, arg):
@@ -143,10 +176,11 @@ def _timed(call, arg):
     return result, time.process_time() - start
 
 
-def cpu_per_report(seconds: float) -> None:
+def cpu_per_report(seconds: float, reference: Path | None = None) -> None:
     """CPU per sonar report of the model-based perception and of the beacon-and-tracks core
     (its peer, which corrects from beacons alone), fed the same estimates and reports of one
-    run of the demo round with its beacons."""
+    run of the demo round with its beacons; then, given a `reference` tree, the model
+    perception of this tree and of that one replayed on those inputs."""
     network, start, names = ROUNDS["demo"]
     loop = ClosedLoop(network, start, seed=0)
     loop.perceiver = timed = Timed(network)
@@ -159,6 +193,17 @@ def cpu_per_report(seconds: float) -> None:
         f"median {np.median(theirs):.2f} ms, p99 {np.quantile(theirs, 0.99):.2f} ms; ratio of "
         f"medians {np.median(ours) / np.median(theirs):.1f}"
     )
+    if reference is None:
+        return
+    with tempfile.TemporaryDirectory() as folder:
+        fed = Path(folder) / "inputs.pickle"
+        fed.write_bytes(pickle.dumps((network, timed.inputs)))
+        env = {**os.environ, "PYTHONPATH": str(reference)}
+        command = [sys.executable, __file__, "--replay", str(fed)]
+        theirs_text = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+        ours_text = replayed(network, timed.inputs)
+    print(f"  the same inputs replayed: this tree {ours_text}")
+    print(f"  the same inputs replayed: {reference} {theirs_text.stdout.strip()}")
 
 
 def real_runs(seeds: int) -> None:
@@ -199,14 +244,24 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--runs", type=int, default=3, help="seeds of `ronde run` (0: none)")
+    parser.add_argument("--cpu-only", action="store_true", help="the CPU per sonar report alone")
+    parser.add_argument("--reference", type=Path, help="another revision's tree, timed beside")
+    parser.add_argument("--replay", type=Path, help=argparse.SUPPRESS)  # the reference's side
     args = parser.parse_args()
+    if args.replay is not None:
+        print(replayed(*pickle.loads(args.replay.read_bytes())))
+        return
     seconds = 60.0 * args.minutes
+    if args.cpu_only:
+        print("perception, CPU per sonar report on the demo round with its beacons")
+        cpu_per_report(min(seconds, 300.0), args.reference)
+        return
     print(f"perception, first {args.seeds} seeds of a {args.minutes:g}-minute round, no beacons")
     start = time.perf_counter()
     demo = localization("demo", args.seeds, seconds)
     localization("museum", args.seeds, seconds)
     nees(demo, seconds)
-    cpu_per_report(min(seconds, 300.0))
+    cpu_per_report(min(seconds, 300.0), args.reference)
     if args.runs:
         real_runs(args.runs)
     print(f"  ({time.perf_counter() - start:.0f} s)")

@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ronde.angles import wrap
-from ronde.perception import segments
+from ronde.perception import segments, small
 from ronde.perception.lines import Line, Segment, difference, rigid_jacobian
 from ronde.perception.readings import Reading, again
 from ronde.perception.window import PoseWindow
@@ -299,7 +299,7 @@ def _same_surface(a: Primitive, b: Primitive) -> bool:
         return False
     bb = b.line.about(a.line.c)
     d = np.array([a.line.rho - bb.rho, wrap(a.line.alpha - bb.alpha)])
-    if float(d @ np.linalg.solve(a.line.C + bb.C, d)) > GATE_2D:
+    if small.quadratic(d, a.line.C + bb.C) > GATE_2D:
         return False
     lo, hi = sorted(a.line.along(e) for e in b.segment.ends)
     return lo <= a.s1 + EXTEND and hi >= a.s0 - EXTEND

@@ -40,12 +40,12 @@ def inverse(A: np.ndarray) -> np.ndarray:
 
 
 def quadratic(nu: np.ndarray, S: np.ndarray) -> float:
-    """nu^T S^-1 nu for a symmetric S of one or two dimensions."""
+    """nu^T S^-1 nu for an S of one or two dimensions."""
     if S.shape[0] == 1:
         return float(nu[0]) ** 2 / float(S[0, 0])
-    (a, b), (_, d) = S.tolist()
+    (a, b), (c, d) = S.tolist()
     x, y = float(nu[0]), float(nu[1])
-    return (d * x * x - 2 * b * x * y + a * y * y) / _determinant(a * d - b * b)
+    return (d * x * x - (b + c) * x * y + a * y * y) / _determinant(a * d - b * c)
 
 
 def _determinant(det: float) -> float:

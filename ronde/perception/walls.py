@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ronde.angles import wrap
+from ronde.perception import small
 from ronde.perception.lines import Line, Segment, difference, rigid_jacobian, segment_between
 from ronde.places.model import PlaceNetwork
 
@@ -65,7 +66,7 @@ def mahalanobis(segment: Segment, C: np.ndarray, surface: Surface) -> float:
     """The squared Mahalanobis distance between a segment's line (covariance C, pose
     uncertainty included) and a surface's exact line."""
     d = difference(segment.line, surface.segment.line)
-    return float(d @ np.linalg.solve(C, d))
+    return small.quadratic(d, C)
 
 
 def overlap(segment: Segment, surface: Surface, margin: float = OVERLAP_MARGIN) -> float:

@@ -145,12 +145,14 @@ def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() 
 
 
 def test_the_energy_from_sums_of_products_is_the_sum_of_squared_residuals() -> None:
-    """The fit's E(alpha) = sum (n . u_k + dr_k)^2 and its derivatives, computed from the
-    sums of products of u and dr, equal the direct sums (and finite differences)."""
+    """The fit's E(alpha) = sum (n . u_k + dr_k)^2 and its derivatives, and the spread of
+    the u_k along the tangent, computed from the sums of products of u and dr, equal the
+    direct sums and np.std (and E' its finite difference)."""
     rng = np.random.default_rng(1)
     for _ in range(100):
         m = int(rng.integers(2, 10))
         u = rng.normal(size=(m, 2))
+        u -= u.mean(axis=0)
         dr = rng.normal(size=m) * 0.1
         x, y = u[:, 0], u[:, 1]
         moments = tuple(float(v) for v in (x @ x, x @ y, y @ y, x @ dr, y @ dr, dr @ dr))
@@ -160,6 +162,8 @@ def test_the_energy_from_sums_of_products_is_the_sum_of_squared_residuals() -> N
         g = u @ n + dr
         direct = (g @ g, 2 * g @ (u @ t), 2 * ((u @ t) @ (u @ t) - g @ (u @ n)))
         assert segments._energy(alpha, moments) == pytest.approx(direct, rel=1e-9, abs=1e-12)
+        spread = segments._spread(alpha, moments, m)
+        assert spread == pytest.approx(float(np.std(u @ t)), rel=1e-9, abs=1e-12)
         h = 1e-6
         E = [segments._energy(alpha + k * h, moments)[0] for k in (-1, 0, 1)]
         assert segments._energy(alpha, moments)[1] == pytest.approx(

@@ -88,9 +88,10 @@ def window_of_normals(readings: Sequence[Reading], half_angle: float) -> tuple[f
     return reference + max(offsets) - half_angle, reference + min(offsets) + half_angle
 
 
-def _energy(
-    alpha: float, moments: tuple[float, float, float, float, float, float]
-) -> tuple[float, float, float]:
+Moments = tuple[float, float, float, float, float, float]
+
+
+def _energy(alpha: float, moments: Moments) -> tuple[float, float, float]:
     """E(alpha) = sum g_k^2, g_k = n . u_k + dr_k, and its first two derivatives, from the
     sums of products of u_k = (x_k, y_k) and dr_k (n = (c, s), dn / d alpha = t = (-s, c)):
     E = sum g^2, E' = 2 sum g (t . u), E'' = 2 (sum (t . u)^2 - sum g (n . u))."""
@@ -104,14 +105,30 @@ def _energy(
     return energy, 2 * g_t, 2 * (tt - nn - nd)
 
 
-def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
-    """The normal in [lo, hi] minimising sum g_k^2 (rho eliminated)."""
-    s = np.array([r.s for r in readings])
-    ranges = np.array([r.range for r in readings])
+def _moments(s: np.ndarray, ranges: np.ndarray) -> Moments:
+    """The sums of products of the sensors' offsets u_k = s_k - mean(s) = (x_k, y_k) and
+    the ranges' dr_k = r_k - mean(r): xx, xy, yy, x dr, y dr, dr dr."""
     u = s - s.mean(axis=0)
     dr = ranges - ranges.mean()
     x, y = u[:, 0], u[:, 1]
-    moments = tuple(float(v) for v in (x @ x, x @ y, y @ y, x @ dr, y @ dr, dr @ dr))
+    return tuple(float(v) for v in (x @ x, x @ y, y @ y, x @ dr, y @ dr, dr @ dr))
+
+
+def _spread(alpha: float, moments: Moments, m: int) -> float:
+    """The standard deviation of the sensors' positions along the tangent t of normal
+    alpha: sqrt(sum (t . u_k)^2 / m), the u_k centred."""
+    xx, xy, yy = moments[:3]
+    c, s = math.cos(alpha), math.sin(alpha)
+    return math.sqrt(max(s * s * xx - 2 * c * s * xy + c * c * yy, 0.0) / m)
+
+
+def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
+    """The normal in [lo, hi] minimising sum g_k^2 (rho eliminated)."""
+    s = np.array([r.s for r in readings])
+    return _best_normal(_moments(s, np.array([r.range for r in readings])), lo, hi)
+
+
+def _best_normal(moments: Moments, lo: float, hi: float) -> float:
     grid = np.linspace(lo, hi, GRID).tolist() if hi > lo else [lo]
     alpha = min(grid, key=lambda a: _energy(a, moments)[0])
     for _ in range(NEWTON_STEPS):
@@ -133,19 +150,19 @@ def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit |
     lo, hi = window_of_normals(readings, half_angle)
     middle = (lo + hi) / 2
     reach = max(hi - lo, 0.0) / 2 + WIDEN
-    alpha = best_normal(readings, middle - reach, middle + reach)
     s = np.array([r.s for r in readings])
-    u = s - s.mean(axis=0)
-    if min(float(np.std(u @ tangent(a))) for a in (alpha, middle)) < MIN_SPREAD:
+    ranges = np.array([r.range for r in readings])
+    moments = _moments(s, ranges)
+    alpha = _best_normal(moments, middle - reach, middle + reach)
+    if min(_spread(a, moments, len(readings)) for a in (alpha, middle)) < MIN_SPREAD:
         if lo > hi:
             return None
         return _square_on(readings, wrap(middle), (hi - lo) ** 2 / 12, sigma_r)
     outside = max(lo - alpha, alpha - hi, 0.0)
     alpha = wrap(alpha)
     n, t = normal(alpha), tangent(alpha)
-    feet = np.array([r.foot(n) for r in readings])
+    feet = s + ranges[:, None] * n  # each reading's foot s_k + r_k n
     c = feet.mean(axis=0)
-    ranges = np.array([r.range for r in readings])
     residuals = (s - c) @ n + ranges  # rho = 0 about the feet's centroid
     J = np.column_stack([-np.ones(len(readings)), (s - c) @ t])
     L = -small.inverse(J.T @ J) @ J.T

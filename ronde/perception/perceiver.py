@@ -30,7 +30,7 @@ from ronde.perception.localization import CONFIDENT, WallReadings
 from ronde.perception.model import CompositeModel, Primitive
 from ronde.perception.readings import Reading, again, place
 from ronde.perception.tracks import Firing, Tracker
-from ronde.perception.window import PoseWindow, step
+from ronde.perception.window import PoseWindow, moved, step
 from ronde.places.model import PlaceNetwork, Point
 from ronde.robot import RobotConfig
 
@@ -192,8 +192,8 @@ class Perceiver:
         instant = self.window.instant(r.t)
         if instant is None:
             return
-        X = step(self.window.estimate(instant.index), instant.dS, instant.dth)
-        sx, sy, axis = echoes.sensor_pose(tuple(X.tolist()), self.robot.sonars[r.sensor])
+        X = moved(tuple(self.window.estimate(instant.index).tolist()), instant.dS, instant.dth)
+        sx, sy, axis = echoes.sensor_pose(X, self.robot.sonars[r.sensor])
         self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
 
     def _track(self, reading: Reading) -> None:

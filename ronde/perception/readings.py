@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ronde.perception.echoes import sensor_jacobian, sensor_pose
-from ronde.perception.window import PoseWindow, step, step_jacobian
+from ronde.perception.window import PoseWindow, moved, step_jacobian
 from ronde.robot import RobotConfig
 
 
@@ -55,7 +55,7 @@ def _placed(
     robot: RobotConfig,
 ) -> Reading:
     mount = robot.sonars[sensor]
-    X = tuple(float(v) for v in step(X_index, dS, dth))
+    X = moved(tuple(X_index.tolist()), dS, dth)
     sx, sy, axis = sensor_pose(X, mount)
     Js = sensor_jacobian(X, mount) @ step_jacobian(X_index, dS)
     return Reading(

@@ -42,11 +42,16 @@ TIME_SLACK = 1e-9  # s
 Pose3 = np.ndarray  # (x, y, theta)
 
 
-def step(X: np.ndarray, dS: float, dth: float) -> np.ndarray:
+def moved(X: tuple[float, float, float], dS: float, dth: float) -> tuple[float, float, float]:
     """X moved by an odometric step (§4.4): along theta + dtheta/2."""
-    x, y, theta = np.asarray(X).tolist()
+    x, y, theta = X
     mid = theta + dth / 2
-    return np.array([x + dS * math.cos(mid), y + dS * math.sin(mid), theta + dth])
+    return x + dS * math.cos(mid), y + dS * math.sin(mid), theta + dth
+
+
+def step(X: np.ndarray, dS: float, dth: float) -> np.ndarray:
+    """X moved by an odometric step (§4.4), as an array."""
+    return np.array(moved(tuple(np.asarray(X).tolist()), dS, dth))
 
 
 def step_jacobian(X: np.ndarray, dS: float) -> np.ndarray:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -54,7 +55,7 @@ def step(X: np.ndarray, dS: float, dth: float) -> np.ndarray:
     return np.array(moved(tuple(np.asarray(X).tolist()), dS, dth))
 
 
-def step_jacobian(X: np.ndarray, dS: float) -> np.ndarray:
+def step_jacobian(X: np.ndarray | tuple[float, float, float], dS: float) -> np.ndarray:
     """F = [[1, 0, -dS sin theta], [0, 1, dS cos theta], [0, 0, 1]], the vehicle's own
     (docs/design.md §3.7), so that the stack's covariance is the one its C grows by."""
     theta = float(X[2])
@@ -139,8 +140,8 @@ class PoseWindow:
             return
         dt = pose.t - self.times[-1]
         dS, dth = pose.v_s * dt, pose.v_theta * dt
-        last = self.X[-1]
-        if not _same_pose(step(last, dS, dth), X):
+        last = tuple(self.X[-1].tolist())
+        if not _same_pose(moved(last, dS, dth), (pose.x, pose.y, pose.theta)):
             self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
             return
         F = step_jacobian(last, dS)
@@ -274,7 +275,7 @@ def _rows(positions: list[int]) -> list[int]:
     return [3 * k + j for k in positions for j in range(3)]
 
 
-def _same_pose(a: np.ndarray, b: np.ndarray) -> bool:
+def _same_pose(a: Sequence[float], b: Sequence[float]) -> bool:
     return (
         abs(a[0] - b[0]) <= FOLLOW_TOLERANCE
         and abs(a[1] - b[1]) <= FOLLOW_TOLERANCE

@@ -122,13 +122,9 @@ def _spread(alpha: float, moments: Moments, m: int) -> float:
     return math.sqrt(max(s * s * xx - 2 * c * s * xy + c * c * yy, 0.0) / m)
 
 
-def best_normal(readings: Sequence[Reading], lo: float, hi: float) -> float:
-    """The normal in [lo, hi] minimising sum g_k^2 (rho eliminated)."""
-    s = np.array([r.s for r in readings])
-    return _best_normal(_moments(s, np.array([r.range for r in readings])), lo, hi)
-
-
-def _best_normal(moments: Moments, lo: float, hi: float) -> float:
+def best_normal(moments: Moments, lo: float, hi: float) -> float:
+    """The normal in [lo, hi] minimising sum g_k^2 (rho eliminated), from the readings'
+    sums of products (`_moments`)."""
     grid = np.linspace(lo, hi, GRID).tolist() if hi > lo else [lo]
     alpha = min(grid, key=lambda a: _energy(a, moments)[0])
     for _ in range(NEWTON_STEPS):
@@ -153,7 +149,7 @@ def fit(readings: Sequence[Reading], half_angle: float, sigma_r: float) -> Fit |
     s = np.array([r.s for r in readings])
     ranges = np.array([r.range for r in readings])
     moments = _moments(s, ranges)
-    alpha = _best_normal(moments, middle - reach, middle + reach)
+    alpha = best_normal(moments, middle - reach, middle + reach)
     if min(_spread(a, moments, len(readings)) for a in (alpha, middle)) < MIN_SPREAD:
         if lo > hi:
             return None

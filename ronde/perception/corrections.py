@@ -149,13 +149,12 @@ def pose_space(
     dX = gain @ nu
     dC = gain @ P.T
     K = gain @ H_eff
+    KC = K @ C
     scale = max(float(abs(C).max()), 1e-300)
-    if not (
-        _close(K @ Y, dX, REPRODUCE * math.sqrt(scale)) and _close(K @ C, dC, REPRODUCE * scale)
-    ):
+    if not (_close(K @ Y, dX, REPRODUCE * math.sqrt(scale)) and _close(KC, dC, REPRODUCE * scale)):
         return None
     try:
-        positive_definite((C - K @ C).tolist(), "C - K C")
+        positive_definite((C - KC).tolist(), "C - K C")
     except ValueError:
         return None
     return PoseCorrection(Y=Y, K=K)
@@ -177,7 +176,7 @@ def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Corre
     they corrected, not from the figures before them)."""
     done = []
     for obs in observations:
-        if not all(window.holds(i) for i in obs.G):
+        if not all(map(window.holds, obs.G)):
             continue
         linearised = window.linearise(obs.G, obs.R)
         S = linearised.S

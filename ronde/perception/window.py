@@ -153,7 +153,7 @@ class PoseWindow:
         Sigma[:n, n:] = cross.T
         Sigma[n:, n:] = C
         self.Sigma = Sigma
-        self.X = np.vstack([self.X, X])
+        self.X = np.concatenate((self.X, X[None, :]))
         self._append(pose.t, (pose.v_s, pose.v_theta))
         if self.times[0] < pose.t - self.span:
             self._keep([k for k, t in enumerate(self.times) if t >= pose.t - self.span])

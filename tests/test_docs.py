@@ -149,7 +149,7 @@ def test_the_examples_of_the_file_formats_are_read_by_their_loaders() -> None:
     mission = parse_mission(found["mission"], file, network)
     assert [task.id for task in mission.tasks] == ["t1", "t2", "t3"]
     world = parse_world(found["world"], file, load_building(DEMO_BUILDING))
-    assert len(world.events) == 3
+    assert len(world.events) == 8
     scenario = parse_scenario(found["scenario"], file)
     assert scenario.seeds == (1, 2)
     assert parse_calibration(found["calibration"], file).version == 1

@@ -19,8 +19,17 @@ from ronde.sim.script import (
     Box,
     BoxEvent,
     DoorEvent,
+    Dropout,
+    DropoutEvent,
     Intruder,
     IntruderEvent,
+    Kidnap,
+    KidnapEvent,
+    KillEvent,
+    Slip,
+    SlipEvent,
+    Stall,
+    StallEvent,
     WorldScript,
     load_world,
     parse_world,
@@ -132,7 +141,8 @@ def test_every_mistake_is_reported_at_once_with_line_column_and_field():
         " got 'soon'",
         "w.yaml:4:41: [3].intruder.path: the path has no length: its points coincide",
         "w.yaml:4:66: [3].intruder.speed: must be positive, got -1.0",
-        "w.yaml:5:3: [4]: an event needs one of: door, box, intruder (did you mean 'door'?)",
+        "w.yaml:5:3: [4]: an event needs one of: door, box, intruder, kill, stall,"
+        " sonar-dropout, slip, kidnap (did you mean 'door'?)",
         "w.yaml:6:3: [5]: expected a mapping for a world event, got 5",
         "w.yaml:7:16: [6].box.height: missing required field 'height' of a box",
         "w.yaml:8:33: [7].open: expected true or false, got 'maybe'",
@@ -267,3 +277,53 @@ def test_ronde_sim_refuses_a_bad_world_script_naming_its_lines():
     assert f"{WORLD / 'bad.yaml'}:2:17: [0].door: unknown door 'd-vison'" in result.stderr
     assert f"{WORLD / 'bad.yaml'}:3:17: [1].box.height: missing required field" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_faults_are_events_of_the_script():
+    text = """\
+- {at: 40, kill: perception}
+- {at: 60, stall: {node: supervisor, for: 3}}
+- {at: 20, sonar-dropout: {for: 10, sensors: [0, 1, 2]}}
+- {at: 21, sonar-dropout: {for: 1}}
+- {at: 30, slip: {for: 5, factor: 0.5}}
+- {at: 50, kidnap: {dx: 1.0, dtheta: 20}}
+"""
+    assert parse_world(text, "w", LAB).events == (
+        KillEvent(at=40.0, kill="perception"),
+        StallEvent(at=60.0, stall=Stall(node="supervisor", for_=3.0)),
+        DropoutEvent(at=20.0, sonar_dropout=Dropout(for_=10.0, sensors=[0, 1, 2])),
+        DropoutEvent(at=21.0, sonar_dropout=Dropout(for_=1.0)),
+        SlipEvent(at=30.0, slip=Slip(for_=5.0, factor=0.5)),
+        KidnapEvent(at=50.0, kidnap=Kidnap(dx=1.0, dy=0.0, dtheta=20.0)),
+    )
+
+
+def test_every_mistake_in_a_fault_is_reported_with_its_field_and_what_was_expected():
+    text = """\
+- {at: 1, kill: perceptoin}
+- {at: 2, stall: {node: supervisor, for: 0}}
+- {at: 3, sonar-dropout: {for: 2, sensors: [0, x]}}
+- {at: 3, sonar-dropout: {for: 2, sensors: [0, 24]}}
+- {at: 4, slip: {for: 2, factor: 1.5}}
+- {at: 5, kidnap: {dx: 1, dz: 2}}
+- {at: 6, slip: {factor: 0.5}}
+- {at: 7, kidnap: {dx: .inf}}
+- {at: 8, stall: {node: vehicle, for: 1}}
+- {kill: supervisor}
+- {at: 9, kill: supervisor, slip: {for: 1, factor: 0.5}}
+"""
+    assert errors(text) == [
+        "w.yaml:1:17: [0].kill: expected a node: perception or supervisor, got 'perceptoin'"
+        " (did you mean 'perception'?)",
+        "w.yaml:2:42: [1].stall.for: must be positive, got 0.0",
+        "w.yaml:3:48: [2].sonar-dropout.sensors[1]: expected `int`, got `str`",
+        "w.yaml:4:48: [3].sonar-dropout.sensors[1]: expected a sonar of the ring, 0 to 23, got 24",
+        "w.yaml:5:34: [4].slip.factor: expected a factor from 0 to 1, got 1.5",
+        "w.yaml:6:27: [5].kidnap.dz: unknown field 'dz' in a kidnap (did you mean 'dy'?);"
+        " allowed: dx, dy, dtheta",
+        "w.yaml:7:17: [6].slip.for: missing required field 'for' of a slip",
+        "w.yaml:8:24: [7].kidnap.dx: must be a finite number, got inf",
+        "w.yaml:9:25: [8].stall.node: expected a node: perception or supervisor, got 'vehicle'",
+        "w.yaml:10:3: [9].at: missing required field 'at' of a kill event",
+        "w.yaml:11:29: [10].slip: an event does one thing: give 'kill' and 'slip' as two events",
+    ]

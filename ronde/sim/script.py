@@ -7,8 +7,18 @@ times, written as a YAML list of events:
 
 `at` is sim time: seconds, a clock time like 00:01:30 or an offset like +90s, read as task
 files read them (ronde.missions.times). An intruder walks its path at constant speed from
-`at` and then leaves the world. Every mistake is reported at once with file, line, column
-and field, by the checks that read place networks (ronde.yamlcheck).
+`at` and then leaves the world.
+
+Faults are events too:
+
+    - {at: 40, kill: perception}                       # SIGKILL, no warning
+    - {at: 60, stall: {node: supervisor, for: 3}}      # it stops answering, alive
+    - {at: 20, sonar-dropout: {for: 10, sensors: [0, 1, 2]}}
+    - {at: 30, slip: {for: 5, factor: 0.5}}           # the truth moves half what the wheels turn
+    - {at: 50, kidnap: {dx: 1.0, dy: 0, dtheta: 20}}   # the robot is carried (m, m, degrees)
+
+Every mistake is reported at once with file, line, column and field, by the checks that
+read place networks (ronde.yamlcheck).
 """
 
 from __future__ import annotations
@@ -23,6 +33,7 @@ from ruamel.yaml.comments import CommentedSeq
 from ronde.diagnostics import InvalidInput, did_you_mean, read_input
 from ronde.missions.times import TimeError, is_time, parse_time
 from ronde.places.model import PlaceNetwork, Point
+from ronde.robot import RobotConfig
 from ronde.yamlcheck import MAX_BYTES, FieldPath, Source, document, dotted, show
 
 
@@ -66,8 +77,88 @@ class IntruderEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fi
     intruder: Intruder
 
 
-WorldEvent = DoorEvent | BoxEvent | IntruderEvent
-KINDS: dict[str, type[WorldEvent]] = {"door": DoorEvent, "box": BoxEvent, "intruder": IntruderEvent}
+NODES = ("perception", "supervisor")  # the nodes a fault may kill or stall
+
+
+class KillEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """A node is killed (SIGKILL) without warning."""
+
+    at: float
+    kill: str
+
+
+class Stall(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """A node stops answering for a while, still alive."""
+
+    node: str
+    for_: float = msgspec.field(name="for")  # sim s
+
+
+class StallEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """A node stalls."""
+
+    at: float
+    stall: Stall
+
+
+class Dropout(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """Sonars that hear nothing for a while."""
+
+    for_: float = msgspec.field(name="for")  # sim s
+    sensors: list[int] = msgspec.field(default_factory=list)  # indices in the ring; []: all
+
+
+class DropoutEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """Sonars drop out."""
+
+    at: float
+    sonar_dropout: Dropout = msgspec.field(name="sonar-dropout")
+
+
+class Slip(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """The wheels slip: the robot moves by `factor` of what its wheels turn, the encoders
+    counting the turns."""
+
+    for_: float = msgspec.field(name="for")  # sim s
+    factor: float
+
+
+class SlipEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """The floor turns slippery."""
+
+    at: float
+    slip: Slip
+
+
+class Kidnap(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """The robot is carried: its true pose moved in the building's frame."""
+
+    dx: float = 0.0  # m
+    dy: float = 0.0  # m
+    dtheta: float = 0.0  # degrees, counter-clockwise
+
+
+class KidnapEvent(msgspec.Struct, frozen=True, kw_only=True, forbid_unknown_fields=True):
+    """The robot is kidnapped."""
+
+    at: float
+    kidnap: Kidnap
+
+
+WorldEvent = (
+    DoorEvent | BoxEvent | IntruderEvent | KillEvent | StallEvent | DropoutEvent | SlipEvent
+) | KidnapEvent
+FaultEvent = KillEvent | StallEvent | DropoutEvent | SlipEvent | KidnapEvent
+KINDS: dict[str, type[WorldEvent]] = {
+    "door": DoorEvent,
+    "box": BoxEvent,
+    "intruder": IntruderEvent,
+    "kill": KillEvent,
+    "stall": StallEvent,
+    "sonar-dropout": DropoutEvent,
+    "slip": SlipEvent,
+    "kidnap": KidnapEvent,
+}
 
 
 class WorldScript(msgspec.Struct, frozen=True, kw_only=True):
@@ -150,7 +241,7 @@ def _event(
 
 def _sound(source: Source, event: WorldEvent, path: FieldPath, network: PlaceNetwork) -> bool:
     """The rules beyond types: known doors, boxes and intruders of positive size, paths
-    that go somewhere."""
+    that go somewhere, faults that can happen."""
     problems: list[tuple[FieldPath, str]] = []
     if isinstance(event, DoorEvent) and event.door not in network.doors:
         hint = did_you_mean(event.door, list(network.doors)) or " (it has no doors)"
@@ -167,9 +258,40 @@ def _sound(source: Source, event: WorldEvent, path: FieldPath, network: PlaceNet
             problems.append((("intruder", "path"), f"a path needs two or more points, got {count}"))
         elif _length(intruder.path) == 0.0:
             problems.append((("intruder", "path"), "the path has no length: its points coincide"))
+    else:
+        problems += _fault(event, len(RobotConfig().sonars))
     for field, message in problems:
         source.report((*path, *field), message)
     return not problems
+
+
+def _fault(event: WorldEvent, sonars: int) -> list[tuple[FieldPath, str]]:
+    """The rules of fault events beyond types: known nodes, positive durations, sensors of
+    the ring, a slip factor from 0 to 1."""
+    problems: list[tuple[FieldPath, str]] = []
+    node: tuple[FieldPath, str] | None = None
+    if isinstance(event, KillEvent):
+        node = (("kill",), event.kill)
+    elif isinstance(event, StallEvent):
+        node = (("stall", "node"), event.stall.node)
+        problems += _positive(("stall", "for"), event.stall.for_)
+    elif isinstance(event, DropoutEvent):
+        dropout = event.sonar_dropout
+        problems += _positive(("sonar-dropout", "for"), dropout.for_)
+        for i, sensor in enumerate(dropout.sensors):
+            if not 0 <= sensor < sonars:
+                expected = f"expected a sonar of the ring, 0 to {sonars - 1}, got {sensor}"
+                problems.append((("sonar-dropout", "sensors", i), expected))
+    elif isinstance(event, SlipEvent):
+        problems += _positive(("slip", "for"), event.slip.for_)
+        if not 0 <= event.slip.factor <= 1:
+            expected = f"expected a factor from 0 to 1, got {event.slip.factor!r}"
+            problems.append((("slip", "factor"), expected))
+    if node is not None and node[1] not in NODES:
+        field, name = node
+        hint = did_you_mean(name, NODES, list_known=False)
+        problems.append((field, f"expected a node: {' or '.join(NODES)}, got {name!r}{hint}"))
+    return problems
 
 
 def _positive(field: FieldPath, value: float) -> list[tuple[FieldPath, str]]:

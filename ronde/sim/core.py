@@ -15,6 +15,12 @@ alone: the wheels from the seed alone, and slip, sonar and beacon noise from the
 the trial, so that trials 0, 1, 2, ... of one seed are drives of the same robot. A world
 script's events (sim.script) apply before the first step at or after their time; intruders
 use no randomness, so the same seed, trial and script give the same world.
+
+The script's faults: a sonar dropout silences some sensors for a while (they fire and draw
+their noise as ever, and hear nothing); a slip scales what the wheels roll on the ground
+(the encoders count the turns); a kidnap moves the true pose at once. Each is reported as
+a "fault" event as it starts and, for those that last, as it ends; a kill or a stall is
+only reported: the sim node and whoever holds the processes carry it out.
 """
 
 from __future__ import annotations
@@ -41,7 +47,18 @@ from ronde.sim.drive import (
     wheel_motion,
 )
 from ronde.sim.intruders import Intruders, Walk
-from ronde.sim.script import BoxEvent, DoorEvent, IntruderEvent, WorldEvent, WorldScript
+from ronde.sim.script import (
+    BoxEvent,
+    DoorEvent,
+    DropoutEvent,
+    IntruderEvent,
+    KidnapEvent,
+    KillEvent,
+    SlipEvent,
+    StallEvent,
+    WorldEvent,
+    WorldScript,
+)
 from ronde.sim.sonar import SonarRing
 from ronde.sim.world import BUMPER_MARGIN, Contact, Pose, World, robot_outline
 from ronde.wire import BeaconBatch, Clock, Encoders, SimEvent, SonarBatch, SonarRange, Truth
@@ -152,6 +169,8 @@ class SimCore:
         self._events: list[SimEvent] = []
         self._script: deque[WorldEvent] = deque()  # events to come, in time order
         self._intruders = Intruders(self.world)
+        self._dropouts: list[tuple[float, frozenset[int]]] = []  # (end, sensors) in force
+        self._slips: list[tuple[float, float]] = []  # (end, factor) in force
 
     @property
     def t(self) -> float:
@@ -227,7 +246,10 @@ class SimCore:
             free = self._step(z_left, z_right, free)
             if config.sonars_on and self._step_count % self._steps_per_sonar == 0:
                 segments, circles = world.segments(), world.circles()
-                ranges.append(self.sonars.fire(self.t, self.pose(), segments, world.clear, circles))
+                deaf = self._deaf()
+                ranges.append(
+                    self.sonars.fire(self.t, self.pose(), segments, world.clear, circles, deaf)
+                )
                 if self.sonars.heard is not None:
                     heard.add(self.sonars.heard)
         self._place()
@@ -272,11 +294,63 @@ class SimCore:
             self.body.angle = angle
             self._placed = True
 
+    def _deaf(self) -> frozenset[int]:
+        """The sonars a dropout silences now."""
+        deaf: frozenset[int] = frozenset()
+        for _, sensors in self._dropouts:
+            deaf |= sensors
+        return deaf
+
+    def _fault(self, detail: dict[str, object]) -> None:
+        self._events.append(SimEvent(t=self.t, kind="fault", detail=detail))
+
+    def _end_faults(self, t: float) -> None:
+        """End the dropouts and slips whose time is up, reporting each."""
+        for name, kept in (("sonar-dropout", self._dropouts), ("slip", self._slips)):
+            ended = [item for item in kept if item[0] <= t + STEP_SLACK]
+            kept[:] = [item for item in kept if item[0] > t + STEP_SLACK]
+            for _ in ended:
+                self._fault({"fault": name, "state": "end"})
+
+    def _kidnap(self, dx: float, dy: float, dtheta: float) -> None:
+        """Carry the robot: its true pose moved by (dx, dy, dtheta), nothing else told."""
+        x, y, angle = self._pose
+        self._pose = x + dx, y + dy, angle + dtheta
+        self._placed = False
+        self._place()
+
+    def _play_fault(self, event: WorldEvent, t: float) -> None:
+        """Start a fault of the script, reported as a "fault" event."""
+        if isinstance(event, KillEvent):
+            self._fault({"fault": "kill", "node": event.kill})
+        elif isinstance(event, StallEvent):
+            self._fault({"fault": "stall", "node": event.stall.node, "for": event.stall.for_})
+        elif isinstance(event, DropoutEvent):
+            dropout = event.sonar_dropout
+            sensors = dropout.sensors or range(len(self.robot.sonars))
+            self._dropouts.append((t + dropout.for_, frozenset(sensors)))
+            detail = {"for": dropout.for_, "sensors": sorted(sensors)}
+            self._fault({"fault": "sonar-dropout", "state": "start", **detail})
+        elif isinstance(event, SlipEvent):
+            self._slips.append((t + event.slip.for_, event.slip.factor))
+            detail = {"for": event.slip.for_, "factor": event.slip.factor}
+            self._fault({"fault": "slip", "state": "start", **detail})
+        elif isinstance(event, KidnapEvent):
+            kidnap = event.kidnap
+            self._kidnap(kidnap.dx, kidnap.dy, math.radians(kidnap.dtheta))
+            detail = {"dx": kidnap.dx, "dy": kidnap.dy, "dtheta": kidnap.dtheta}
+            self._fault({"fault": "kidnap", **detail})
+
     def _play(self) -> bool:
         """Apply the script's events due by now, and move the intruders for the next step;
-        whether an obstacle or an intruder appeared."""
+        whether the world changed (an obstacle or an intruder appeared, a fault began or
+        ended)."""
         t = self.t
         appeared = False
+        if self._dropouts or self._slips:
+            ending = len(self._dropouts) + len(self._slips)
+            self._end_faults(t)
+            appeared = len(self._dropouts) + len(self._slips) < ending
         while self._script and self._script[0].at <= t + STEP_SLACK:
             event = self._script.popleft()
             appeared = True
@@ -287,6 +361,8 @@ class SimCore:
                 self.add_box(box.x, box.y, box.width, box.height)
             elif isinstance(event, IntruderEvent):
                 self._events.append(self._intruders.enter(Walk(event), t))
+            else:
+                self._play_fault(event, t)
         if self._intruders.walking:
             self._events += self._intruders.step(t, self.config.physics_dt)
         return appeared
@@ -295,13 +371,16 @@ class SimCore:
         """One physics step; z_left, z_right are the step's standard normal slip draws. With
         `free`, nothing is within reach: the body moves as pymunk would move it, without
         pymunk. Whether the next step is still free."""
-        if (self._script or self._intruders.walking) and self._play() and free:
+        busy = self._script or self._intruders.walking or self._dropouts or self._slips
+        if busy and self._play() and free:
             self._place()
             free = False  # the world changed: pymunk steps the rest of the tick
         dt, robot, body, wheels = self.config.physics_dt, self.robot, self.body, self.wheels
         left, right = self.motors.step(self.t, dt)
         turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad
         rolled_left, rolled_right = turn_left * wheels.left_radius, turn_right * wheels.right_radius
+        for _, factor in self._slips:  # the floor gives way under both wheels
+            rolled_left, rolled_right = rolled_left * factor, rolled_right * factor
         rolled = wheel_motion(rolled_left, rolled_right, wheels.wheel_base)
         if not free and self.world.touching and self.world.pushing(body, *self._velocity(*rolled)):
             self.motors.stall()  # the wheels are blocked: no turn, no slip

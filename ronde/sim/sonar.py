@@ -12,7 +12,7 @@ distance to its near side. The nearest echo not occluded is heard.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 
@@ -103,8 +103,10 @@ class SonarRing:
         segments: Sequence[Segment],
         clear: LineOfSight,
         circles: Sequence[Circle] = (),
+        deaf: Collection[int] = (),
     ) -> SonarRange:
-        """Fire the next sensor at sim time t from the body pose; every firing draws the same."""
+        """Fire the next sensor at sim time t from the body pose; every firing draws the same.
+        A sensor in `deaf` (a dropout of the world script) hears nothing."""
         robot = self.robot
         sensor = self.next_sensor
         self.next_sensor = (sensor + 1) % len(robot.sonars)
@@ -114,7 +116,7 @@ class SonarRing:
             pose, segments, robot.sonar_half_angle, robot.sonar_max_range, clear, circles
         )
         self.heard = None
-        if echo is None or dropout < robot.sonar_dropout:
+        if echo is None or dropout < robot.sonar_dropout or sensor in deaf:
             return SonarRange(t=t, sensor=sensor, range=None)
         true, self.heard = echo
         return SonarRange(t=t, sensor=sensor, range=max(0.0, true + robot.sonar_sigma * z))

@@ -5,8 +5,11 @@ process that starts it (`fork`): a forked node has every module and every input 
 already loaded, so it is running in milliseconds instead of the best part of a second of
 interpreter start, imports and file reading. The parent must fork before it opens a zenoh
 session (zenoh's runtime threads would leave their locks held in the child) or starts a
-thread; a forked child is sent SIGTERM if its parent dies. `in_child` runs any work in a
-forked child and brings its JSON result back, for a process that forks more than once.
+thread; a forked child is sent SIGTERM if its parent dies. A node started later, once
+the parent has a session (a replacement for one that was killed), is `spawn`ed: a fresh
+interpreter given the node's work pickled, living as a forked one does. `in_child` runs
+any work in a forked child and brings its JSON result back, for a process that forks
+more than once.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import ctypes
 import gc
 import json
 import os
+import pickle
 import select
 import signal
 import socket
@@ -94,12 +98,45 @@ class Launch:
         self.log_dir = log_dir
         self.processes: dict[str, subprocess.Popen[bytes] | Forked] = {}
 
+        self.retired: list[tuple[str, subprocess.Popen[bytes] | Forked]] = []  # replaced
+
     def _log(self, name: str) -> int:
         """A file descriptor for the node's output: its log file, or /dev/null."""
         if self.log_dir is None:
             return os.open(os.devnull, os.O_WRONLY)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         return os.open(self.log_dir / f"{name}.log", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+
+    def spawn(self, name: str, node: Callable[[], None], log: str | None = None) -> None:
+        """Run `node()` (picklable) in a fresh interpreter, as `fork` runs it in a child:
+        its output in the log `log` (default: the node's name), exit 0 when it returns, 1
+        (and the traceback) when it raises, SIGTERM when this process dies."""
+        fd = self._log(log or name)
+        command = [sys.executable, "-c", "from ronde.launch import spawned; spawned()"]
+        try:
+            process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=fd, stderr=fd)
+        finally:
+            os.close(fd)
+        assert process.stdin is not None
+        with process.stdin:
+            process.stdin.write(pickle.dumps((node, os.getpid())))
+        self.processes[name] = process
+
+    def retire(self, name: str) -> None:
+        """Kill a node (SIGKILL) and reap it, keeping it among the retired: a node that
+        is to be replaced, whose end is not the run's."""
+        process = self.processes.pop(name, None)
+        if process is None:
+            return
+        process.kill()
+        process.wait(timeout=5.0)
+        self.retired.append((name, process))
+
+    def send(self, name: str, signum: int) -> None:
+        """Send a running node a signal (SIGSTOP, SIGCONT)."""
+        process = self.processes.get(name)
+        if process is not None and process.poll() is None:
+            process.send_signal(signum)
 
     def start(self, name: str, args: Sequence[str], hub: bool = False) -> subprocess.Popen[bytes]:
         """Start `ronde <args>` listening on the hub (the sim) or connected to it."""
@@ -161,6 +198,7 @@ class Launch:
         for process in self.processes.values():
             if process.poll() is None:
                 process.send_signal(signal.SIGTERM)
+                process.send_signal(signal.SIGCONT)  # a stopped one hears it
 
     def stop(self, timeout: float = 3.0) -> dict[str, int]:
         """SIGTERM every process, SIGKILL those still alive after `timeout`; exit codes."""
@@ -244,6 +282,15 @@ def _spawned(work: Callable[[], Any]) -> tuple[int, Any]:
 def _answer(work: Callable[[], Any], send: Any) -> None:
     """A spawned child's life: send `work()`'s JSON value, or the traceback to stderr."""
     _exit_after(lambda: send.send(json.dumps(work())))
+
+
+def spawned() -> None:
+    """A spawned node's life (`Launch.spawn`): its work and its parent's pid read pickled
+    from stdin."""
+    node, parent = pickle.loads(sys.stdin.buffer.read())
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    _life(node, parent)
 
 
 def _child(node: Callable[[], None], log: int, parent: int) -> None:

@@ -56,6 +56,21 @@ def contacts(log: RobotLog) -> dict[str, Any]:
     return {"count": len(touched), "list": touched}
 
 
+def restarts(log: RobotLog) -> list[dict[str, Any]]:
+    """Every restart of a node the sim announced (a "restart" event): its sim time, the
+    node, why (killed or stalled) and when its replacement joins."""
+    return [
+        {
+            "t": e.t,
+            "node": e.detail.get("node"),
+            "cause": e.detail.get("cause"),
+            "joins": e.detail.get("joins"),
+        }
+        for e in log.sim_events
+        if e.kind == "restart"
+    ]
+
+
 def verdicts(result: RunResult) -> dict[str, list[Verdict]]:
     network = result.spec.network
     judged = {}
@@ -93,6 +108,7 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
             "planned": _planned(log.plan),
             "localization": localization(log),
             "contacts": contacts(log),
+            "restarts": restarts(log),
             "alarms": [{"t": a.t, "event": a.event, "region": a.region} for a in log.alarms],
             "percepts": len(log.percepts),
             "events": len(log.events),
@@ -149,6 +165,13 @@ def write_report(
             f"rms {where.get('rms_m', math.nan):.3f} m, max {where.get('max_m', math.nan):.3f} m; "
             f"{robot['contacts']['count']} contact(s)"
         )
+        for restart in robot["restarts"]:
+            console.print(
+                escape(
+                    f"{name}: {restart['node']} restarted at {restart['t']:.1f} s "
+                    f"({restart['cause']}), joined at {restart['joins']:.1f} s"
+                )
+            )
         for line in robot["explain"]:
             console.print(escape(f"{name}: {line}"))
     if report["wall_s"] is None:

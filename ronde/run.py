@@ -12,6 +12,11 @@ are made from. The plan a report gives is the one each supervisor announced on `
 the run plans only to refuse an infeasible mission before a process starts and to know how
 long to wait. What the run flies is described in its `run.json` (ronde.runfile), which the
 sim attaches to the recording and the run answers on each robot's `run/description`.
+
+The run holds the nodes' processes, so it carries out the world script's kills and stalls
+as the sim announces them on `sim/events` (ronde.sim.node): SIGKILL for a kill, SIGSTOP
+for a stall, SIGCONT at a short stall's end, SIGKILL for a node lost; at a "restart" it
+spawns the node again (RESTARTS times a node at most), which joins when the sim says.
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ if TYPE_CHECKING:
 
 JOURNAL = "journal.sqlite"  # the supervisors' journal in the run's folder (docs/runs.md §6)
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
+RESTARTS = 3  # replacements each node of a robot may get in a run
 GRACE = 120.0  # sim s allowed beyond the plan's duration before a run is stopped
 LAST_EVENTS = 0.01  # s the run listens on once the sim has ended, for its last events
 ELLIPSE_EVERY = 5.0  # s of sim time between two estimates kept with their covariance
@@ -390,21 +396,21 @@ def _fork_nodes(
     description: bytes,
     record: Path,
     filed: Path,
+    nodes: dict[str, Callable[[], None]],
 ) -> dict[str, Path]:
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
-    supervisor. Their modules are imported here first, once for all of them. A secure
-    run's roles' configuration files (ronde.secure), written first; none otherwise."""
+    supervisor, whose work goes into `nodes` by process name. Their modules are imported
+    here first, once for all of them. A secure run's roles' configuration files
+    (ronde.secure), written first; none otherwise."""
     from ronde.foxglove.scene import Scene
-    from ronde.perception.node import serve as perceive
-    from ronde.perception.perceiver import Settings
+    from ronde.perception.node import serve as perceive  # noqa: F401 (loaded once, before the forks)
     from ronde.sim.core import SimConfig
     from ronde.sim.node import serve as simulate
     from ronde.sim.node import simulated
     from ronde.sim.script import load_world
-    from ronde.supervisor.core import SupervisorCore
     from ronde.supervisor.journal import remove as remove_journal
-    from ronde.supervisor.node import serve as supervise
+    from ronde.supervisor.node import serve as supervise  # noqa: F401 (loaded once, before the forks)
 
     run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
     roles = {}
@@ -423,22 +429,13 @@ def _fork_nodes(
         scene = functools.partial(Scene, network)  # Foxglove's messages beside ronde's
         with FilingRecording(record, filed, scene) as recording:
             recording.attach(NAME, description, MEDIA_TYPE)
-            clock = simulate(sims, options, spec.realtime, spec.timeout, recording, wire.RUN_PEERS)
+            clock = simulate(
+                sims, options, spec.realtime, spec.timeout, recording, wire.RUN_PEERS, RESTARTS
+            )
             recording.file(Filed(clock=clock))
-
-    def perception(robot: RobotRun) -> None:
-        member = member_options(members, roles.get("perception"))
-        perceive(network, robot.name, member, Settings(walls=spec.walls), leave_with_clock=False)
 
     journal = spec.out / JOURNAL
     remove_journal(journal)  # a run starts its missions anew; a supervisor started again resumes
-
-    def supervisor(robot: RobotRun) -> None:
-        core = SupervisorCore(network, graph, robot.mission, plans[robot.name], spec.rules)
-        place = network.places[robot.start]
-        pose = (place.x, place.y, math.radians(place.heading or 0.0))
-        member = member_options(members, roles.get("supervisor"))
-        supervise(core, pose, robot.name, member, leave_with_clock=False, journal=journal)
 
     launch.fork("sim", sim)
     if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it
@@ -447,9 +444,79 @@ def _fork_nodes(
             viewer = peer_options(connect=run, config_file=roles["foxglove"], eager=True)
         launch.fork("foxglove", functools.partial(_show, spec, viewer, time.time_ns()))
     for robot in spec.robots:
-        launch.fork(f"{robot.name}-perception", functools.partial(perception, robot))
-        launch.fork(f"{robot.name}-supervisor", functools.partial(supervisor, robot))
+        perceiving = functools.partial(_perception, spec, robot, members, roles.get("perception"))
+        supervising = functools.partial(
+            _supervisor,
+            spec,
+            graph,
+            plans[robot.name],
+            robot,
+            members,
+            roles.get("supervisor"),
+            journal,
+        )
+        nodes[f"{robot.name}-perception"] = perceiving
+        nodes[f"{robot.name}-supervisor"] = supervising
+    for name, node in nodes.items():
+        launch.fork(name, node)
     return roles
+
+
+def _perception(
+    spec: RunSpec, robot: RobotRun, members: tuple[str, ...], role: Path | None
+) -> None:
+    """A robot's perception node in a run."""
+    from ronde.perception.node import serve
+    from ronde.perception.perceiver import Settings
+
+    member = member_options(members, role)
+    serve(spec.network, robot.name, member, Settings(walls=spec.walls), leave_with_clock=False)
+
+
+def _supervisor(
+    spec: RunSpec,
+    graph: nx.DiGraph,
+    plan: Plan,
+    robot: RobotRun,
+    members: tuple[str, ...],
+    role: Path | None,
+    journal: Path,
+) -> None:
+    """A robot's supervisor node in a run: from the mission's start, or resuming from the
+    run's journal when it is started again."""
+    from ronde.supervisor.core import SupervisorCore
+    from ronde.supervisor.node import serve
+
+    core = SupervisorCore(spec.network, graph, robot.mission, plan, spec.rules)
+    place = spec.network.places[robot.start]
+    pose = (place.x, place.y, math.radians(place.heading or 0.0))
+    member = member_options(members, role)
+    serve(core, pose, robot.name, member, leave_with_clock=False, journal=journal)
+
+
+class Faults:
+    """The world script's kills and stalls carried out on the run's processes, as the
+    sim's events announce them; the nodes' work, to spawn their replacements."""
+
+    def __init__(self, launch: Launch, nodes: dict[str, Callable[[], None]]) -> None:
+        self.launch = launch
+        self.nodes = nodes
+
+    def heard(self, key: str, payload: bytes) -> None:
+        """Carry out what a sim event asks of the processes (nothing for most)."""
+        event = wire.decode(payload, wire.SimEvent)
+        name = f"{key.split('/')[1]}-{event.detail.get('node')}"
+        if name not in self.nodes:
+            return
+        fault, state = event.detail.get("fault"), event.detail.get("state")
+        if (event.kind == "fault" and fault == "kill") or event.kind == "node-lost":
+            self.launch.retire(name)
+        elif event.kind == "fault" and fault == "stall":
+            self.launch.send(name, signal.SIGCONT if state == "end" else signal.SIGSTOP)
+        elif event.kind == "restart":
+            self.launch.retire(name)  # a lost node still alive
+            count = event.detail.get("count")
+            self.launch.spawn(name, self.nodes[name], log=f"{name}.restart-{count}")
 
 
 def _show(spec: RunSpec, options: BusOptions, start_ns: int) -> None:
@@ -514,7 +581,8 @@ def run(
     t = 0.0
     try:
         with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
-            roles = _fork_nodes(launch, spec, graph, plans, description, record, filed)
+            nodes: dict[str, Callable[[], None]] = {}
+            roles = _fork_nodes(launch, spec, graph, plans, description, record, filed, nodes)
             on_started()
             hub = run_options((launch.hub,), (), roles.get("run"))
             with open_session(hub) as session:
@@ -526,10 +594,19 @@ def run(
                 session.declare_queryable(
                     wire.RUN_PEERS, functools.partial(_peers, session, opened)
                 )
-                progress = Progress(session, names, told)
+                progress = Progress(session, names, ("sim/events", *told))
+                faults = Faults(launch, nodes)
+
+                def heard(key: str, payload: bytes) -> None:
+                    if key.endswith("/sim/events"):
+                        faults.heard(key, payload)
+                        if "sim/events" not in told:
+                            return
+                    on_event(key, payload)
+
                 try:
                     stopped_by = _follow(
-                        launch, progress, filing, deadline, terminated, on_event, on_progress
+                        launch, progress, filing, deadline, terminated, heard, on_progress
                     )
                     if explain and not terminated.is_set():
                         explained = {name: _status(session, name) for name in names}

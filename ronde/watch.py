@@ -209,7 +209,19 @@ def _sim_event(event: wire.SimEvent) -> tuple[str, str] | None:
             where = f" {state or d.get('state')} {_xy(d['x'], d['y'])}" if "x" in d else ""
             return f"intruder {d.get('name')}{where}", "bold magenta"
         case "node-lost":
-            return f"node {d.get('node')} lost: the sim goes on without it", "bold red"
+            cause = f" ({d['cause']})" if "cause" in d else ""
+            return f"node {d.get('node')} lost{cause}: the sim goes on without it", "bold red"
+        case "fault" if d.get("fault") in ("kill", "stall") and d.get("state") != "end":
+            return f"fault: {d.get('node')} {d.get('fault')}ed", "bold red"
+        case "fault":
+            rest = {k: v for k, v in d.items() if k != "fault"}
+            return f"fault: {d.get('fault')} {_details(rest)}".rstrip(), "bold yellow"
+        case "restart":
+            return (
+                f"restart {d.get('count')} of {d.get('node')} ({d.get('cause')}): it joins at "
+                f"{clock(float(d.get('joins', 0.0)))}",
+                "bold yellow",
+            )
     return f"{event.kind} {_details(d)}".rstrip(), "blue"
 
 

@@ -28,6 +28,16 @@ while the vehicle works on tick k, so wheel orders given on tick k drive the whe
 tick k + 2; the members' batches of tick k go out once the vehicle's estimate of tick k is
 in, and their commands are sent to the vehicle's queryable before tick k + 1 is published.
 
+A kill or a stall of the world script (sim.script) is carried out on the lockstep at the
+cycle of the tick it falls in, once the node has answered the batches it was sent: the
+node is dropped (it gets no batch, and nothing it says counts) and whoever holds the
+processes is told by the tick's "fault" event. A stall shorter than NOTICE sim seconds
+ends with the node taken back as it was; a longer one is a "node-lost" at NOTICE. With
+`restarts`, a killed or lost node is given a replacement at most that many times: a
+"restart" event says when it joins, RESTART sim seconds after the node went, and the sim
+waits for it at that tick (up to REJOIN_WAIT wall seconds), so a run with faults stays
+one run.
+
 The sonar ring and the beacon sensor report on `sim/sonar` and `sim/beacons` every
 `report_every`-th tick; the clock, encoders, truth, pose and wheel orders go out every
 tick; each only while something subscribes to it. The recording gets every message in
@@ -69,6 +79,9 @@ REPORTED = (
 MAX_EVERY = 1000  # ticks
 LINK_WAIT = 1.0  # s the first tick may wait for the watchers of a run to link to the sim
 HUB_SETTLE = 3 * EAGER_RETRY  # s a run's hub is open before those waiting for it are in
+RESTART = 3.0  # sim s from a node's going to its replacement's joining
+NOTICE = 1.0  # sim s a stalled node stays silent before it is lost
+REJOIN_WAIT = 60.0  # wall s the sim waits at a tick for a replacement to join
 
 
 class HubPeers(msgspec.Struct):
@@ -83,6 +96,17 @@ class Joining:
     """A member that asked to join, until its batch subscription reaches the sim."""
 
     request: wire.LockstepRequest
+
+
+@dataclass
+class Down:
+    """A member out of the lockstep by a fault: as it was, and the ticks it may come back
+    (a short stall's end), be found lost (a long one) or be replaced."""
+
+    member: Member
+    resume: int | None = None
+    lost: int | None = None
+    back: int | None = None
 
 
 @dataclass
@@ -108,6 +132,8 @@ class RobotSim:
     replies: dict[str, list[wire.Reply]] = field(default_factory=dict)  # stand-alone vehicle's
     acks: list[tuple[int, int, str, bytes, wire.Ack]] = field(default_factory=list)
     waiting_since: float = 0.0
+    down: dict[str, Down] = field(default_factory=dict)  # members out by a fault
+    restarted: dict[str, int] = field(default_factory=dict)  # replacements given, by node
 
     def gathered(self) -> bool:
         """Every expected member has joined (and a stand-alone vehicle has answered)."""
@@ -127,8 +153,10 @@ class SimNode:
         lost_after: float = 5.0,
         recording: Recording | None = None,
         hub: str | None = None,
+        restarts: int = 0,
     ) -> None:
         self.node = node
+        self.restarts = restarts  # replacements each node of a robot may get
         self.hub = hub  # the key of a queryable naming the sessions linked to a run's hub
         self.robots = robots
         self.recording = recording
@@ -227,8 +255,12 @@ class SimNode:
         """Members whose batch subscription the sim now sees take part from the next tick
         (from tick 0 before the first)."""
         for name, joining in list(robot.joining.items()):
+            down = robot.down.get(name)
+            if down is not None and down.back is not None and down.back > self.tick + 1:
+                continue  # a replacement joins at its tick
             if not self.node.heard(robot.keys.batch(name)):
                 continue
+            robot.down.pop(name, None)
             del robot.joining[name]
             request = joining.request
             start = self.tick + 1 if self.started else 0
@@ -358,6 +390,8 @@ class SimNode:
         and batches."""
         tick = out.clock.tick
         assert robot.vehicle is not None
+        if robot.down or any(e.kind == "fault" for e in out.events):
+            self._faults(robot, out)
         self._record_acks(robot, tick)
         with robot.lock:
             motors, pose = robot.vehicle.step(tick, out.encoders)
@@ -366,10 +400,91 @@ class SimNode:
         self._offer(robot.keys.motors, motors)
         self._batches(robot, out, pose)
 
+    # Faults
+
+    def _faults(self, robot: RobotSim, out: TickOutput) -> None:
+        """Carry out on the lockstep the tick's kills and stalls, and the ends of stalls;
+        the events saying so join the tick's."""
+        tick, t = out.clock.tick, out.clock.t
+        told: list[wire.SimEvent] = []
+        for name, down in list(robot.down.items()):
+            if down.resume == tick:
+                del robot.down[name]
+                member = down.member
+                again = Member(member.name, member.every, member.lag, member.wants, member.ends)
+                again.start = tick
+                robot.lockstep.join(again)
+                robot.collected[name] = ([], [])
+                detail = {"fault": "stall", "state": "end", "node": name}
+                told.append(wire.SimEvent(t=t, kind="fault", detail=detail))
+            elif down.lost == tick:
+                cause = f"no answer for {NOTICE:g} s"
+                told.append(
+                    wire.SimEvent(t=t, kind="node-lost", detail={"node": name, "cause": cause})
+                )
+                told += self._replace(robot, name, down, tick, t, "stalled")
+        for event in out.events:
+            if event.kind != "fault" or event.detail.get("fault") not in ("kill", "stall"):
+                continue
+            name = str(event.detail["node"])
+            member = robot.lockstep.members.get(name)
+            if member is None or not self._settle(robot, member):
+                continue  # not in the lockstep (gone already, or never joined)
+            robot.lockstep.leave(name)
+            robot.collected.pop(name, None)
+            down = robot.down[name] = Down(member)
+            if event.detail["fault"] == "kill":
+                told += self._replace(robot, name, down, tick, t, "killed")
+            elif float(event.detail["for"]) < NOTICE:
+                down.resume = tick + self._ticks(float(event.detail["for"]))
+            else:
+                down.lost = tick + self._ticks(NOTICE)
+        out.events += told
+
+    def _replace(
+        self, robot: RobotSim, name: str, down: Down, tick: int, t: float, cause: str
+    ) -> list[wire.SimEvent]:
+        """A replacement for a node gone, while the robot's restarts last: its tick, and
+        the "restart" event saying when it joins."""
+        count = robot.restarted.get(name, 0)
+        if count >= self.restarts:
+            return []
+        robot.restarted[name] = count + 1
+        down.back = tick + self._ticks(RESTART)
+        detail = {"node": name, "cause": cause, "joins": t + RESTART, "count": count + 1}
+        return [wire.SimEvent(t=t, kind="restart", detail=detail)]
+
+    def _ticks(self, seconds: float) -> int:
+        """The whole ticks in `seconds` of sim time, at least one."""
+        return max(1, round(seconds / self._dt()))
+
+    def _settle(self, robot: RobotSim, member: Member) -> bool:
+        """Wait for a member's answers to the batches it was sent; False if it is lost
+        or the sim stops meanwhile."""
+        since = time.monotonic()
+        while member.pending and robot.lockstep.members.get(member.name) is member:
+            if self.node.stopping.is_set() or time.monotonic() - since > self.lost_after:
+                return False
+            self.node.run_once(0.05)
+        return robot.lockstep.members.get(member.name) is member
+
+    def _awaited(self, robot: RobotSim, tick: int) -> list[str]:
+        """The replacements due to have joined by `tick`."""
+        return [n for n, d in robot.down.items() if d.back is not None and d.back <= tick]
+
     # Waiting
 
     def _drop_lost(self, robot: RobotSim, tick: int) -> None:
-        if time.monotonic() - robot.waiting_since < self.lost_after:
+        waited = time.monotonic() - robot.waiting_since
+        if waited >= REJOIN_WAIT:
+            for name in self._awaited(robot, tick):
+                del robot.down[name]
+                cause = f"its replacement did not join in {REJOIN_WAIT:g} s"
+                print(f"sim: {robot.keys.robot} {name} lost: {cause}", file=sys.stderr)
+                detail = {"node": name, "cause": cause}
+                event = wire.SimEvent(t=robot.core.t, kind="node-lost", detail=detail)
+                self._offer(robot.keys.sim_events, event)
+        if waited < self.lost_after:
             return
         lost = robot.lockstep.laggards(tick)
         if robot.via_motors and robot.motors_tick < tick - 1:
@@ -387,7 +502,7 @@ class SimNode:
         `tick` (with `vehicle`: whether its stand-alone vehicle has answered tick - 1)."""
         if vehicle:
             return robot.motors_tick >= tick - 1 or not robot.via_motors
-        return robot.lockstep.ready(tick)
+        return robot.lockstep.ready(tick) and not self._awaited(robot, tick)
 
     def _wait(self, robot: RobotSim, tick: int, vehicle: bool = False) -> bool:
         """Work until `_ready`; False on a stop."""
@@ -617,11 +732,14 @@ def serve(
     duration: float | None = None,
     recording: Recording | None = None,
     hub: str | None = None,
+    restarts: int = 0,
 ) -> dict[str, float]:
     """The sim node's life: its session open, its robots run until it stops; the wall
-    times (epoch s) of its first tick and of its end. `hub`: see SimNode."""
+    times (epoch s) of its first tick and of its end. `hub`, `restarts`: see SimNode."""
     with Node("sim", robots[0].keys.robot, options) as node:
-        sim = SimNode(node, robots, realtime, duration, recording=recording, hub=hub)
+        sim = SimNode(
+            node, robots, realtime, duration, recording=recording, hub=hub, restarts=restarts
+        )
         sim.run()
         return sim.clock
 

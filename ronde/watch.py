@@ -211,8 +211,9 @@ def _sim_event(event: wire.SimEvent) -> tuple[str, str] | None:
         case "node-lost":
             cause = f" ({d['cause']})" if "cause" in d else ""
             return f"node {d.get('node')} lost{cause}: the sim goes on without it", "bold red"
-        case "fault" if d.get("fault") in ("kill", "stall") and d.get("state") != "end":
-            return f"fault: {d.get('node')} {d.get('fault')}ed", "bold red"
+        case "fault" if d.get("fault") in ("kill", "stall"):
+            done = "continued" if d.get("state") == "end" else f"{d.get('fault')}ed"
+            return f"fault: {d.get('node')} {done}", "bold red"
         case "fault":
             rest = {k: v for k, v in d.items() if k != "fault"}
             return f"fault: {d.get('fault')} {_details(rest)}".rstrip(), "bold yellow"
@@ -265,6 +266,10 @@ def describe(sample: Sample) -> tuple[str, str] | None:
             return _sim_event(message)
         case wire.DoorCommand():
             return f"door {message.door}: {'open' if message.open else 'close'} ordered", "blue"
+        case wire.VehicleEvent(kind="stopped"):
+            return f"vehicle stopped: {message.detail.get('reason')}", "bold red"
+        case wire.VehicleEvent():
+            return f"vehicle: {message.kind} {_details(message.detail)}".rstrip(), "green"
     if sample.key.high_rate():
         return _lockstep(sample)
     return msgspec.json.encode(sample.value).decode()[:SHOWN], "default"

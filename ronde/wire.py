@@ -83,6 +83,7 @@ class Keys:
         self.cmd = f"{base}/vehicle/cmd"
         self.pose = f"{base}/vehicle/pose"
         self.motors = f"{base}/vehicle/motors"
+        self.vehicle_events = f"{base}/vehicle/events"
         self.perception_events = f"{base}/perception/events"
         self.model = f"{base}/perception/model"
         self.free = f"{base}/perception/free"
@@ -166,6 +167,14 @@ class Truth(Message, kw_only=True):
 
 class SimEvent(Message, kw_only=True):
     """Something the world did: a collision, a door opening or closing."""
+
+    t: Time
+    kind: Word
+    detail: dict[str, Any] = {}
+
+
+class VehicleEvent(Message, kw_only=True):
+    """Something the vehicle controller did on its own: stopped for want of a supervisor."""
 
     t: Time
     kind: Word
@@ -434,6 +443,7 @@ TOPIC_TYPES: dict[str, type[Message]] = {
     "sim/doors": DoorCommand,
     "vehicle/pose": Pose,
     "vehicle/motors": Motors,
+    "vehicle/events": VehicleEvent,
     "perception/events": PerceptionEvent,
     "perception/model": PerceptionModel,
     "supervisor/events": SupervisorEvent,

@@ -343,3 +343,47 @@ def test_covariance_grows_along_a_move() -> None:
     traces = [np.trace(p.cov) for p in bench.poses]
     assert all(b >= a for a, b in itertools.pairwise(traces))
     assert bench.poses[-1].cov[1][1] > bench.poses[20].cov[1][1] > 0.0
+
+
+def test_without_a_heartbeat_the_vehicle_never_stops_on_its_own() -> None:
+    bench = Bench()
+    bench.ok("m 5, 0.5, 0.5")
+    bench.run(40)  # 3.2 s, no heartbeat ever: a vehicle driven by hand
+    assert bench.poses[-1].move_state == "MOVE"
+    assert bench.core.events == []
+
+
+def test_a_silent_supervisor_stops_the_vehicle_after_one_second_and_it_says_so() -> None:
+    bench = Bench()
+    assert bench.ok("alive").command == "alive"
+    bench.ok("m 5, 0.5, 0.5")  # heard at t = 0.08
+    for _ in range(5):  # a heartbeat every 0.4 s for 2 s: it drives on
+        bench.run(5)
+        bench.ok("alive")
+    heard = bench.core.t
+    assert bench.poses[-1].move_state == "MOVE" and bench.core.events == []
+    bench.run(12)  # 0.96 s of silence
+    assert bench.poses[-1].move_state == "MOVE"
+    bench.run(1)  # 1.04 s: it stops, and says why, once
+    (event,) = bench.core.events
+    assert (event.kind, event.t) == ("stopped", pytest.approx(heard + 1.04))
+    assert event.detail == {
+        "reason": "no command or heartbeat from a supervisor for 1 s",
+        "heard": pytest.approx(heard),
+    }
+    bench.run(60)
+    assert bench.poses[-1].move_state == "HOLD" and bench.poses[-1].v_s == 0.0
+    assert len(bench.core.events) == 1
+    bench.ok("alive")  # a supervisor again
+    assert bench.core.events[-1].kind == "supervisor-heard"
+
+
+def test_questions_do_not_keep_the_vehicle_going() -> None:
+    bench = Bench()
+    bench.ok("alive")
+    bench.ok("m 5, 0.5, 0.5")
+    for _ in range(14):
+        bench.run(1)
+        bench.ok("GetEstSpeed")
+        bench.ok("GetEstPos")
+    assert [e.kind for e in bench.core.events] == ["stopped"]

@@ -101,7 +101,7 @@ def test_bytes_are_utf8() -> None:
         ("   ", "empty command"),
         ("mvoe 1", "unknown command 'mvoe' (did you mean 'move'?)"),
         ("getestpose", "unknown command 'getestpose' (did you mean 'GetEstPos'?)"),
-        ("fly", "unknown command 'fly': expected one of move, turn, stop, GetEstPos"),
+        ("fly", "unknown command 'fly': expected one of move, turn, stop, alive, GetEstPos"),
         ("moves 1", "unknown command 'moves'"),
         ("s", "unknown command 's'"),
         ("m 1, 0.3, 0.3, 1", "move takes at most 3 parameters (d, v, a), got 4"),

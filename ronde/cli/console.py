@@ -35,6 +35,7 @@ TOLD = (
     "supervisor/plan",
     "perception/events",
     "sim/events",
+    "vehicle/events",
 )
 REDRAW = 0.1  # wall s between two redraws of the progress display
 VERBOSE_ONLY = {"goal", "rules"}  # supervisor event kinds told only when verbose

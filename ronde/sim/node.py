@@ -395,9 +395,12 @@ class SimNode:
         self._record_acks(robot, tick)
         with robot.lock:
             motors, pose = robot.vehicle.step(tick, out.encoders)
+            said = robot.vehicle.take_events()
         robot.core.set_motors(motors.left, motors.right)
         self._publish(robot, out, pose)
         self._offer(robot.keys.motors, motors)
+        for event in said:
+            self._offer(robot.keys.vehicle_events, event)
         self._batches(robot, out, pose)
 
     # Faults
@@ -494,7 +497,8 @@ class SimNode:
             robot.via_motors.discard(name)
             silent = f"nothing from it in {self.lost_after:g} s"
             print(f"sim: {robot.keys.robot} {name} lost: {silent}", file=sys.stderr)
-            event = wire.SimEvent(t=robot.core.t, kind="node-lost", detail={"node": name})
+            detail = {"node": name, "cause": silent}
+            event = wire.SimEvent(t=robot.core.t, kind="node-lost", detail=detail)
             self._offer(robot.keys.sim_events, event)
 
     def _ready(self, robot: RobotSim, tick: int, vehicle: bool) -> bool:

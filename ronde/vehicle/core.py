@@ -3,6 +3,11 @@
 `command` interprets the text protocol (§4.2); `step` runs one cycle of the inner loop
 (§4.3-4.5) from the cumulative encoder counts: odometry, the twin move/turn machines, and
 the wheel orders of the translator (§4.7-4.8).
+
+Once a supervisor has sent its first heartbeat (`alive`), the vehicle watches for it: a
+cycle SILENCE s of sim time after the last heartbeat or motion command (move, turn, stop)
+stops both motions and reports a "stopped" event; the next heartbeat or motion command
+is reported as "supervisor-heard". The events wait in `events` for the host to publish.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ if TYPE_CHECKING:
 MOVE_TOLERANCE = 0.002  # m: a move within this of d has arrived
 TURN_TOLERANCE = math.radians(0.2)  # rad: a turn within this of d has arrived
 DEFAULT_ROBOT = RobotConfig()  # frozen, so safe to share as a default
+SILENCE = 1.0  # s of sim time without a word from a supervisor before the vehicle stops
+HEARD = (protocol.Alive, protocol.Move, protocol.Turn, protocol.Stop)  # a supervisor's words
 
 
 class VehicleCore:
@@ -57,6 +64,9 @@ class VehicleCore:
         self.v_theta = 0.0
         self.increment: tuple[float, float] | None = None  # (dS, dtheta) of the last cycle
         self._counts: tuple[int, int] | None = None
+        self.heard: float | None = None  # when a supervisor last spoke; None: none has yet
+        self.stranded = False  # stopped for want of a supervisor
+        self.events: list[wire.VehicleEvent] = []
 
     @property
     def pose(self) -> wire.Pose:
@@ -85,9 +95,28 @@ class VehicleCore:
     def apply(self, command: protocol.Command) -> wire.Reply:
         """Carry out one parsed command; one refused changes nothing and says why."""
         try:
-            return self._apply(command)
+            reply = self._apply(command)
         except ValueError as exc:
             return wire.Reply(ok=False, error=str(exc))
+        if isinstance(command, HEARD) and (self.heard is not None or reply.command == "alive"):
+            self.heard = self.t
+            if self.stranded:
+                self.stranded = False
+                self._event("supervisor-heard", {"command": reply.command})
+        return reply
+
+    def _event(self, kind: str, detail: dict[str, object]) -> None:
+        self.events.append(wire.VehicleEvent(t=self.t, kind=kind, detail=detail))
+
+    def _watch(self) -> None:
+        """Stop, once, when the supervisor has been silent for SILENCE s."""
+        if self.heard is None or self.stranded or self.t - self.heard < SILENCE - 1e-9:
+            return
+        self.move.stop()
+        self.turn.stop()
+        self.stranded = True
+        why = f"no command or heartbeat from a supervisor for {SILENCE:g} s"
+        self._event("stopped", {"reason": why, "heard": self.heard})
 
     def step(self, encoders: wire.Encoders) -> tuple[wire.Motors, wire.Pose]:
         """One cycle from cumulative encoder counts: the wheel orders and the new estimate.
@@ -112,6 +141,7 @@ class VehicleCore:
         self.increment = (dS, dth)
         self.odometry.predict(dS, dth)  # §4.4-4.5
         self.v_s, self.v_theta = dS / dt, dth / dt  # §4.4: S' = dS / dT
+        self._watch()
         order_s = self.move.step(dS, self.v_s)
         order_theta = self.turn.step(dth, self.v_theta)
         left_order, right_order = self.translator.motor_orders(order_s, order_theta)
@@ -133,6 +163,8 @@ class VehicleCore:
                 self.move.stop()
                 self.turn.stop()
                 return wire.Reply(ok=True, command="stop")
+            case protocol.Alive():
+                return wire.Reply(ok=True, command="alive")
             case protocol.GetEstPos():
                 return self._pose_reply("GetEstPos")
             case protocol.GetEstSpeed():

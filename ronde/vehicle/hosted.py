@@ -70,6 +70,11 @@ class HostedVehicle:
             command, error = None, str(exc)
         self._scheduled.append(Scheduled(effect, stamp, member, seq, command, error))
 
+    def take_events(self) -> list[wire.VehicleEvent]:
+        """The controller's events since the last call."""
+        events, self.core.events = self.core.events, []
+        return events
+
     def take_replies(self, member: str) -> list[wire.Reply]:
         """The answers to the member's commands taken so far, in order, once."""
         return self._replies.pop(member, [])

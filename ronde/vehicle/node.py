@@ -1,8 +1,9 @@
 """The `vehicle` node: the standard vehicle controller on the bus.
 
 Each encoder reading runs one controller cycle (80 ms of sim time) and publishes the pose
-estimate and the wheel orders, which also acknowledge the tick to the sim's lockstep. Text
-commands arrive on the `vehicle/cmd` queryable and are answered with a JSON Reply.
+estimate and the wheel orders, which also acknowledge the tick to the sim's lockstep, and
+the controller's events (`vehicle/events`). Text commands arrive on the `vehicle/cmd`
+queryable and are answered with a JSON Reply.
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ class VehicleNode:
             self.last_t = encoders.t
             with self._lock:
                 self.motors, self.pose = self.core.step(encoders)
+                said, self.core.events = self.core.events, []
+            for event in said:
+                self.node.put(self.node.keys.vehicle_events, event)
         elif self.pose is not None:  # the sim's start-up announcement, repeated
             with self._lock:
                 self.pose = self.core.pose

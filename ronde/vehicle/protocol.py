@@ -4,6 +4,7 @@ the writers of every command string ronde sends.
     m[ove] [d[, v[, a]]]     metres, m/s, m/s^2
     t[urn] [d[, v[, a]]]     degrees, deg/s, deg/s^2
     stop
+    alive                    a supervisor's heartbeat
     GetEstPos
     GetEstSpeed
     CorrectPos Y, K          Y = [dx, dy, dtheta], K a 3x3 gain, JSON arrays
@@ -13,7 +14,7 @@ Command words are case-insensitive. Move and turn parameters are optional from t
 a missing one keeps its last value (`fill`). Anything malformed raises ProtocolError
 naming the parameter, the offending text and what was expected.
 
-The writers `move`, `turn`, `stop`, `reset_pos` and `correct_pos` write what `parse`
+The writers `move`, `turn`, `stop`, `alive`, `reset_pos` and `correct_pos` write what `parse`
 reads back to the same values: a move or turn within MOVE_LIMITS or TURN_LIMITS (the
 parser's limits, clipped to them) at DECIMALS decimals; a pose, covariance or correction
 with every number exact (repr), which MAX_LENGTH leaves room for.
@@ -78,6 +79,11 @@ class Stop:
 
 
 @dataclass(frozen=True)
+class Alive:
+    """A supervisor's heartbeat: it is there and has a mission."""
+
+
+@dataclass(frozen=True)
 class GetEstPos:
     pass
 
@@ -103,7 +109,7 @@ class ResetPos:
     covariance: Matrix3 | None = None
 
 
-Command = Move | Turn | Stop | GetEstPos | GetEstSpeed | CorrectPos | ResetPos
+Command = Move | Turn | Stop | Alive | GetEstPos | GetEstSpeed | CorrectPos | ResetPos
 
 MOVE_DEFAULTS = Motion(d=1.0, speed=0.3, accel=0.3)
 TURN_DEFAULTS = Motion(d=90.0, speed=45.0, accel=45.0)
@@ -127,7 +133,7 @@ MIN_RATE = 10.0**-DECIMALS  # the smallest speed or acceleration a move or turn 
 Vector3 = tuple[float, float, float]
 _CORRECTION = msgspec.json.Decoder(tuple[Vector3, tuple[Vector3, Vector3, Vector3]])  # finite
 
-NAMES = ("move", "turn", "stop", "GetEstPos", "GetEstSpeed", "CorrectPos", "ResetPos")
+NAMES = ("move", "turn", "stop", "alive", "GetEstPos", "GetEstSpeed", "CorrectPos", "ResetPos")
 _WORDS = {
     **{w: "move" for w in ("m", "mo", "mov", "move")},
     **{w: "turn" for w in ("t", "tu", "tur", "turn")},
@@ -175,7 +181,9 @@ def parse(text: str | bytes) -> Command:
         return ResetPos(pose=pose, covariance=covariance)
     if rest:
         raise ProtocolError(f"{name} takes no parameters, got {rest!r}")
-    return {"stop": Stop, "GetEstPos": GetEstPos, "GetEstSpeed": GetEstSpeed}[name]()
+    return {"stop": Stop, "alive": Alive, "GetEstPos": GetEstPos, "GetEstSpeed": GetEstSpeed}[
+        name
+    ]()
 
 
 def _decode(text: str | bytes) -> str:
@@ -322,6 +330,11 @@ def turn(d: float, speed: float, accel: float) -> str:
 def stop() -> str:
     """`stop`: stop both motions and hold position and heading."""
     return "stop"
+
+
+def alive() -> str:
+    """A supervisor's heartbeat."""
+    return "alive"
 
 
 def reset_pos(pose: Sequence[float], covariance: Sequence[Sequence[float]] | None = None) -> str:

@@ -8,8 +8,10 @@ how far is free ahead, from its model as it was at the tick (ronde.supervisor.ah
 core steps on them, and the acknowledgement carries its vehicle commands,
 goal changes and alarms, which also go out on `supervisor/events` and `supervisor/alarms`
 for whoever watches. Its batch of tick 0 tells the vehicle where it was put and announces
-the mission's plan (`supervisor/plan`). Once the mission is finished it says so, and the
-sim stops. The `supervisor/mission` queryable
+the mission's plan (`supervisor/plan`). While it has a mission its acknowledgements
+carry the vehicle's heartbeat (`alive`), and it asks for a batch at least every HEARTBEAT
+s of sim time, so that the vehicle, which stops after 1 s without one, knows it is there.
+Once the mission is finished it says so, and the sim stops. The `supervisor/mission` queryable
 answers `status` with every goal and, for those not dispatched, what held them back, and
 takes `cancel` (the whole mission) or `cancel TASK`; the zenoh thread hands each query to
 the node's loop, which answers it between two steps.
@@ -50,6 +52,7 @@ ROBOT = RobotConfig()  # the robot the sim simulates and perception perceives
 ANSWER_WAIT = 10.0  # wall s perception may take to answer (it may wait to reach the tick)
 EVERY = 2  # ticks: the behaviour cycle is 160 ms (docs/design.md §1.1: behaviours 80-200 ms)
 WANTS = ("pose", "percepts")
+HEARTBEAT = 0.48  # sim s at most between two heartbeats (the vehicle waits 1 s)
 SHOWN = 80  # characters of a bad request quoted back
 JOURNAL_EVERY = 1.0  # s of sim time: the journal is told the supervisor got this far
 
@@ -159,6 +162,8 @@ class SupervisorNode:
             if ack.done and not self.finished_told:  # (owed to a node before) loses nothing
                 self.finished_told = True
                 events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
+        if not self.core.finished:
+            ack.commands = [*ack.commands, protocol.alive()]
         return ack
 
     def _room(self, batch: wire.Batch, obs: Observation) -> float | None:
@@ -194,6 +199,7 @@ class SupervisorNode:
         at = self.core.wakes_at()
         if at is None:
             return None
+        at = min(at, batch.t + HEARTBEAT)  # the heartbeat's next beat
         first = math.ceil(batch.tick + (at - batch.t) / batch.dt - 1e-6)
         tick = max(first, batch.tick + EVERY)
         return tick + -tick % EVERY

@@ -114,3 +114,21 @@ def test_nothing_forks_once_a_zenoh_session_was_opened(monkeypatch: pytest.Monke
         Launch().fork("late", lambda: None)
     assert in_child(functools.partial(max, [3, 9, 4])) == (0, 9)
     assert in_child(functools.partial(sys.exit, 3)) == (3, None)
+
+
+def test_a_spawned_node_runs_pickled_work_and_a_retired_one_is_killed_aside(
+    tmp_path: Path,
+) -> None:
+    with Launch(log_dir=tmp_path) as launch:
+        launch.spawn("greets", functools.partial(print, "hello from a spawned node"))
+        launch.spawn("waits", functools.partial(time.sleep, 60), log="waits.restart-1")
+        deadline = time.monotonic() + 30
+        while "greets" not in launch.failed() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert launch.failed() == {"greets": 0}
+        launch.retire("waits")  # killed and reaped, not a node that failed
+        assert launch.failed() == {"greets": 0}
+        ((name, process),) = launch.retired
+        assert (name, process.returncode) == ("waits", -9)
+    assert (tmp_path / "greets.log").read_text() == "hello from a spawned node\n"
+    assert (tmp_path / "waits.restart-1.log").exists()

@@ -503,8 +503,12 @@ class Faults:
         self.nodes = nodes
 
     def heard(self, key: str, payload: bytes) -> None:
-        """Carry out what a sim event asks of the processes (nothing for most)."""
-        event = wire.decode(payload, wire.SimEvent)
+        """Carry out what a sim event asks of the processes (nothing for most; nothing for
+        a payload that is no SimEvent)."""
+        try:
+            event = wire.decode(payload, wire.SimEvent)
+        except wire.WireError:
+            return
         name = f"{key.split('/')[1]}-{event.detail.get('node')}"
         if name not in self.nodes:
             return

@@ -28,7 +28,7 @@ HIGH_RATE = {
     "vehicle/motors",
 }
 LOCKSTEP = ("sim/ack/", "sim/batch/")  # a member's batches and acknowledgements, every cycle
-FOLDED_COMMAND = "CorrectPos"  # sent on most report ticks: a line each would flood the watch
+FOLDED_COMMANDS = ("CorrectPos", "alive")  # sent on most ticks: a line each would flood the watch
 NODE_STYLES = {
     "sim": "cyan",
     "vehicle": "green",
@@ -236,9 +236,9 @@ def _plan(plan: wire.MissionPlan) -> str:
 
 def _lockstep(sample: Sample) -> tuple[str, str] | None:
     """The vehicle commands an acknowledgement carries (but perception's steady pose
-    corrections), and the refusals a batch brings."""
+    corrections and the supervisor's heartbeats), and the refusals a batch brings."""
     value = sample.value if isinstance(sample.value, dict) else {}
-    commands = [c for c in value.get("commands") or [] if not str(c).startswith(FOLDED_COMMAND)]
+    commands = [c for c in value.get("commands") or [] if not str(c).startswith(FOLDED_COMMANDS)]
     refused = [r for r in value.get("replies") or [] if isinstance(r, dict) and not r.get("ok")]
     if commands:
         return "vehicle: " + "; ".join(map(str, commands)), "green"

@@ -230,7 +230,8 @@ class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
     pose: an unexpected object ("obstacle"), a moving one ("intruder"), a confident
     unexplained segment across a route of the map ("route-blocked", detail: "route" [from,
     to], "segment" id, "along" m from the route's start), a door the model sees closed where
-    the map says open ("door-closed", detail: "door" name, "route" [from, to])."""
+    the map says open ("door-closed", detail: "door" name, "route" [from, to]), a robot not
+    where its estimate says ("kidnap", detail: "gated", "passed", "turns")."""
 
     t: Time
     kind: Word

@@ -11,6 +11,15 @@ does not say.
   every route of the map through the door (detail "route" [from, to]; without it when no
   route goes through).
 
+- "kidnap": the robot is not where its estimate says (carried, or its wheels slipped
+  badly): for KIDNAP_TURNS ring turns in a row, at least GATED corrections of a turn
+  failed their chi-square gate and more failed than passed. Each correction's gate is the
+  99.9 % bound, so a consistent filter fails one in a thousand; GATED failures among the
+  dozen or so tests of a turn, KIDNAP_TURNS turns running, it all but never does. Reported
+  once, at the estimated pose, until a turn passes again. Only corrections are judged:
+  in a building without beacons, where a robot carried away hears walls the map explains
+  nowhere near, no correction is tested and no kidnap is seen.
+
 `RouteWatch` looks along every route of the map (the straight line between its places) for
 a blocking segment, for a body ROUTE_MARGIN wider each side than the robot, and reports
 each segment across each route once, while the model keeps it.
@@ -38,6 +47,8 @@ RECENT = 10.0  # s: how old those readings may be
 JAMB = 0.15  # m: feet this close to a door's ends may be the wall's beside it
 ON_DOOR = 0.15  # m from the door's line
 ROUTE_MARGIN = 0.1  # m each side of the body that a route is looked along
+KIDNAP_TURNS = 3  # ring turns in a row out of gate that make a kidnap
+GATED = 3  # corrections out of gate in a turn that make it out of gate
 
 
 @dataclass(frozen=True)
@@ -194,3 +205,34 @@ class DoorWatch:
                     )
                 )
         return events
+
+
+class KidnapWatch:
+    """Counts each ring turn's corrections out of gate and passed, and reports a kidnap
+    when KIDNAP_TURNS turns in a row were out of gate."""
+
+    def __init__(self) -> None:
+        self.gated = 0  # this turn's corrections out of gate
+        self.passed = 0  # and accepted
+        self.run = 0  # turns out of gate in a row
+        self.told = False
+
+    def tested(self, gated: int, passed: int) -> None:
+        """A batch's corrections: how many failed their gate, how many were accepted."""
+        self.gated += gated
+        self.passed += passed
+
+    def update(self, t: float, x: float, y: float) -> list[wire.PerceptionEvent]:
+        """The end of a ring turn, the estimate at (x, y): a "kidnap" event on the turn
+        that makes KIDNAP_TURNS."""
+        out = self.gated >= GATED and self.gated > self.passed
+        detail = {"gated": self.gated, "passed": self.passed, "turns": self.run + 1}
+        self.gated = self.passed = 0
+        if not out:
+            self.run, self.told = 0, False
+            return []
+        self.run += 1
+        if self.run < KIDNAP_TURNS or self.told:
+            return []
+        self.told = True
+        return [wire.PerceptionEvent(t=t, kind="kidnap", x=x, y=y, detail=detail)]

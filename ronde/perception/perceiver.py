@@ -25,7 +25,7 @@ from ronde.perception import corrections, detection, echoes, queries, walls
 from ronde.perception.beacons import MIN_RANGE
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
-from ronde.perception.detection import DoorWatch, RouteWatch
+from ronde.perception.detection import DoorWatch, KidnapWatch, RouteWatch
 from ronde.perception.localization import CONFIDENT, WallReadings
 from ronde.perception.model import CompositeModel, Primitive
 from ronde.perception.readings import Reading, again, place
@@ -86,6 +86,7 @@ class Perceiver:
         self.tracker = Tracker(robot.sonar_half_angle)
         self.doors = DoorWatch(self.surfaces, network)
         self.routes = RouteWatch(network, robot.width)
+        self.kidnap = KidnapWatch()
         self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
         self._cycle: int | None = None
         self._predicted_at: int | None = None  # the window estimate the model was carried to
@@ -171,6 +172,7 @@ class Perceiver:
             X, C = self.window.now
             percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
             percepts.events += self.routes.update(self.model.primitives, batch.t)
+            percepts.events += self.kidnap.update(batch.t, float(X[0]), float(X[1]))
             percepts.cycle = True
         self._cycle = cycle
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
@@ -184,6 +186,8 @@ class Perceiver:
         tested = corrections.apply(self.window, observations)
         if any(c.accepted for c in tested):
             self.model.move(before, self.window.now[0])
+        gated = sum(1 for c in tested if c.reason == "gate")
+        self.kidnap.tested(gated, sum(1 for c in tested if c.accepted))
         return tested
 
     def _fired(self, r: wire.SonarRange) -> None:

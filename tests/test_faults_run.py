@@ -56,6 +56,8 @@ def test_a_killed_perception_is_replaced_and_the_vehicle_drives_on_odometry_mean
     assert all(b > a for a, b in itertools.pairwise(alone))  # odometry alone: it grows
     later = [spread[t] for t in sorted(spread) if 26.0 <= t <= 30.0]
     assert max(later) < alone[-1]  # corrected from the walls again
+    percepts = recorded(run, "perception/events", wire.PerceptionEvent)
+    assert not [p for p in percepts if p.kind == "kidnap"]  # a replacement is not lost
     again = fly("perception-killed.scenario.yaml", tmp_path / "b")
     first, second = recorded(run, "sim/truth", wire.Truth), recorded(again, "sim/truth", wire.Truth)
     assert [m for m in first if m.t < 150] == [m for m in second if m.t < 150]
@@ -97,3 +99,12 @@ def test_without_its_supervisor_the_vehicle_stops_after_a_second_and_says_so(
     # it brakes from 0.5 m/s at the move's 0.3 m/s^2 and stands until the replacement drives
     assert all(abs(t.v_s) < 1e-3 for t in truths if 22.8 <= t.t <= 23.1)
     assert max(t.v_s for t in truths if 21.1 <= t.t <= 21.2) > 0.3
+
+
+@pytest.mark.timeout(600)
+def test_a_kidnap_is_reported_by_perception_within_three_ring_turns(tmp_path: Path) -> None:
+    run = fly("kidnap.scenario.yaml", tmp_path)
+    percepts = recorded(run, "perception/events", wire.PerceptionEvent)
+    (kidnap,) = [p for p in percepts if p.kind == "kidnap"]
+    assert 60.0 + 2 * 1.44 < kidnap.t <= 60.0 + 4 * 1.44  # the third turn out of gate
+    assert (kidnap.x, kidnap.y) == pytest.approx((18.75, 12.0), abs=0.1)  # where it believes

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import time
+from collections.abc import Iterator
 
 import pytest
 
@@ -26,14 +28,25 @@ HOSTINGS = {
 }
 
 
-@pytest.mark.parametrize("hosting", list(HOSTINGS))
-def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) -> None:
+@contextlib.contextmanager
+def robot(hub: str, hosting: str) -> Iterator[None]:
+    """A sim on `hub` with its vehicle hosted as `hosting` says, stopped at the end."""
     sim_args, others = HOSTINGS[hosting]
     processes = [
         start_ronde("sim", "--places", ARENA, "--start", "centre", *sim_args, "--listen", hub)
     ]
     processes += [start_ronde(*args, "--connect", hub) for args in others]
     try:
+        yield
+    finally:
+        for process in processes:
+            process.terminate()
+            process.wait(timeout=5)
+
+
+@pytest.mark.parametrize("hosting", list(HOSTINGS))
+def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) -> None:
+    with robot(hub, hosting):
         for _ in range(50):
             done = _send(hub, "GetEstSpeed")
             if done.returncode == 0:
@@ -54,40 +67,24 @@ def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) 
         refused = _send(hub, "m fast")
         assert refused.returncode == 2
         assert json.loads(refused.stdout)["ok"] is False
-    finally:
-        for process in processes:
-            process.terminate()
-            process.wait(timeout=5)
 
 
 @pytest.mark.parametrize("hosting", list(HOSTINGS))
 def test_a_vehicle_whose_supervisor_falls_silent_stops_and_says_so(hub: str, hosting: str) -> None:
-    sim_args, others = HOSTINGS[hosting]
-    processes = [
-        start_ronde("sim", "--places", ARENA, "--start", "centre", *sim_args, "--listen", hub)
-    ]
-    processes += [start_ronde(*args, "--connect", hub) for args in others]
     said: list[wire.VehicleEvent] = []
-    try:
-        with open_session(peer_options(connect=(hub,))) as session:
-            session.declare_subscriber(
-                "ronde/r1/vehicle/events",
-                lambda sample: said.append(
-                    wire.decode(sample.payload.to_bytes(), wire.VehicleEvent)
-                ),
-            )
-            for _ in range(50):
-                if _send(hub, "alive").returncode == 0:  # a supervisor, once
-                    break
-                time.sleep(0.2)
-            assert json.loads(_send(hub, "m 5, 0.2").stdout)["ok"] is True
-            deadline = time.monotonic() + 20
-            while not any(e.kind == "stopped" for e in said) and time.monotonic() < deadline:
-                time.sleep(0.1)
-    finally:
-        for process in processes:
-            process.terminate()
-            process.wait(timeout=5)
+    with robot(hub, hosting), open_session(peer_options(connect=(hub,))) as session:
+        session.declare_subscriber(
+            "ronde/r1/vehicle/events",
+            lambda sample: said.append(wire.decode(sample.payload.to_bytes(), wire.VehicleEvent)),
+        )
+        for _ in range(50):
+            if _send(hub, "alive").returncode == 0:  # a supervisor, once
+                break
+            time.sleep(0.2)
+        assert json.loads(_send(hub, "m 5, 0.2").stdout)["ok"] is True
+        deadline = time.monotonic() + 20
+        while not any(e.kind == "stopped" for e in said) and time.monotonic() < deadline:
+            time.sleep(0.1)
     stopped = next(e for e in said if e.kind == "stopped")
     assert stopped.detail["reason"] == "no command or heartbeat from a supervisor for 1 s"
     assert stopped.t >= stopped.detail["heard"] + 1.0 - 1e-6

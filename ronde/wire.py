@@ -27,6 +27,7 @@ NODES = (
     "run",
 )  # a robot's keys: ROOT/<robot>/<node>/...
 RUN_PEERS = f"{ROOT}/run/peers"  # queryable: the ids of the sessions linked to a run's hub
+CONTROLS = f"{ROOT}/*/sim/control"  # every robot's sim/control: a sim's or a replay's clock
 
 
 Time = Annotated[float, msgspec.Meta(ge=0.0)]  # sim s since the run's clock started
@@ -77,6 +78,7 @@ class Keys:
         self.sim_events = f"{base}/sim/events"
         self.doors = f"{base}/sim/doors"
         self.lockstep = f"{base}/sim/lockstep"
+        self.control = f"{base}/sim/control"  # pause, resume, speed: the sim's or a replay's
         self.alive = f"{base}/sim/alive"  # a liveliness token the sim holds while its clock runs
         self.acks = f"{base}/sim/ack/*"
         self.batches = f"{base}/sim/batch/*"
@@ -223,6 +225,31 @@ class LockstepRequest(Message, kw_only=True):
     lag: Count = 1  # ticks between the tick it acts on and its commands taking effect
     wants: list[str] = []  # the parts of its batches, from BATCH_PARTS
     ends: bool = False  # its `done` ends the run
+
+
+PACE_OPS = ("pause", "resume", "speed", "status")
+PACINGS = ("lockstep", "realtime", "replay")
+
+
+class SimControl(Message, kw_only=True, omit_defaults=True):
+    """Asked of `sim/control`: "pause" the clock, "resume" it, set its "speed" (times real
+    time; 0: as fast as it goes, a lockstep sim's members or a replay's network allowing),
+    or "status" (changes nothing). A replay answers it for the robots it replays."""
+
+    op: Word
+    speed: Annotated[float, msgspec.Meta(ge=0.0, le=1000.0)] | None = None
+
+
+class SimPace(Message, kw_only=True):
+    """The answer of `sim/control`: the clock's pace after the request (`ok` false and the
+    `error`, and nothing changed, for a request that is wrong)."""
+
+    ok: bool
+    error: str | None = None
+    pacing: str = "lockstep"  # one of PACINGS: how the clock is kept
+    paused: bool = False
+    speed: Annotated[float, msgspec.Meta(ge=0.0)] = 0.0  # times real time; 0: unpaced
+    t: Time = 0.0  # sim s of the last tick done (a replay's: of the last message out)
 
 
 class PerceptionEvent(Message, kw_only=True, omit_defaults=True):

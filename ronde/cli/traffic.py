@@ -1,6 +1,6 @@
-"""Commands on a network's traffic, live or recorded: `watch` and `record` join a running
-network (the README's hub by default, where `ronde run` listens), `replay` publishes a
-recording back as the hub, `report` judges a recorded run again."""
+"""Commands on a network's traffic, live or recorded: `watch`, `view` and `record` join a
+running network (the README's hub by default, where `ronde run` listens), `replay` publishes
+a recording back as the hub, `report` judges a recorded run again."""
 
 from __future__ import annotations
 
@@ -179,6 +179,43 @@ def _fold(sample: Sample, status: Status, console: Console) -> None:
 
 
 @app.command()
+def view(
+    port: Annotated[
+        int,
+        typer.Option(min=0, max=65535, help="The web page's port on localhost (0: any free one)."),
+    ] = 8780,
+    listen: options.Listen = None,
+    connect: options.Connect = None,
+    zenoh_config: options.ZenohConfig = None,
+) -> None:
+    """Serve a live web page of a running network on localhost: the building, each robot's
+    true and estimated pose with its covariance ellipse, its sonar echoes and model, its
+    places coloured by task status, the event log, and the clock's controls (pause, resume,
+    speed) for a run or a replay; it waits for a run, and outlives it."""
+    from ronde.bus import Refusal, open_session, peer_options
+    from ronde.tap import Tap
+    from ronde.view.node import Viewer, kept_latest, scopes, serve
+
+    bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
+    heard = _per_node(scopes(), bus)
+    stopping = _stop_on_signals()
+
+    def ready(port: int) -> None:
+        out.print(f"view: open http://127.0.0.1:{port}/", highlight=False)
+        sys.stdout.flush()
+        errors.print(f"viewing {escape(_where(bus))}; Ctrl-C stops", style="dim")
+
+    with open_session(bus) as session:
+        tap = Tap(session, heard, kept_latest, Refusal(session, bus).check)
+        try:
+            serve(Viewer(session, stopping), tap, port, ready)
+        except OSError as exc:
+            raise CommandError(f"--port: cannot serve on {port}: {exc.strerror or exc}") from None
+        finally:
+            tap.close()
+
+
+@app.command()
 def record(
     keyexpr: options.KeyExpr = None,
     out_file: Annotated[Path, typer.Option("--out", help="The MCAP file to write.")] = Path(
@@ -280,9 +317,11 @@ def replay(
     """Publish a recording back onto zenoh with its timing, listening where `ronde run` does,
     so that `ronde watch` and viewers hear the run again; with --foxglove, show it on a live
     Foxglove WebSocket too. It tells the run's events and progress as `ronde run` did."""
+    from ronde import wire
     from ronde.bus import hub_options, open_session
     from ronde.cli.console import RunConsole
     from ronde.rebuild import NotARun, described
+    from ronde.rebuild import description as rebuilt_description
     from ronde.recording import RecordingError, check_recording, recording_start
     from ronde.replay import Replay
 
@@ -311,8 +350,12 @@ def replay(
         start = recording_start(file) or time.time_ns()
         live = FoxgloveServer(spec.network, robots, port, start)
         errors.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{live.port}[/bold]")
+    told = {}
+    if spec is not None:
+        description = wire.encode(rebuilt_description(file))
+        told = {wire.Keys(robot.name).run: description for robot in spec.robots}
     with open_session(bus) as session, RunConsole(out, level, missions) as console:
-        replaying = Replay(session, file)
+        replaying = Replay(session, file, pace, told)
 
         def heard(key: str, payload: bytes, t: float) -> None:
             console.heard(key, payload)
@@ -328,7 +371,7 @@ def replay(
                 if not replaying.wait_for_listener(stopping, live.subscribed if live else None):
                     return
             errors.print(f"replaying {escape(str(file))} on {where}", style="dim")
-            sent = replaying.run(pace, stopping, heard)
+            sent = replaying.run(stopping, heard)
         finally:
             replaying.close()
             if live is not None:

@@ -20,7 +20,9 @@ started first) must be linked to the sim too, for up to a second. A member silen
 `lost_after` wall seconds is dropped, so a crashed node cannot stall the world. Once every
 member that ends the run (the supervisors) has said it is done, the sim stops. With
 `realtime` set, ticks are paced on the wall clock at that factor instead, and nobody is
-waited for.
+waited for. Every robot's `sim/control` queryable pauses and resumes the one clock of all
+of them and sets its speed (ronde.pace): in lockstep, a speed caps the pace at that many
+times real time, the members still waited for; in realtime, it is the factor.
 
 With `vehicle` "external" the controller is a stand-alone `ronde vehicle` speaking encoders
 and motors over zenoh, and the sim works as before hosting existed: it computes tick k + 1
@@ -60,6 +62,7 @@ from ronde import wire
 from ronde.bus import EAGER_RETRY, BusOptions
 from ronde.calibration import Calibration
 from ronde.node import Node
+from ronde.pace import Pace
 from ronde.places.model import PlaceNetwork
 from ronde.recording import Recording
 from ronde.robot import RobotConfig
@@ -167,7 +170,10 @@ class SimNode:
         self.clock: dict[str, float] = {}  # wall times (epoch s): first_tick, ended
         self.tick = 0  # the last tick every robot has done
         self.now = 0.0  # the sim time of the tick being done, for the recording
+        self.pace = Pace("realtime", realtime) if realtime is not None else Pace("lockstep")
+        self._pace_lock = threading.Lock()  # the pace is changed from zenoh's threads
         for robot in robots:
+            node.queryable(robot.keys.control, self._on_control)
             node.tap(robot.keys.all, lambda key, payload, r=robot: self._on_heard(r, key, payload))
             node.queryable(robot.keys.lockstep, lambda p, r=robot: self._on_lockstep(r, p))
             if robot.vehicle is not None:
@@ -268,6 +274,11 @@ class SimNode:
             member = Member(name, request.every, request.lag, wants, request.ends, start)
             robot.lockstep.join(member)
             robot.collected[name] = ([], [])
+
+    def _on_control(self, payload: bytes) -> bytes:
+        """Pause, resume or set the speed of every robot's clock (wire.SimControl)."""
+        with self._pace_lock:
+            return self.pace.ask(payload, self.tick * self._dt(), time.monotonic())
 
     def _on_command(self, robot: RobotSim, payload: bytes) -> bytes:
         """An outside client's vehicle command, answered from the zenoh thread."""
@@ -521,6 +532,21 @@ class SimNode:
             if not self.node.run_once(0.05):
                 self._drop_lost(robot, tick)
 
+    def _paced(self, tick: int) -> bool:
+        """Wait until the pace has `tick` due (not paused, and its wall time come at the
+        speed set), doing the node's work meanwhile; False on a stop."""
+        while True:
+            with self._pace_lock:
+                wait = self.pace.wait(tick * self._dt(), time.monotonic())
+            if wait <= 0.0:
+                return True
+            if self.node.stopping.is_set():
+                return False
+            self.node.drain()
+            for robot in self.robots:
+                self._admit(robot)
+            self.node.run_once(min(wait, 0.05))
+
     def _done(self) -> bool:
         if self.node.stopping.is_set():
             return True
@@ -628,9 +654,11 @@ class SimNode:
         for robot in self.robots:
             members = ", ".join(sorted(robot.lockstep.members)) or "none"
             self._say(f"{robot.keys.robot}'s clock started; lockstep members: {members}")
+        with self._pace_lock:
+            self.pace.start(self.tick * self._dt(), time.monotonic())
         try:
             if self.realtime is not None:
-                self._run_paced(self.realtime)
+                self._run_paced()
             elif all(r.vehicle is not None for r in self.robots):
                 self._run_hosted()
             else:
@@ -656,6 +684,8 @@ class SimNode:
     def _run_hosted(self) -> None:
         while not self._done():
             tick = self.tick + 1
+            if not self._paced(tick):
+                return
             self.now = tick * self._dt()
             ahead = [robot.core.tick() for robot in self.robots]  # while the members work
             for robot, out in zip(self.robots, ahead, strict=True):
@@ -667,6 +697,8 @@ class SimNode:
     def _run_external(self) -> None:
         while not self._done():
             shown = self.tick
+            if not self._paced(shown + 1):
+                return
             ahead = [robot.core.tick() for robot in self.robots]  # while the vehicles work
             for robot in self.robots:
                 if not self._wait(robot, shown + 1, vehicle=True):
@@ -681,18 +713,16 @@ class SimNode:
                 self._publish(robot, out, None)
             self.tick = shown + 1
 
-    def _run_paced(self, factor: float) -> None:
-        """Tick on the wall clock at `factor` times real time; commands act on arrival."""
-        start_wall, start_t = time.monotonic(), self.tick * self._dt()
+    def _run_paced(self) -> None:
+        """Tick on the wall clock at the pace's speed times real time, waiting for nobody;
+        commands act on arrival."""
         while not self._done():
             self.node.drain()
             for robot in self.robots:
                 self._admit(robot)
             tick = self.tick + 1
-            ahead = start_wall + (tick * self._dt() - start_t) / factor - time.monotonic()
-            if ahead > 0:
-                self.node.stopping.wait(min(ahead, 0.05))
-                continue
+            if not self._paced(tick):
+                return
             self.now = tick * self._dt()
             for robot in self.robots:
                 out = robot.core.tick()

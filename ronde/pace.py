@@ -42,7 +42,7 @@ class Pace:
     def control(self, request: wire.SimControl, t: float, wall: float) -> wire.SimPace:
         """Carry out a `sim/control` request made at sim time `t` and wall time `wall`;
         the pace after it (a request that is wrong changes nothing and says why)."""
-        error = self._refusal(request)
+        error = refusal(request, self.pacing)
         if error is not None:
             return self.answer(t, error)
         match request.op:
@@ -64,19 +64,6 @@ class Pace:
             return wire.encode(self.answer(t, str(exc)))
         return wire.encode(self.control(request, t, wall))
 
-    def _refusal(self, request: wire.SimControl) -> str | None:
-        if request.op not in wire.PACE_OPS:
-            return f"SimControl.op: {request.op!r}, expected one of {', '.join(wire.PACE_OPS)}"
-        if request.op != "speed":
-            return None
-        if request.speed is None:
-            return "SimControl.speed: missing, expected a factor of real time (0: unpaced)"
-        if request.speed == 0.0 and self.pacing == "realtime":
-            return (
-                "SimControl.speed: 0, expected a positive factor: a realtime sim waits for nobody"
-            )
-        return None
-
     def answer(self, t: float, error: str | None = None) -> wire.SimPace:
         return wire.SimPace(
             ok=error is None,
@@ -86,3 +73,17 @@ class Pace:
             speed=self.speed,
             t=t,
         )
+
+
+def refusal(request: wire.SimControl, pacing: str | None = None) -> str | None:
+    """What is wrong with a `sim/control` request, if anything (for a clock kept as
+    `pacing`, when given: a realtime one refuses to go unpaced)."""
+    if request.op not in wire.PACE_OPS:
+        return f"SimControl.op: {request.op!r}, expected one of {', '.join(wire.PACE_OPS)}"
+    if request.op != "speed":
+        return None
+    if request.speed is None:
+        return "SimControl.speed: missing, expected a factor of real time (0: unpaced)"
+    if request.speed == 0.0 and pacing == "realtime":
+        return "SimControl.speed: 0, expected a positive factor: a realtime sim waits for nobody"
+    return None

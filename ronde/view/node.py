@@ -27,6 +27,7 @@ import zenoh
 
 from ronde import wire
 from ronde.diagnostics import InvalidInput
+from ronde.pace import refusal
 from ronde.places.load import parse_network
 from ronde.rebuild import MAX_DESCRIPTION
 from ronde.tap import Tap
@@ -85,9 +86,11 @@ class Viewer:
         """Ask `sim/control` with `body` (a SimControl's JSON): the HTTP status and the
         answer."""
         try:
-            wire.decode(body, wire.SimControl, limit=MAX_BODY)
+            error = refusal(wire.decode(body, wire.SimControl, limit=MAX_BODY))
         except wire.WireError as exc:
-            return HTTPStatus.BAD_REQUEST, wire.encode(wire.SimPace(ok=False, error=str(exc)))
+            error = str(exc)
+        if error is not None:
+            return HTTPStatus.BAD_REQUEST, wire.encode(wire.SimPace(ok=False, error=error))
         for reply in self.session.get(wire.CONTROLS, payload=body, timeout=ASK_TIMEOUT):
             if reply.ok is None:
                 continue

@@ -10,10 +10,12 @@ members, so the operator and the viewer can link to the hub alone, as zenoh clie
 run's nodes link to explicit endpoints with gossip off, so that no node links to a process
 it did not choose. What the roles may do, at the hub:
 
-- the sim publishes `sim/**` and `vehicle/**` and answers `vehicle/cmd` and `sim/lockstep`;
+- the sim publishes `sim/**` and `vehicle/**` and answers `vehicle/cmd`, `sim/lockstep` and
+  `sim/control`;
 - perception and the supervisor publish their own node's keys and their own `sim/ack`;
   perception answers `perception/free` and `perception/near`, which the supervisor asks;
-- only the supervisor and the operator query `vehicle/cmd` and `supervisor/mission`;
+- only the supervisor and the operator query `vehicle/cmd` and `supervisor/mission`, and
+  only the operator `sim/control` (`ronde view` with its config pauses the clock);
 - the viewer subscribes, per node prefix (`ronde/*/sim/**`, ...: a subscriber on `ronde/**`
   is refused, since no rule names it), and queries `run/description`, nothing else (the
   run's own Foxglove node, RUN_VIEWER, is a viewer whose session waits for the hub).
@@ -102,7 +104,7 @@ NODE_HEARS = _hears(f"{wire.ROOT}/**")
 PERMISSIONS: dict[str, list[Rule]] = {
     "sim": [
         _publishes(f"{wire.ROOT}/*/sim/**", f"{wire.ROOT}/*/vehicle/**"),
-        *_answers(f"{wire.ROOT}/*/vehicle/cmd", LOCKSTEP),
+        *_answers(f"{wire.ROOT}/*/vehicle/cmd", LOCKSTEP, wire.CONTROLS),
         *_asks(wire.RUN_PEERS),
         *NODE_HEARS,
         LEARNS,
@@ -121,7 +123,7 @@ PERMISSIONS: dict[str, list[Rule]] = {
         *NODE_HEARS,
         LEARNS,
     ],
-    "operator": [*_hears(*READ), *_asks(DESCRIPTION, *COMMANDS)],
+    "operator": [*_hears(*READ), *_asks(DESCRIPTION, wire.CONTROLS, *COMMANDS)],
     "viewer": [*_hears(*READ), *_asks(DESCRIPTION)],
 }
 

@@ -136,7 +136,10 @@ def test_the_rules_say_who_commands_who_publishes_the_sim_and_that_the_viewer_re
         assert _rules("viewer", "ingress", message) == []
     assert _rules("viewer", "ingress", "query") == ["ronde/*/run/description"]
     assert queries("viewer") == ["ronde/*/run/description"]
-    assert set(queries("operator")) == {"ronde/*/run/description", *COMMANDS}
+    assert set(queries("operator")) == {"ronde/*/run/description", wire.CONTROLS, *COMMANDS}
+    control = "ronde/r1/sim/control"  # the clock's pause and speed: the operator's alone
+    assert {role for role in ROLES if _may(role, "ingress", "query", control)} == {"operator"}
+    assert {role for role in ROLES if _may(role, "ingress", "reply", control)} == {"sim"}
     subscribed = _rules("viewer", "ingress", "declare_subscriber")
     assert subscribed == [f"ronde/*/{node}/**" for node in wire.NODES]  # per node, not **
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
 import subprocess
 import threading
 import time
@@ -22,7 +23,7 @@ import zenoh
 from ronde import wire
 
 from browser import Browser
-from helpers import DATA, start_ronde
+from helpers import DATA, run_ronde, start_ronde
 
 pytestmark = pytest.mark.processes
 
@@ -205,3 +206,14 @@ def test_the_view_shows_a_live_run_and_its_replay_and_pauses_them(tmp_path: Path
         for file in logs.values():
             file.close()
     assert "Traceback" not in (tmp_path / "view.log").read_text()
+
+
+def test_a_port_taken_is_refused_naming_it(hub: str) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = run_ronde("view", "--connect", hub, "--port", port, timeout=60)
+    assert done.returncode == 2
+    assert f"--port: cannot serve on {port}: Address already in use" in done.stderr
+    assert "Traceback" not in done.stderr

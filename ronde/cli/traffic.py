@@ -194,7 +194,7 @@ def view(
     speed) for a run or a replay; it waits for a run, and outlives it."""
     from ronde.bus import Refusal, open_session, peer_options
     from ronde.tap import Tap
-    from ronde.view.node import Viewer, kept_latest, scopes, serve
+    from ronde.view.node import Viewer, bind, kept_latest, scopes, serve
 
     bus = peer_options(tuple(listen or ()), tuple(connect or ()), zenoh_config, eager=True)
     heard = _per_node(scopes(), bus)
@@ -205,12 +205,14 @@ def view(
         sys.stdout.flush()
         errors.print(f"viewing {escape(_where(bus))}; Ctrl-C stops", style="dim")
 
+    try:
+        server = bind(port)
+    except OSError as exc:
+        raise CommandError(f"--port: cannot serve on {port}: {exc.strerror or exc}") from None
     with open_session(bus) as session:
         tap = Tap(session, heard, kept_latest, Refusal(session, bus).check)
         try:
-            serve(Viewer(session, stopping), tap, port, ready)
-        except OSError as exc:
-            raise CommandError(f"--port: cannot serve on {port}: {exc.strerror or exc}") from None
+            serve(Viewer(session, stopping), server, tap, ready)
         finally:
             tap.close()
 

@@ -62,7 +62,10 @@ class Viewer:
                 unbuilt = sorted(self.view.unbuilt)
             if time.monotonic() >= asked + ASK_EVERY:
                 asked = time.monotonic()
-                self.control(wire.encode(wire.SimControl(op="status")))
+                status, _ = self.control(wire.encode(wire.SimControl(op="status")))
+                if status == HTTPStatus.SERVICE_UNAVAILABLE:
+                    with self.lock:
+                        self.view.paced(None)
                 for robot in unbuilt:
                     self._describe(robot)
 
@@ -200,10 +203,15 @@ def scopes() -> list[str]:
     return [f"{wire.ROOT}/*/{topic}" for topic in HEARD]
 
 
-def serve(viewer: Viewer, tap: Tap, port: int, on_ready: Callable[[int], None]) -> None:
-    """Serve the view on HOST:`port` (0: any free one), fed from `tap`, until the viewer
-    stops; `on_ready(port)` once it listens. OSError if the port cannot be had."""
-    server = _Server((HOST, port), _Handler)
+def bind(port: int) -> _Server:
+    """The view's web server on HOST:`port` (0: any free one), not serving yet; OSError
+    if the port cannot be had."""
+    return _Server((HOST, port), _Handler)
+
+
+def serve(viewer: Viewer, server: _Server, tap: Tap, on_ready: Callable[[int], None]) -> None:
+    """Serve `viewer` on `server`, fed from `tap`, until the viewer stops; `on_ready(port)`
+    once it serves."""
     server.viewer = viewer
     thread = threading.Thread(target=server.serve_forever, name="view-http", daemon=True)
     thread.start()

@@ -174,8 +174,11 @@ class View:
         self.map_version += 1
         self.version += 1
 
-    def paced(self, pace: wire.SimPace) -> None:
-        shown = {"pacing": pace.pacing, "paused": pace.paused, "speed": pace.speed}
+    def paced(self, pace: wire.SimPace | None) -> None:
+        """The clock's pace as `sim/control` answered (None: nothing answered)."""
+        shown = None
+        if pace is not None:
+            shown = {"pacing": pace.pacing, "paused": pace.paused, "speed": pace.speed}
         if shown != self.pace:
             self.pace = shown
             self.version += 1

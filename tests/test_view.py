@@ -185,6 +185,7 @@ def test_the_view_shows_a_live_run_and_its_replay_and_pauses_them(tmp_path: Path
             _until("the replay's events logged", lambda: page.evaluate("ronde.lines") > lines, 30)
             _pause_stops_the_clock(page, clocks, "replay")
             assert replay.wait(timeout=120) == 0, (tmp_path / "replay.log").read_text()[-2000:]
+            assert page.evaluate("ronde.errors") == []  # the page's script threw nothing
 
         # what the page may send that is wrong gets a clear answer, and the view lives on
         status, answer = _post(url + "control", b'{"v": 1, "op": "faster"}')

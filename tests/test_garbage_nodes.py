@@ -44,6 +44,12 @@ def test_sim_and_vehicle_survive_garbage_on_every_key() -> None:
             for payload in (b"", b"{", b'{"op": "dance", "node": "x"}', b'{"op": "join"}'):
                 replies = node.get(keys.lockstep, payload, 2.0)
                 assert replies and json.loads(replies[0])["ok"] is False, payload
+            wrong = (b"", b"{", b'{"v": 1, "op": "dance"}', b'{"v": 1, "op": "speed", "speed": -2}')
+            for payload in wrong:
+                replies = node.get(keys.control, payload, 2.0)
+                assert replies and json.loads(replies[0])["ok"] is False, payload
+            status = json.loads(node.get(keys.control, b'{"v": 1, "op": "status"}', 2.0)[0])
+            assert (status["paused"], status["speed"]) == (False, 0.0)  # nothing changed
         time.sleep(0.5)
         assert launch.failed() == {}
         after = drive(launch, "GetEstPos").steps[0].replies[0]

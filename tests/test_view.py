@@ -54,9 +54,10 @@ def _url(view: subprocess.Popen[bytes]) -> str:
     return line.split()[-1]
 
 
-def _post(url: str, body: bytes) -> tuple[int, dict[str, Any]]:
+def _post(url: str, body: bytes, kind: str = "application/json") -> tuple[int, dict[str, Any]]:
+    request = urllib.request.Request(url, data=body, headers={"Content-Type": kind})
     try:
-        with urllib.request.urlopen(urllib.request.Request(url, data=body)) as answer:
+        with urllib.request.urlopen(request) as answer:
             return answer.status, json.load(answer)
     except urllib.error.HTTPError as error:
         return error.code, json.load(error)
@@ -190,6 +191,8 @@ def test_the_view_shows_a_live_run_and_its_replay_and_pauses_them(tmp_path: Path
         # what the page may send that is wrong gets a clear answer, and the view lives on
         status, answer = _post(url + "control", b'{"v": 1, "op": "faster"}')
         assert status == 400 and "SimControl.op" in answer["error"]
+        status, answer = _post(url + "control", b'{"v": 1, "op": "pause"}', "text/plain")
+        assert status == 400 and "Content-Type: expected application/json" in answer["error"]
         status, answer = _post(url + "control", b'{"v": 1, "op": "pause"}')
         assert status == 503 and "no sim or replay answered" in answer["error"]
         clocks.session.put("ronde/r1/sim/clock", b"garbage")

@@ -7,9 +7,10 @@ building and every robot's `sim/control` for the clock's pace, and serves on loc
   `state` (the robots, doors and pace, at most every PUSH_EVERY s) and `log` (each new
   line of the event log);
 - `GET /state`: the state as one JSON object, for other tools;
-- `POST /control`: a SimControl as JSON (`{"op": "pause"}`, `{"op": "speed", "speed": 2}`),
-  asked of `sim/control` and answered with the SimPace the sim (or a replay) gives: 400 for
-  a body that is no SimControl, 503 when nothing answers.
+- `POST /control`: a SimControl as JSON (`{"op": "pause"}`, `{"op": "speed", "speed": 2}`,
+  Content-Type `application/json`), asked of `sim/control` and answered with the SimPace
+  the sim (or a replay) gives: 400 for a body that is no SimControl, 503 when nothing
+  answers.
 """
 
 from __future__ import annotations
@@ -144,8 +145,13 @@ class _Handler(BaseHTTPRequestHandler):
             length = int(self.headers.get("Content-Length", "0"))
         except ValueError:
             length = -1
+        error = None
         if not 0 <= length <= MAX_BODY:
             error = f"Content-Length: expected 0 to {MAX_BODY} bytes"
+        elif self.headers.get_content_type() != "application/json":
+            # another site's page in the same browser can post a form, not JSON
+            error = "Content-Type: expected application/json"
+        if error is not None:
             body = wire.encode(wire.SimPace(ok=False, error=error))
             self._send(HTTPStatus.BAD_REQUEST, body, "application/json")
             return

@@ -3,9 +3,9 @@ topics the page draws (ronde.view.state), asks each new run's `run/description` 
 building and every robot's `sim/control` for the clock's pace, and serves on localhost:
 
 - `GET /`: the page (page.html, packaged with ronde);
-- `GET /events`: Server-Sent Events: `map` (the building, again when a door changes),
-  `state` (the robots, doors and pace, at most every PUSH_EVERY s) and `log` (each new
-  line of the event log);
+- `GET /events`: Server-Sent Events: `map` (the building, as each run describes it),
+  `state` (the robots, doors and pace, at most every PUSH_EVERY s) and `log` (the event
+  log's new lines);
 - `GET /state`: the state as one JSON object, for other tools;
 - `POST /control`: a SimControl as JSON (`{"op": "pause"}`, `{"op": "speed", "speed": 2}`,
   Content-Type `application/json`), asked of `sim/control` and answered with the SimPace

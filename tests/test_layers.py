@@ -25,6 +25,7 @@ LAYERS = [
         "consistency",
         "access",
         "secure",
+        "pace",
     },
     {"recording", "recorder", "tap", "watch", "launch", "demo"},
     {"places"},
@@ -36,7 +37,7 @@ LAYERS = [
     {"supervisor"},
     {"run", "runfile", "scoring", "picture", "report", "scenario", "flight", "calibrate", "driver"},
     {"closed_loop"},
-    {"rebuild", "replay"},
+    {"rebuild", "replay", "view"},
     {"cli", "__main__", "testing", "pytest_plugin"},
 ]
 LAYER = {part: level for level, parts in enumerate(LAYERS) for part in parts}

@@ -155,9 +155,11 @@ def test_watch_says_what_is_no_ronde_message_in_one_raw_line_and_goes_on(
         as_json = start_ronde("watch", "--json", "--connect", hub, stdout=told)
         try:
             _wait_for_subscribers(session, "ronde/r1/sim/clock", peers=2)
+            # blocking, as ronde's own nodes publish: a dropping put may lose the 200 kB one
+            block = zenoh.CongestionControl.BLOCK
             for key, payload in garbage:
-                session.put(key, payload)
-            session.put("ronde/r1/supervisor/events", finished)
+                session.put(key, payload, congestion_control=block)
+            session.put("ronde/r1/supervisor/events", finished, congestion_control=block)
             time.sleep(1.5)
             assert watch.poll() is None and as_json.poll() is None
             assert _stop(watch) == 0 and _stop(as_json) == 0

@@ -28,6 +28,7 @@ HUB_ENDPOINT = f"tcp/127.0.0.1:{DEFAULT_PORT}"
 ANY_LOOPBACK = "tcp/127.0.0.1:0"
 RETRY = 1.0  # s: the longest a session waits between two tries to connect to an endpoint
 EAGER_RETRY = 0.02  # s: the same, for a session whose endpoints are starting too
+EAGER_DELAY_MS = 0  # ms an eager session's opening waits for its links (zenoh's default: 500)
 REFUSED_AFTER = 2.0  # s a listening endpoint may leave a waiting session unlinked
 LOOK_EVERY = 0.5  # s between two looks at whether a waiting session is linked
 
@@ -144,20 +145,16 @@ def zenoh_config(options: BusOptions) -> zenoh.Config:
     options = resolved(options, tree)
     config = zenoh.Config()
     retry = {"period_init_ms": 100, "period_max_ms": int(RETRY * 1000)}
-    if options.eager:  # its endpoints are starting too: look often
+    scouting: dict[str, Any] = {"multicast": {"enabled": options.multicast}}
+    if options.eager:  # its endpoints are starting too: look often, and do not wait for
+        # them at the opening (a run's nodes retry what they ask until it is answered)
         retry = {
             "period_init_ms": 5,
             "period_max_ms": int(EAGER_RETRY * 1000),
             "period_increase_factor": 2,
         }
-    _insert(
-        config,
-        {
-            "mode": "peer",
-            "scouting": {"multicast": {"enabled": options.multicast}},
-            "connect": {"retry": retry},
-        },
-    )
+        scouting["delay"] = EAGER_DELAY_MS
+    _insert(config, {"mode": "peer", "scouting": scouting, "connect": {"retry": retry}})
     _insert(config, tree)
     endpoints = {"listen": options.listen, "connect": options.connect}
     chosen = {k: list(v) for k, v in endpoints.items() if v}

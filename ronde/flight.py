@@ -88,10 +88,18 @@ def fly(spec: RunSpec) -> Flight:
 
 def _flown(spec: RunSpec) -> dict[str, Any]:
     """`fly` in its child: the verdicts and the report, or what the run raised, pickled."""
-    from ronde.report import save_report  # matplotlib's import: only once a run has flown
+    from ronde.drawer import Drawer
+    from ronde.report import save_report
 
     try:
-        judged, report = save_report(run(spec))
+        with Drawer(spec) as drawer:  # run.png, drawn beside the run
+            flown = run(
+                spec,
+                on_progress=lambda t, end: drawer.progress(t),
+                on_started=drawer.start,
+                on_ended=drawer.ended,
+            )
+            judged, report = save_report(flown, drawer)
     except Exception as exc:
         try:
             raised = pickle.dumps(exc)

@@ -6,7 +6,7 @@ import json
 import math
 from dataclasses import asdict
 from itertools import pairwise
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import msgspec
 from rich.console import Console
@@ -14,10 +14,12 @@ from rich.markup import escape
 from rich.table import Table
 
 from ronde.angles import wrap
-from ronde.picture import RunPicture
 from ronde.run import RobotLog, RunResult
 from ronde.scoring import Verdict, judge
 from ronde.wire import MissionPlan
+
+if TYPE_CHECKING:
+    from ronde.drawer import Drawer
 
 
 def localization(log: RobotLog) -> dict[str, float]:
@@ -131,22 +133,25 @@ def summary(result: RunResult, judged: dict[str, list[Verdict]]) -> dict[str, An
 
 
 def save_report(
-    result: RunResult, picture: RunPicture | None = None
+    result: RunResult, drawer: Drawer | None = None
 ) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
-    """Write report.json and run.png (on `picture`, its map drawn ahead, if given) into the
-    run's folder; the verdicts and the report."""
+    """Write report.json and run.png into the run's folder (run.png drawn by the run's
+    `drawer`, if given, else here, as where it failed); the verdicts and the report."""
     judged = verdicts(result)
     report = summary(result, judged)
     (result.spec.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
-    (picture or RunPicture(result.spec)).save(result, judged, result.spec.out / "run.png")
+    if drawer is None or not drawer.wait():
+        from ronde.picture import RunPicture  # matplotlib: only where the picture is drawn
+
+        RunPicture(result.spec).save(result, judged, result.spec.out / "run.png")
     return judged, report
 
 
 def write_report(
-    result: RunResult, console: Console, picture: RunPicture | None = None
+    result: RunResult, console: Console, drawer: Drawer | None = None
 ) -> dict[str, list[Verdict]]:
     """Write report.json and run.png into the run's folder, print and return the verdicts."""
-    judged, report = save_report(result, picture)
+    judged, report = save_report(result, drawer)
     out = result.spec.out
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
     for column in ("robot", "task", "verdict", "detail"):

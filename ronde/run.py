@@ -369,6 +369,11 @@ class Progress:
         os.close(self._wake)
 
 
+def filed_path(spec: RunSpec) -> Path:
+    """Where the sim of a run of `spec` files what the report is made from (FilingRecording)."""
+    return (spec.out / "logs" / "filed.msgpack").resolve()
+
+
 def hosted_robots(spec: RunSpec) -> list[tuple[str, str, Calibration | None]]:
     """Each robot as the sim hosts it: its name, its start place and its vehicle's
     calibration, read from its file."""
@@ -546,14 +551,16 @@ def run(
     explain: bool = False,
     on_started: Callable[[], None] = lambda: None,
     told: tuple[str, ...] = (),
+    on_ended: Callable[[], None] = lambda: None,
 ) -> RunResult:
     """Plan (to refuse an infeasible mission before a process starts, and to know how long
-    to wait), fork the nodes (then call `on_started`: the process may start threads from
-    then on), follow them until every mission finished or the time is up, telling
-    `on_event` the supervisors' events and the messages on the robots' `told` topics
-    (node/topic) as they come; then read what
-    the sim filed into the robots' logs, the plan each supervisor announced among them. A
-    SIGINT or SIGTERM stops the nodes and raises Interrupted, saying what the run left."""
+    to wait), fork the nodes (then call `on_started`: the process may fork or start threads
+    from then on, until it opens its session), follow them until every mission finished or
+    the time is up, telling `on_event` the supervisors' events and the messages on the
+    robots' `told` topics (node/topic) as they come, and `on_ended` once the sim has ended
+    (what it filed is complete); then read what the sim filed into the robots' logs, the
+    plan each supervisor announced among them. A SIGINT or SIGTERM stops the nodes and
+    raises Interrupted, saying what the run left."""
     graph = build_graph(spec.network)
     plans = plan_robots(spec, graph)
     end = max(
@@ -565,7 +572,7 @@ def run(
     spec.out.mkdir(parents=True, exist_ok=True)
     names = [robot.name for robot in spec.robots]
     record = (spec.out / "run.mcap").resolve()
-    filed = (spec.out / "logs" / "filed.msgpack").resolve()
+    filed = filed_path(spec)
     for stale in (record, filed):
         stale.unlink(missing_ok=True)
     filing = FiledReader(filed, names)
@@ -582,7 +589,7 @@ def run(
         terminated.set()
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    t = 0.0
+    t, sim_ended = 0.0, False
     try:
         with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
             nodes: dict[str, Callable[[], None]] = {}
@@ -612,6 +619,9 @@ def run(
                     stopped_by = _follow(
                         launch, progress, filing, deadline, terminated, heard, on_progress
                     )
+                    sim_ended = "sim" in launch.failed()  # else a member stopped the run
+                    if sim_ended and not terminated.is_set():
+                        on_ended()
                     if explain and not terminated.is_set():
                         explained = {name: _status(session, name) for name in names}
                 finally:
@@ -622,6 +632,8 @@ def run(
             logs = filing.logs
             clock |= filing.clock
             exits = launch.stop()
+            if not sim_ended and not terminated.is_set():
+                on_ended()
             usage = launch.usage()
     finally:
         for sig, handler in previous.items():

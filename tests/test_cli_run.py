@@ -96,14 +96,15 @@ def _alive(pid: int) -> bool:
 
 
 def _nodes(run: subprocess.Popen[bytes]) -> list[int]:
-    """The run's three node processes (sim, perception, supervisor), forked from it."""
+    """The run's three node processes (sim, perception, supervisor) and its drawing
+    process, forked from it."""
     nodes: list[int] = []
     for _ in range(200):
         nodes = [pid for pid in _children(run.pid) if b"ronde" in _command_line(pid)]
-        if len(nodes) == 3:
+        if len(nodes) == 4:
             break
         time.sleep(0.05)
-    assert len(nodes) == 3
+    assert len(nodes) == 4
     return nodes
 
 

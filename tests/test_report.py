@@ -1,7 +1,11 @@
 """The report's contacts: every time the robot's body began touching something, counted
-from the sim's collision events as a run's log holds them."""
+from the sim's collision events as a run's log holds them; the report made without
+matplotlib in the run's process."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import pytest
 from test_sim_core import building, drive
@@ -31,3 +35,14 @@ def test_a_robot_that_touches_nothing_has_no_contacts() -> None:
     outputs = drive(core, 0.3, 0.3, 30)
     log = RobotLog(sim_events=[e for out in outputs for e in out.events])
     assert contacts(log) == {"count": 0, "list": []}
+
+
+@pytest.mark.processes
+def test_the_run_process_imports_no_matplotlib() -> None:
+    """A run's process reports without drawing (its drawing process draws run.png): its
+    modules import matplotlib nowhere but where a picture is drawn."""
+    modules = "ronde.cli, ronde.cli.run, ronde.cli.traffic, ronde.run, ronde.report, ronde.drawer"
+    check = f"import sys, {modules}; print(sorted(m for m in sys.modules if 'matplotlib' in m))"
+    done = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "[]\n"

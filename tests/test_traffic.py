@@ -126,6 +126,8 @@ def test_a_run_watched_recorded_replayed_and_judged_again(tmp_path: Path, hub: s
     ran = _report(run_dir)
     assert ran["robots"]["r1"]["contacts"] == {"count": 0, "list": []}  # rebuilt alike below
     assert _judged(run_dir / "run.mcap", tmp_path / "judged-run") == ran
+    # run.png, drawn by the run's drawing process, is the picture `ronde report` draws
+    assert (run_dir / "run.png").read_bytes() == (tmp_path / "judged-run" / "run.png").read_bytes()
     # the recorder heard the vehicle's last pose too, sent after the sim's end
     live = _judged(recording, tmp_path / "judged-record")
     live_error, run_error = (r["robots"]["r1"].pop("localization") for r in (live, ran))

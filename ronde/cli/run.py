@@ -6,7 +6,6 @@ import dataclasses
 import functools
 import json
 import signal
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -20,7 +19,6 @@ from ronde.cli import CommandError, app, errors, options
 from ronde.cli.console import Level
 
 if TYPE_CHECKING:
-    from ronde.picture import RunPicture
     from ronde.run import Interrupted, RunSpec
     from ronde.scenario import Scenario
     from ronde.scoring import Verdict
@@ -202,21 +200,10 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
     """Run with the progress display and the events `level` tells, then write and print the
     report; every robot's verdicts."""
     from ronde.cli.console import TOLD, RunConsole
+    from ronde.drawer import Drawer
     from ronde.missions.planner import Infeasible
     from ronde.run import Interrupted
     from ronde.run import run as run_mission
-
-    # The report draws with matplotlib, whose import and first drawing take most of a
-    # second: the map is drawn while the nodes run (not before they are forked: no thread
-    # then), the run's lines on it once they are done.
-    pictures: list[RunPicture] = []
-
-    def draw_the_map() -> None:
-        from ronde.picture import RunPicture
-
-        pictures.append(RunPicture(spec))
-
-    warm = threading.Thread(target=draw_the_map)
 
     if level is not Level.quiet:
         watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
@@ -227,27 +214,33 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
         if spec.foxglove is not None:
             out.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{spec.foxglove}[/bold]")
     missions = {robot.name: robot.mission for robot in spec.robots}
-    with RunConsole(out, level, missions) as console:
-        try:
-            result = run_mission(
-                spec,
-                console.heard,
-                console.progress,
-                explain,
-                on_started=warm.start,
-                told=TOLD if level is not Level.quiet else (),
-            )
-        except Infeasible as exc:
-            for reason in exc.reasons:
-                errors.print(f"[red]infeasible[/red]: {escape(reason)}")
-            raise typer.Exit(INFEASIBLE) from None
-        except Interrupted as exc:
-            _tell_interrupted(exc, spec.out)
-            raise typer.Exit(128 + exc.signum) from None
-    warm.join()
-    from ronde.report import write_report
+    with Drawer(spec) as drawer:  # run.png, drawn beside the run (ronde.drawer)
 
-    return write_report(result, out, pictures[0] if pictures else None)
+        def progress(t: float, end: float) -> None:
+            drawer.progress(t)
+            console.progress(t, end)
+
+        with RunConsole(out, level, missions) as console:
+            try:
+                result = run_mission(
+                    spec,
+                    console.heard,
+                    progress,
+                    explain,
+                    on_started=drawer.start,
+                    told=TOLD if level is not Level.quiet else (),
+                    on_ended=drawer.ended,
+                )
+            except Infeasible as exc:
+                for reason in exc.reasons:
+                    errors.print(f"[red]infeasible[/red]: {escape(reason)}")
+                raise typer.Exit(INFEASIBLE) from None
+            except Interrupted as exc:
+                _tell_interrupted(exc, spec.out)
+                raise typer.Exit(128 + exc.signum) from None
+        from ronde.report import write_report
+
+        return write_report(result, out, drawer)
 
 
 def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:

@@ -1,7 +1,8 @@
 """Real-time factor of whole runs, measured from outside: the demo beside the sim alone in
 the same bench run, and three and ten robots each flying the night round in its own copy
 of the demo building; with the start-up and exit latencies, the lockstep deliveries per
-simulated second, each process's CPU per tick and its peak memory.
+simulated second, each process's CPU per tick and its peak memory (VmHWM, read from
+/proc as the command runs, of the command's process and of every process under it).
 
 Run: .venv/bin/python bench/bench_run.py [--repeat N]
 A factor is simulated seconds over wall seconds from the command's start to its exit,
@@ -17,15 +18,17 @@ from __future__ import annotations
 
 import argparse
 import compileall
+import itertools
 import json
 import os
+import select
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench_sim import bench_core
@@ -38,6 +41,9 @@ from ronde.sim.core import DEFAULT_CONFIG
 TICK = DEFAULT_CONFIG.tick
 TARGETS = {1: 200.0, 3: 80.0, 10: 25.0}
 STARTS = ("dock", "corridor-1", "corridor-2", "corridor-3", "corridor-4")
+SAMPLE = 0.02  # s between two readings of the processes' peak memories
+FIND_EVERY = 5  # samples between two looks for new processes under the command
+MEMORY = 150.0  # MB: the most a process may hold at its peak
 
 
 @dataclass
@@ -48,10 +54,78 @@ class Flight:
     code: int
     report: dict
     run_cpu: float  # the run process's own CPU seconds (its nodes' taken off)
-    run_peak_mb: float
     first_tick: float  # s from the command's start
     exit: float  # s from the run seeing its sim end to the command's exit
     deliveries: Counter[str]
+    peaks: dict[str, float] = field(default_factory=dict)  # MB, VmHWM, by process name
+
+
+def _children() -> dict[int, list[int]]:
+    """Every process's children, by parent pid."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_bytes()
+        except OSError:
+            continue
+        parent = int(stat.rsplit(b")", 1)[1].split()[1])
+        children.setdefault(parent, []).append(int(entry))
+    return children
+
+
+def _under(pid: int) -> list[int]:
+    """`pid` and every process under it."""
+    children, found, todo = _children(), [], [pid]
+    while todo:
+        found.append(todo.pop())
+        todo += children.get(found[-1], [])
+    return found
+
+
+def _peak(pid: int) -> tuple[str, float] | None:
+    """A process's name and peak resident memory (VmHWM) in MB; None once it has gone."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return None
+    fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+    if "VmHWM" not in fields:  # a zombie: its memory is gone
+        return None
+    return fields["Name"].strip(), int(fields["VmHWM"].split()[0]) / 1024
+
+
+def _wait_sampling(
+    process: subprocess.Popen[bytes], command: str
+) -> tuple[float, int, os.struct_rusage, dict[str, float]]:
+    """Wait for `process`, reading the peak memory of it and of every process under it
+    every SAMPLE s (the last ones, taken up to SAMPLE s before each ended); the wall time
+    it exited at, its wait status, resource usage and the peaks by process name
+    (`process` named `command`, an unnamed one under it `run`: the child a scenario flies
+    each run in)."""
+    peaks: dict[int, tuple[str, float]] = {}
+    pids = [process.pid]
+    exited = os.pidfd_open(process.pid)
+    for sample in itertools.count():
+        if sample % FIND_EVERY == 0:
+            pids = _under(process.pid)
+        for one in pids:
+            peak = _peak(one)
+            if peak is not None:
+                name = command if one == process.pid else peak[0]
+                peaks[one] = ("run" if name == "python" else name, peak[1])
+        if select.select([exited], [], [], SAMPLE)[0]:
+            end = time.time()
+            break
+    os.close(exited)
+    _, status, usage = os.wait4(process.pid, 0)
+    named = {}
+    for name, mb in peaks.values():
+        while name in named:
+            name += "'"
+        named[name] = mb
+    return end, status, usage, named
 
 
 def _deliveries(recording: Path) -> Counter[str]:
@@ -76,8 +150,7 @@ def _fly(args: list[str], report: str) -> Flight:
         command = [sys.executable, "-m", "ronde", *args, "--out", out]
         start = time.time()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        _, status, usage = os.wait4(process.pid, 0)
-        end = time.time()
+        end, status, usage, peaks = _wait_sampling(process, args[0])
         process.returncode = os.waitstatus_to_exitcode(status)
         found = json.loads((Path(out) / report).read_text())
         nodes = sum(node["cpu_s"] for node in found["nodes"].values())
@@ -88,10 +161,10 @@ def _fly(args: list[str], report: str) -> Flight:
             code=process.returncode,
             report=found,
             run_cpu=usage.ru_utime + usage.ru_stime - nodes,
-            run_peak_mb=usage.ru_maxrss / 1024,
             first_tick=clock["first_tick"] - start,
             exit=end - clock["ended"],
             deliveries=_deliveries(recording),
+            peaks=peaks,
         )
 
 
@@ -133,13 +206,18 @@ def _show(name: str, flights: list[Flight], target: float) -> None:
         f"  deliveries per simulated second: {sum(per_second.values()):.1f} "
         f"({', '.join(f'{kind} {n:.1f}' for kind, n in sorted(per_second.items()))})"
     )
-    print("  per process: CPU per tick, peak memory (VmHWM)")
-    rows = {"run": {"cpu_s": best.run_cpu, "peak_mb": best.run_peak_mb}, **best.report["nodes"]}
-    for node, used in rows.items():
-        over = "" if used["peak_mb"] <= 150 else "  OVER 150 MB"
-        print(
-            f"    {node:16s} {used['cpu_s'] / ticks * 1e6:7.1f} us  {used['peak_mb']:6.1f} MB{over}"
-        )
+    print("  per process: CPU per tick; peak memory (VmHWM)")
+    cpu = {"run": best.run_cpu} | {n: used["cpu_s"] for n, used in best.report["nodes"].items()}
+    for name in dict.fromkeys([*cpu, *best.peaks]):
+        per_tick = f"{cpu[name] / ticks * 1e6:7.1f} us" if name in cpu else " " * 10
+        print(f"    {name:16s} {per_tick}  {_memory(best.peaks.get(name))}")
+
+
+def _memory(peak: float | None) -> str:
+    """A peak memory as the bench prints it, flagged when it is over MEMORY."""
+    if peak is None:
+        return "   not seen"
+    return f"{peak:6.1f} MB" + ("" if peak <= MEMORY else f"  OVER {MEMORY:g} MB")
 
 
 def main() -> None:

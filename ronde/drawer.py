@@ -1,11 +1,12 @@
 """A run's picture (run.png) drawn by a process of its own, so that the run process never
 imports matplotlib (the best part of a second and some 45 MB).
 
-The drawing process is forked with the run's nodes, before the run opens its session
-(ronde.launch), and waits. Once the sim's clock runs it imports matplotlib and draws the
-building's map, while the robots fly, then reads what the sim files for the run as it is
-written (ronde.run.FiledReader), as the run does. When the run says the sim has ended it
-reads the last of it, judges each task as the report does and draws the run over the map:
+The drawing process is forked once the run has planned, before its nodes (so that it holds
+none of their modules) and before the run opens its session (ronde.launch), and waits.
+Once the sim's clock runs it imports matplotlib and draws the building's map, while the
+robots fly, then reads what the sim files for the run as it is written
+(ronde.run.FiledReader), as the run does. When the run says the sim has ended it reads the
+last of it, judges each task as the report does and draws the run over the map:
 the same picture the run process would have drawn, from the same messages.
 """
 
@@ -39,7 +40,7 @@ class Drawer:
         self._mapped = False
 
     def start(self) -> None:
-        """Fork the drawing process (from a process with no zenoh session or thread)."""
+        """Fork the drawing process (from a process with no zenoh session or thread yet)."""
         read, self._tell = os.pipe()
         launch = Launch(log_dir=self.spec.out / "logs")
         try:

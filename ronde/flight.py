@@ -96,7 +96,7 @@ def _flown(spec: RunSpec) -> dict[str, Any]:
             flown = run(
                 spec,
                 on_progress=lambda t, end: drawer.progress(t),
-                on_started=drawer.start,
+                on_planned=drawer.start,
                 on_ended=drawer.ended,
             )
             judged, report = save_report(flown, drawer)

@@ -549,18 +549,18 @@ def run(
     on_event: Callable[[str, bytes], None] = lambda key, payload: None,
     on_progress: Callable[[float, float], None] = lambda t, end: None,
     explain: bool = False,
-    on_started: Callable[[], None] = lambda: None,
     told: tuple[str, ...] = (),
+    on_planned: Callable[[], None] = lambda: None,
     on_ended: Callable[[], None] = lambda: None,
 ) -> RunResult:
     """Plan (to refuse an infeasible mission before a process starts, and to know how long
-    to wait), fork the nodes (then call `on_started`: the process may fork or start threads
-    from then on, until it opens its session), follow them until every mission finished or
-    the time is up, telling `on_event` the supervisors' events and the messages on the
-    robots' `told` topics (node/topic) as they come, and `on_ended` once the sim has ended
-    (what it filed is complete); then read what the sim filed into the robots' logs, the
-    plan each supervisor announced among them. A SIGINT or SIGTERM stops the nodes and
-    raises Interrupted, saying what the run left."""
+    to wait), call `on_planned` (which may fork a process of its own: the nodes' modules
+    are not imported yet), fork the nodes, follow them until every mission finished or the
+    time is up, telling `on_event` the supervisors' events and the messages on the robots'
+    `told` topics (node/topic) as they come, and `on_ended` once the sim has ended (what it
+    filed is complete); then read what the sim filed into the robots' logs, the plan each
+    supervisor announced among them. A SIGINT or SIGTERM stops the nodes and raises
+    Interrupted, saying what the run left."""
     graph = build_graph(spec.network)
     plans = plan_robots(spec, graph)
     end = max(
@@ -588,13 +588,13 @@ def run(
         caught.append(signum)
         terminated.set()
 
+    on_planned()
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     t, sim_ended = 0.0, False
     try:
         with Launch(spec.listen, log_dir=spec.out / "logs") as launch:
             nodes: dict[str, Callable[[], None]] = {}
             roles = _fork_nodes(launch, spec, graph, plans, description, record, filed, nodes)
-            on_started()
             hub = run_options((launch.hub,), (), roles.get("run"))
             with open_session(hub) as session:
                 for name in names:  # for a recorder that joins

@@ -227,7 +227,7 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
                     console.heard,
                     progress,
                     explain,
-                    on_started=drawer.start,
+                    on_planned=drawer.start,
                     told=TOLD if level is not Level.quiet else (),
                     on_ended=drawer.ended,
                 )

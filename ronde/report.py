@@ -136,7 +136,7 @@ def save_report(
     result: RunResult, drawer: Drawer | None = None
 ) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
     """Write report.json and run.png into the run's folder (run.png drawn by the run's
-    `drawer`, if given, else here, as where it failed); the verdicts and the report."""
+    `drawer` if given, here if not or if it drew none); the verdicts and the report."""
     judged = verdicts(result)
     report = summary(result, judged)
     (result.spec.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")

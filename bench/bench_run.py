@@ -58,6 +58,7 @@ class Flight:
     exit: float  # s from the run seeing its sim end to the command's exit
     deliveries: Counter[str]
     peaks: dict[str, float] = field(default_factory=dict)  # MB, VmHWM, by process name
+    cpu_to_first_tick: float = 0.0  # the command process's CPU seconds by its first tick
 
 
 def _children() -> dict[int, list[int]]:
@@ -96,20 +97,33 @@ def _peak(pid: int) -> tuple[str, float] | None:
     return fields["Name"].strip(), int(fields["VmHWM"].split()[0]) / 1024
 
 
+def _cpu(pid: int) -> float | None:
+    """A process's CPU seconds so far (user and system); None once it has gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_bytes().rsplit(b")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _wait_sampling(
     process: subprocess.Popen[bytes], command: str
-) -> tuple[float, int, os.struct_rusage, dict[str, float]]:
+) -> tuple[float, int, os.struct_rusage, dict[str, float], list[tuple[float, float]]]:
     """Wait for `process`, reading the peak memory of it and of every process under it
     every SAMPLE s (the last ones, taken up to SAMPLE s before each ended); the wall time
-    it exited at, its wait status, resource usage and the peaks by process name
-    (`process` named `command`, an unnamed one under it `run`: the child a scenario flies
-    each run in)."""
+    it exited at, its wait status, resource usage, the peaks by process name (`process`
+    named `command`, an unnamed one under it `run`: the child a scenario flies each run
+    in) and its CPU seconds as they grew (wall time, CPU)."""
     peaks: dict[int, tuple[str, float]] = {}
+    cpu: list[tuple[float, float]] = []
     pids = [process.pid]
     exited = os.pidfd_open(process.pid)
     for sample in itertools.count():
         if sample % FIND_EVERY == 0:
             pids = _under(process.pid)
+        used = _cpu(process.pid)
+        if used is not None:
+            cpu.append((time.time(), used))
         for one in pids:
             peak = _peak(one)
             if peak is not None:
@@ -125,7 +139,7 @@ def _wait_sampling(
         while name in named:
             name += "'"
         named[name] = mb
-    return end, status, usage, named
+    return end, status, usage, named, cpu
 
 
 def _deliveries(recording: Path) -> Counter[str]:
@@ -150,7 +164,7 @@ def _fly(args: list[str], report: str) -> Flight:
         command = [sys.executable, "-m", "ronde", *args, "--out", out]
         start = time.time()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        end, status, usage, peaks = _wait_sampling(process, args[0])
+        end, status, usage, peaks, cpu = _wait_sampling(process, args[0])
         process.returncode = os.waitstatus_to_exitcode(status)
         found = json.loads((Path(out) / report).read_text())
         nodes = sum(node["cpu_s"] for node in found["nodes"].values())
@@ -165,6 +179,9 @@ def _fly(args: list[str], report: str) -> Flight:
             exit=end - clock["ended"],
             deliveries=_deliveries(recording),
             peaks=peaks,
+            cpu_to_first_tick=max(
+                (used for at, used in cpu if at <= clock["first_tick"]), default=0.0
+            ),
         )
 
 

@@ -1,7 +1,9 @@
 """Start-up and exit of whole runs, measured from outside: the time from `ronde run`'s start
-to the sim's first tick, from the sim's end (the mission's) to the command's exit, and the
-peak memory (VmHWM) of every process, for the demo and for ten robots each flying the
-night round in its own copy of the demo building (bench_run's scenario).
+to the sim's first tick (and the CPU seconds the command's own process spent by then,
+which the machine's load does not stretch), from the sim's end (the mission's) to the
+command's exit, and the peak memory (VmHWM) of every process, for the demo and for ten
+robots each flying the night round in its own copy of the demo building (bench_run's
+scenario).
 
 Run: .venv/bin/python bench/bench_start.py [--repeat N]
 Medians of N runs of the demo (the ten robots flown once). ronde's modules are compiled to
@@ -39,6 +41,8 @@ def _show(name: str, flights: list[Flight]) -> None:
         )
     print(f"{name}: exit code {flights[0].code}, stopped by {flights[0].report['stopped_by']}")
     print(f"  first tick {first:.2f} s after the start (target <= {FIRST_TICK:g} s)")
+    cpu = statistics.median(f.cpu_to_first_tick for f in flights)
+    print(f"  CPU of the command's process by then: {cpu:.2f} s (the load makes the rest)")
     print(f"  exit {exit_:.2f} s after the sim's end (target <= {EXIT:g} s){spread}")
     peaks: dict[str, list[float]] = {}
     for flight in flights:

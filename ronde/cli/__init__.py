@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import typer
 from rich.console import Console
@@ -21,6 +23,18 @@ app = typer.Typer(
 )
 errors = Console(stderr=True, highlight=False, soft_wrap=True)
 INVALID = 2
+
+
+@contextmanager
+def starting() -> Iterator[None]:
+    """A command's start-up without Python's cyclic garbage collector: importing modules and
+    reading YAML allocate much and free little, and the collector's passes over them took a
+    fifth of `ronde run`'s CPU before it forks its first node."""
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 class CommandError(Exception):

@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from ronde.bus import HUB_ENDPOINT, BusOptions
-from ronde.cli import CommandError, app, errors, options
+from ronde.cli import CommandError, app, errors, options, starting
 from ronde.cli.console import Level
 
 if TYPE_CHECKING:
@@ -149,48 +149,49 @@ def run(
 ) -> None:
     """Fly a mission: the sim (hosting the vehicle controller), perception and supervisor
     as processes on zenoh; exit 0 if and only if every task succeeded."""
-    from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
-    from ronde.launch import hub_endpoint
-    from ronde.missions.taskfile import load_mission
-    from ronde.run import RobotRun, RunSpec
-    from ronde.sim.script import load_world
+    with starting():  # what the run is made of, read and checked
+        from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
+        from ronde.launch import hub_endpoint
+        from ronde.missions.taskfile import load_mission
+        from ronde.run import RobotRun, RunSpec
+        from ronde.sim.script import load_world
 
-    level = options.console_level(verbose, quiet)
-    if mission is None and world is None:
-        world = DEMO_WORLD
-    places = places or DEMO_BUILDING
-    building = options.network(places)
-    mission = mission or DEMO_MISSION
-    start = options.mission_start(places, building, start)
-    tasks = load_mission(mission, building)
-    if world is not None:
-        load_world(world, building)  # refused here, before a single process starts
-    if rules:
-        from ronde.supervisor.rulebase import RuleBase
+        level = options.console_level(verbose, quiet)
+        if mission is None and world is None:
+            world = DEMO_WORLD
+        places = places or DEMO_BUILDING
+        building = options.network(places)
+        mission = mission or DEMO_MISSION
+        start = options.mission_start(places, building, start)
+        tasks = load_mission(mission, building)
+        if world is not None:
+            load_world(world, building)  # refused here, before a single process starts
+        if rules:
+            from ronde.supervisor.rulebase import RuleBase
 
-        RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
-    if calibration is not None:
-        from ronde.calibration import load_calibration
+            RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
+        if calibration is not None:
+            from ronde.calibration import load_calibration
 
-        load_calibration(calibration)  # and a calibration file the vehicle would refuse
-        calibration = calibration.resolve()
-    hub = hub_endpoint(listen)
-    tls = options.tls(secure, hub, tls_ca, tls_cert, tls_key)
-    robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
-    spec = RunSpec(
-        places=places.resolve(),
-        network=building,
-        robots=robots,
-        out=options.out_folder(out_dir),
-        seed=seed,
-        realtime=realtime,
-        rules=tuple(r.resolve() for r in rules or ()),
-        world=world.resolve() if world else None,
-        listen=hub,
-        foxglove=options.foxglove_port(foxglove),
-        secure=secure,
-        tls=tls,
-    )
+            load_calibration(calibration)  # and a calibration file the vehicle would refuse
+            calibration = calibration.resolve()
+        hub = hub_endpoint(listen)
+        tls = options.tls(secure, hub, tls_ca, tls_cert, tls_key)
+        robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
+        spec = RunSpec(
+            places=places.resolve(),
+            network=building,
+            robots=robots,
+            out=options.out_folder(out_dir),
+            seed=seed,
+            realtime=realtime,
+            rules=tuple(r.resolve() for r in rules or ()),
+            world=world.resolve() if world else None,
+            listen=hub,
+            foxglove=options.foxglove_port(foxglove),
+            secure=secure,
+            tls=tls,
+        )
     judged = fly(spec, explain, level)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)
@@ -288,7 +289,8 @@ def scenario(
     from ronde.scenario import load_scenario
 
     level = options.console_level(verbose, quiet)
-    found = load_scenario(file)
+    with starting():
+        found = load_scenario(file)
     mismatches = []
     hub = hub_endpoint(listen)
     for seed, spec in scenario_runs(found, options.out_folder(out_dir)).items():

@@ -6,7 +6,6 @@ import dataclasses
 import functools
 import json
 import signal
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -16,11 +15,10 @@ from rich.console import Console
 from rich.markup import escape
 
 from ronde.bus import HUB_ENDPOINT, BusOptions
-from ronde.cli import CommandError, app, errors, options
+from ronde.cli import CommandError, app, errors, options, starting
 from ronde.cli.console import Level
 
 if TYPE_CHECKING:
-    from ronde.picture import RunPicture
     from ronde.run import Interrupted, RunSpec
     from ronde.scenario import Scenario
     from ronde.scoring import Verdict
@@ -151,48 +149,49 @@ def run(
 ) -> None:
     """Fly a mission: the sim (hosting the vehicle controller), perception and supervisor
     as processes on zenoh; exit 0 if and only if every task succeeded."""
-    from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
-    from ronde.launch import hub_endpoint
-    from ronde.missions.taskfile import load_mission
-    from ronde.run import RobotRun, RunSpec
-    from ronde.sim.script import load_world
+    with starting():  # what the run is made of, read and checked
+        from ronde.demo import DEMO_BUILDING, DEMO_MISSION, DEMO_WORLD
+        from ronde.launch import hub_endpoint
+        from ronde.missions.taskfile import load_mission
+        from ronde.run import RobotRun, RunSpec
+        from ronde.sim.script import load_world
 
-    level = options.console_level(verbose, quiet)
-    if mission is None and world is None:
-        world = DEMO_WORLD
-    places = places or DEMO_BUILDING
-    building = options.network(places)
-    mission = mission or DEMO_MISSION
-    start = options.mission_start(places, building, start)
-    tasks = load_mission(mission, building)
-    if world is not None:
-        load_world(world, building)  # refused here, before a single process starts
-    if rules:
-        from ronde.supervisor.rulebase import RuleBase
+        level = options.console_level(verbose, quiet)
+        if mission is None and world is None:
+            world = DEMO_WORLD
+        places = places or DEMO_BUILDING
+        building = options.network(places)
+        mission = mission or DEMO_MISSION
+        start = options.mission_start(places, building, start)
+        tasks = load_mission(mission, building)
+        if world is not None:
+            load_world(world, building)  # refused here, before a single process starts
+        if rules:
+            from ronde.supervisor.rulebase import RuleBase
 
-        RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
-    if calibration is not None:
-        from ronde.calibration import load_calibration
+            RuleBase(tuple(rules))  # a rule file CLIPS refuses, too
+        if calibration is not None:
+            from ronde.calibration import load_calibration
 
-        load_calibration(calibration)  # and a calibration file the vehicle would refuse
-        calibration = calibration.resolve()
-    hub = hub_endpoint(listen)
-    tls = options.tls(secure, hub, tls_ca, tls_cert, tls_key)
-    robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
-    spec = RunSpec(
-        places=places.resolve(),
-        network=building,
-        robots=robots,
-        out=options.out_folder(out_dir),
-        seed=seed,
-        realtime=realtime,
-        rules=tuple(r.resolve() for r in rules or ()),
-        world=world.resolve() if world else None,
-        listen=hub,
-        foxglove=options.foxglove_port(foxglove),
-        secure=secure,
-        tls=tls,
-    )
+            load_calibration(calibration)  # and a calibration file the vehicle would refuse
+            calibration = calibration.resolve()
+        hub = hub_endpoint(listen)
+        tls = options.tls(secure, hub, tls_ca, tls_cert, tls_key)
+        robots = (RobotRun(robot, start, tasks, mission.resolve(), calibration),)
+        spec = RunSpec(
+            places=places.resolve(),
+            network=building,
+            robots=robots,
+            out=options.out_folder(out_dir),
+            seed=seed,
+            realtime=realtime,
+            rules=tuple(r.resolve() for r in rules or ()),
+            world=world.resolve() if world else None,
+            listen=hub,
+            foxglove=options.foxglove_port(foxglove),
+            secure=secure,
+            tls=tls,
+        )
     judged = fly(spec, explain, level)
     if not all(v.success for verdicts in judged.values() for v in verdicts):
         raise typer.Exit(FAILED)
@@ -202,21 +201,10 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
     """Run with the progress display and the events `level` tells, then write and print the
     report; every robot's verdicts."""
     from ronde.cli.console import TOLD, RunConsole
+    from ronde.drawer import Drawer
     from ronde.missions.planner import Infeasible
     from ronde.run import Interrupted
     from ronde.run import run as run_mission
-
-    # The report draws with matplotlib, whose import and first drawing take most of a
-    # second: the map is drawn while the nodes run (not before they are forked: no thread
-    # then), the run's lines on it once they are done.
-    pictures: list[RunPicture] = []
-
-    def draw_the_map() -> None:
-        from ronde.picture import RunPicture
-
-        pictures.append(RunPicture(spec))
-
-    warm = threading.Thread(target=draw_the_map)
 
     if level is not Level.quiet:
         watch = "ronde watch" + ("" if spec.listen == HUB_ENDPOINT else f" --connect {spec.listen}")
@@ -227,27 +215,33 @@ def fly(spec: RunSpec, explain: bool, level: Level) -> dict[str, list[Verdict]]:
         if spec.foxglove is not None:
             out.print(f"Foxglove: open the connection [bold]ws://127.0.0.1:{spec.foxglove}[/bold]")
     missions = {robot.name: robot.mission for robot in spec.robots}
-    with RunConsole(out, level, missions) as console:
-        try:
-            result = run_mission(
-                spec,
-                console.heard,
-                console.progress,
-                explain,
-                on_started=warm.start,
-                told=TOLD if level is not Level.quiet else (),
-            )
-        except Infeasible as exc:
-            for reason in exc.reasons:
-                errors.print(f"[red]infeasible[/red]: {escape(reason)}")
-            raise typer.Exit(INFEASIBLE) from None
-        except Interrupted as exc:
-            _tell_interrupted(exc, spec.out)
-            raise typer.Exit(128 + exc.signum) from None
-    warm.join()
-    from ronde.report import write_report
+    with Drawer(spec) as drawer:  # run.png, drawn beside the run (ronde.drawer)
 
-    return write_report(result, out, pictures[0] if pictures else None)
+        def progress(t: float, end: float) -> None:
+            drawer.progress(t)
+            console.progress(t, end)
+
+        with RunConsole(out, level, missions) as console:
+            try:
+                result = run_mission(
+                    spec,
+                    console.heard,
+                    progress,
+                    explain,
+                    on_planned=drawer.start,
+                    told=TOLD if level is not Level.quiet else (),
+                    on_ended=drawer.ended,
+                )
+            except Infeasible as exc:
+                for reason in exc.reasons:
+                    errors.print(f"[red]infeasible[/red]: {escape(reason)}")
+                raise typer.Exit(INFEASIBLE) from None
+            except Interrupted as exc:
+                _tell_interrupted(exc, spec.out)
+                raise typer.Exit(128 + exc.signum) from None
+        from ronde.report import write_report
+
+        return write_report(result, out, drawer)
 
 
 def _tell_interrupted(interrupted: Interrupted, out_dir: Path) -> None:
@@ -295,7 +289,8 @@ def scenario(
     from ronde.scenario import load_scenario
 
     level = options.console_level(verbose, quiet)
-    found = load_scenario(file)
+    with starting():
+        found = load_scenario(file)
     mismatches = []
     hub = hub_endpoint(listen)
     for seed, spec in scenario_runs(found, options.out_folder(out_dir)).items():

@@ -9,10 +9,12 @@ beacon sensor's reading of the tick; perception first takes the vehicle's answer
 last corrections, then the estimates, corrects from the beacon sightings and interprets the
 sonar ranges. Its acknowledgement carries the tick's `CorrectPos` commands, its perception
 events (which the sim forwards to the supervisor: intruders, "route-blocked",
-"door-closed") and, once every turn of the sonar ring, the composite model (which the sim
-records at the cycle it takes effect); the events go out on `perception/events` and the
-model on `perception/model` as well, for whoever watches. A batch that is malformed, or one
-the robot's sensors could not have sent, is dropped with a line on stderr.
+"door-closed", "kidnap", "relocalized", "lost"), a `ResetPos` instead of its corrections
+when it relocalizes after a kidnap, and, once every turn of the sonar ring, the composite
+model (which the sim records at the cycle it takes effect); the events go out on
+`perception/events` and the model on `perception/model` as well, for whoever watches. A
+batch that is malformed, or one the robot's sensors could not have sent, is dropped with a
+line on stderr.
 
 The interface procedures are queryables answered from the zenoh thread: `perception/free`
 (wire.FreeDistanceQuery -> wire.FreeDistance) and `perception/near` (wire.NearQuery ->
@@ -100,6 +102,8 @@ class PerceptionNode:
             for c in [*tested, *percepts.corrections]
             if c.accepted and c.pose is not None
         ]
+        if percepts.reset is not None:  # corrections of the pose it leaves are void
+            commands = [protocol.reset_pos(percepts.reset.pose, percepts.reset.covariance.tolist())]
         message = self.core.model_message()
         with self._done:
             self._dt = batch.dt

@@ -9,19 +9,27 @@ pre-stored surfaces and beacon sightings into corrections of the current estimat
 are typed values: the corrections tested, in order, each accepted one with the
 `CorrectPos Y, K` the vehicle is to apply before the next cycle, and perception events.
 The vehicle's answer to each correction goes back through `on_correction`.
+
+When the kidnap watch reports a kidnap, perception searches for the pose that explains
+the last RELOCALIZE_TURNS ring turns of sonar ranges (ronde.perception.relocalize). Found
+and accepted, the batch asks the vehicle to `ResetPos` there and reports "relocalized"
+(detail: from, to, score, estimate's score); until the vehicle's estimate comes back from
+that pose, perception makes no correction and builds no model, then it starts its model
+afresh. Not accepted, it reports "lost" (detail: why, score) and carries on.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ronde import wire
-from ronde.perception import corrections, detection, echoes, queries, walls
+from ronde.perception import corrections, detection, echoes, queries, relocalize, walls
 from ronde.perception.beacons import MIN_RANGE
 from ronde.perception.core import REACH, check_beacons, check_pose, check_sonar
 from ronde.perception.corrections import Correction, Observation
@@ -40,6 +48,8 @@ TRACK_MARGIN = 0.1  # m short of the map's ranges, beyond 3 sigma, that an echo 
 WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits for a partner in
 # the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
 # localization.HOLD
+RELOCALIZE_TURNS = 2  # ring turns of firings a relocalization explains
+RESET_NEAR = 0.05  # m: the vehicle's estimate this near the pose it was reset to is from it
 
 
 @dataclass(frozen=True)
@@ -61,6 +71,7 @@ class Percepts:
     corrections: list[Correction] = field(default_factory=list)
     events: list[wire.PerceptionEvent] = field(default_factory=list)
     cycle: bool = False  # a turn of the sonar ring, the model's cycle, ended with it
+    reset: relocalize.Found | None = None  # the pose the vehicle is to be reset to
 
 
 class Perceiver:
@@ -80,15 +91,25 @@ class Perceiver:
         self.expected = [s for s in self.surfaces if s.expected]
         self._expected = {s.name: s for s in self.expected}
         self.window = PoseWindow(WINDOW)
-        self.model = CompositeModel(robot)
-        self.wall_readings = WallReadings(self.expected, robot)
         self.echo_surfaces = echoes.expected_surfaces(network)
+        self.scorer = relocalize.Scorer(self.echo_surfaces, robot)
         self.tracker = Tracker(robot.sonar_half_angle)
-        self.doors = DoorWatch(self.surfaces, network)
-        self.routes = RouteWatch(network, robot.width)
-        self.kidnap = KidnapWatch()
         self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
         self._cycle: int | None = None
+        self._fresh()
+        self._resetting: relocalize.Found | None = None  # a ResetPos asked for
+        self._reset_told = False  # and the vehicle took it
+
+    def _fresh(self) -> None:
+        """The model and what is built on it, empty: at the start, and from a new pose."""
+        self.model = CompositeModel(self.robot)
+        self.wall_readings = WallReadings(self.expected, self.robot)
+        self.doors = DoorWatch(self.surfaces, self.network)
+        self.routes = RouteWatch(self.network, self.robot.width)
+        self.kidnap = KidnapWatch()
+        self.firings: deque[tuple[int, float | None, tuple[float, float, float]]] = deque(
+            maxlen=RELOCALIZE_TURNS * len(self.robot.sonars)
+        )  # the last firings: sensor, range, the estimate at the firing
         self._predicted_at: int | None = None  # the window estimate the model was carried to
 
     def check_sonar(self, batch: wire.SonarBatch) -> None:
@@ -100,12 +121,25 @@ class Perceiver:
     def on_pose(self, pose: wire.Pose) -> None:
         """The vehicle's estimate at pose.t (WireError when malformed)."""
         check_pose(pose)
+        restarts = self.window.restarts
         self.window.add(pose)
+        reset = self._resetting
+        if reset is None or not self._reset_told or self.window.restarts == restarts:
+            return
+        if math.hypot(pose.x - reset.pose[0], pose.y - reset.pose[1]) <= RESET_NEAR:
+            self._resetting, self._reset_told = None, False
+            self._fresh()
 
     def on_correction(self, reply: wire.Reply) -> None:
         """The vehicle's answer to a CorrectPos: taken, its figures replace the window's
         current estimate (they differ by rounding); refused, the next estimate restarts
         the window."""
+        if reply.command == "ResetPos" and self._resetting is not None:
+            if reply.ok:
+                self._reset_told = True
+            else:
+                self._resetting = None
+            return
         if not len(self.window) or reply.x is None or reply.y is None or reply.theta is None:
             return
         if not reply.ok or reply.cov is None:
@@ -116,7 +150,7 @@ class Perceiver:
     def on_beacons(self, batch: wire.BeaconBatch) -> list[Correction]:
         """The corrections from a batch of beacon sightings at the current estimate."""
         self.check_beacons(batch)
-        if not (self.settings.beacons and len(self.window)):
+        if not (self.settings.beacons and len(self.window)) or self._resetting is not None:
             return []
         instant = self.window.instant(batch.t)
         if instant is None or instant.index != self.window.last or instant.dS or instant.dth:
@@ -146,7 +180,7 @@ class Perceiver:
         current estimate from readings of pre-stored surfaces, and events."""
         self.check_sonar(batch)
         percepts = Percepts()
-        if not len(self.window):
+        if not len(self.window) or self._resetting is not None:
             return percepts
         self._carry()
         C = self.window.now[1]
@@ -172,12 +206,35 @@ class Perceiver:
             X, C = self.window.now
             percepts.events += self.doors.update(self.model.primitives, X[:2], C, batch.t)
             percepts.events += self.routes.update(self.model.primitives, batch.t)
-            percepts.events += self.kidnap.update(batch.t, float(X[0]), float(X[1]))
+            kidnap = self.kidnap.update(batch.t, float(X[0]), float(X[1]))
+            percepts.events += kidnap
+            if kidnap:
+                percepts.events.append(self._relocalize(batch.t, percepts))
             percepts.cycle = True
         self._cycle = cycle
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
         self.window.retain(self._needed())
         return percepts
+
+    def _relocalize(self, t: float, percepts: Percepts) -> wire.PerceptionEvent:
+        """After a kidnap: the search for the pose the last firings explain; found, the
+        batch's reset to it and "relocalized", else "lost"."""
+        X = self.window.now[0]
+        firings = [
+            relocalize.firing(X, at, sensor, range_, self.robot)
+            for sensor, range_, at in self.firings
+        ]
+        found = relocalize.search(X, firings, self.scorer)
+        where = [float(v) for v in X]
+        scores = {"score": found.score, "estimate_score": found.estimate_score}
+        if not found.accepted:
+            detail = {"from": where, "why": found.why} | scores
+            return wire.PerceptionEvent(t=t, kind="lost", x=where[0], y=where[1], detail=detail)
+        percepts.reset = found
+        self._resetting = found
+        detail = {"from": where, "to": list(found.pose), "second_score": found.second_score}
+        x, y, _ = found.pose
+        return wire.PerceptionEvent(t=t, kind="relocalized", x=x, y=y, detail=detail | scores)
 
     def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
         """Test the observations against the window (ronde.perception.corrections), and
@@ -197,6 +254,7 @@ class Perceiver:
         if instant is None:
             return
         X = moved(tuple(self.window.estimate(instant.index).tolist()), instant.dS, instant.dth)
+        self.firings.append((r.sensor, r.range, X))
         sx, sy, axis = echoes.sensor_pose(X, self.robot.sonars[r.sensor])
         self.tracker.fire(Firing(r.t, (sx, sy), axis, r.range, self.robot.sonar_max_range))
 

@@ -258,7 +258,10 @@ class PerceptionEvent(Message, kw_only=True, omit_defaults=True):
     unexplained segment across a route of the map ("route-blocked", detail: "route" [from,
     to], "segment" id, "along" m from the route's start), a door the model sees closed where
     the map says open ("door-closed", detail: "door" name, "route" [from, to]), a robot not
-    where its estimate says ("kidnap", detail: "gated", "passed", "turns")."""
+    where its estimate says ("kidnap", detail: "gated", "passed", "turns"), the pose found
+    after a kidnap, to which the vehicle is reset ("relocalized", detail: "from", "to",
+    "score", "estimate_score", "second_score"), or none found ("lost", detail: "from",
+    "why", "score", "estimate_score")."""
 
     t: Time
     kind: Word

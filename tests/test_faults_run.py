@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -108,3 +109,18 @@ def test_a_kidnap_is_reported_by_perception_within_three_ring_turns(tmp_path: Pa
     (kidnap,) = [p for p in percepts if p.kind == "kidnap"]
     assert 60.0 + 2 * 1.44 < kidnap.t <= 60.0 + 4 * 1.44  # the third turn out of gate
     assert (kidnap.x, kidnap.y) == pytest.approx((18.75, 12.0), abs=0.1)  # where it believes
+    (relocalized,) = [p for p in percepts if p.kind == "relocalized"]
+    assert relocalized.t == kidnap.t and not [p for p in percepts if p.kind == "lost"]
+    truth = [t for t in recorded(run, "sim/truth", wire.Truth) if t.t <= relocalized.t][-1]
+    x, y, theta = relocalized.detail["to"]
+    assert (x, y) == pytest.approx((truth.x, truth.y), abs=0.1)  # 1 m east of the estimate
+    assert abs(math.remainder(theta - truth.theta, 2 * math.pi)) < math.radians(3.0)
+    assert relocalized.detail["from"][:2] == pytest.approx([kidnap.x, kidnap.y])
+    poses = [p for p in recorded(run, "vehicle/pose", wire.Pose) if p.t > relocalized.t + 1.0]
+    truths = {round(t.t, 3): t for t in recorded(run, "sim/truth", wire.Truth)}
+    errors = [
+        math.hypot(p.x - truths[round(p.t, 3)].x, p.y - truths[round(p.t, 3)].y)
+        for p in poses
+        if round(p.t, 3) in truths
+    ]
+    assert errors and max(errors) < 0.1  # reset, then corrected from there on

@@ -19,7 +19,6 @@ from ronde.supervisor.behaviours import (
     Observation,
     Status,
     Survey,
-    Wait,
 )
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
@@ -339,7 +338,8 @@ def test_the_default_factory_dispatches_the_real_behaviours() -> None:
     behaviours = Behaviours(RING, graph)
     route = behaviours(DispatchRequest("g1", "t1", "route", ("a", "b", "c"), 0.0, 50.0))
     assert isinstance(route, RouteLegs)
-    assert isinstance(behaviours(DispatchRequest("g2", "t1", "wait", ("c",), 50, 60)), Wait)
+    wait = behaviours(DispatchRequest("g2", "t1", "wait", ("c",), 50, 60))
+    assert isinstance(wait, Hold) and wait.until == 60  # waiting at c, it holds c
     assert isinstance(behaviours(DispatchRequest("g3", "t1", "hold", ("c",), 60, 90)), Hold)
     visit = behaviours(DispatchRequest("g4", "t1", "visit", ("c",), 90, 100))
     assert isinstance(visit, Survey) and visit.status is Status.running  # c: turn

@@ -20,7 +20,6 @@ from ronde.supervisor.behaviours.follow_route import FollowRoute
 from ronde.supervisor.behaviours.hold import Hold
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.behaviours.survey import Survey
-from ronde.supervisor.behaviours.wait import Wait
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,8 @@ BehaviourFactory = Callable[[DispatchRequest], Behaviour | None]
 
 class Behaviours:
     """The default behaviour factory: route -> FollowRoute over the places by each route's
-    procedure and speed; wait -> Wait; hold -> Hold; visit -> Survey, turning where the
+    procedure and speed; wait and hold -> Hold (a robot waiting at a place for a window,
+    pushed off it or relocalized away from it, goes back); visit -> Survey, turning where the
     place is surveyed by turning; watch -> no motion (the rules watch). Each moves as
     `motion` says, at its route's speed on a route (at the motion's own from a place to
     itself)."""
@@ -60,9 +60,7 @@ class Behaviours:
         motion = replace(self.motion, tolerance=self.motion.tolerance + margin)
         if request.kind == "route":
             return self._route(list(places), motion)
-        if request.kind == "wait":
-            return Wait(until=request.end)
-        if request.kind == "hold":
+        if request.kind in ("wait", "hold"):  # a wait at a place holds it too
             place = self.network.places[places[0]]
             return Hold(place.x, place.y, place.radius + margin, request.end, motion)
         if request.kind == "visit":

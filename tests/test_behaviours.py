@@ -371,6 +371,14 @@ def test_hold_goes_back_when_pushed_out_and_is_done_at_its_time() -> None:
     assert hold.status is Status.done
 
 
+def test_a_resting_hold_rests_until_it_is_found_off_its_place_and_then_goes_back() -> None:
+    hold = Hold(1.0, 1.0, radius=0.3, until=10.0, rests=True)
+    assert hold.step(obs(x=1.0, y=1.0)) == ["stop"] and hold.resting
+    # relocalized 1 m away while it rested: woken, it goes back, and steps every cycle
+    assert valid(hold.step(obs(t=4.0, x=2.0, y=1.0))) == ["m -1.000, 0.300, 0.300"]  # backs up
+    assert not hold.resting and not Hold(1.0, 1.0, radius=0.3, until=10.0).resting
+
+
 def test_survey_turns_once_around() -> None:
     survey = Survey(motion=MotionOptions(turn_speed=30.0))
     assert survey.step(obs()) == ["t 360.000, 30.000, 45.000"]

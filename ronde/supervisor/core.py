@@ -22,7 +22,7 @@ from ronde.diagnostics import did_you_mean
 from ronde.missions.planner import Plan
 from ronde.missions.taskfile import Mission
 from ronde.places.model import PlaceNetwork
-from ronde.supervisor.behaviours import Behaviour, Observation, Status, Wait
+from ronde.supervisor.behaviours import Behaviour, Hold, Observation, Status, Wait
 from ronde.supervisor.behaviours.factory import BehaviourFactory, Behaviours, DispatchRequest
 from ronde.supervisor.behaviours.route_legs import RouteLegs
 from ronde.supervisor.degraded import PerceptionWatch
@@ -214,21 +214,23 @@ class SupervisorCore:
 
     def wakes_at(self) -> float | None:
         """The sim time of the next step the core needs if no percept comes first: None
-        while a behaviour that needs every cycle runs (any but Wait: they steer, turn or
-        watch the robot's place) or a stop is owed; else the first of the next start or end
-        of a goal not evaluated, the end of a Wait, a blocked route's retry, or MAX_SLEEP
-        from now. Stepping only then changes nothing: no rule of the shipped contexts can
-        fire in between."""
+        while a behaviour that needs every cycle runs (any but a Wait or a resting Hold: they
+        steer, turn or watch the robot's place) or a stop is owed; else the first of the
+        next start or end of a goal not evaluated, the end of a Wait or resting Hold, a
+        blocked route's retry, or MAX_SLEEP from now. Stepping only then changes nothing: no
+        rule of the shipped contexts can fire in between (a resting Hold looks where the
+        robot is when woken, MAX_SLEEP at the latest)."""
         pending = self._pending
         if pending.commands or pending.events or pending.alarms:
             return None
-        if any(not isinstance(b, Wait) for b in self._active.values()):
+        resting = [b for b in self._active.values() if _resting(b)]
+        if len(resting) < len(self._active):
             return None
         t = self._t
         times = [t + MAX_SLEEP, *self._rules.retries()]
         if (silent := self._perception.due()) is not None:
             times.append(max(silent, t + 1e-6))
-        times += [b.until for b in self._active.values() if isinstance(b, Wait)]
+        times += [b.until for b in resting]
         for goal in self._goals.values():
             if goal.status != "evaluated":
                 times += [goal.start, goal.end]
@@ -347,3 +349,8 @@ def _view(goal: GoalState) -> Goal:
 def _plain(value: object) -> object:
     """A CLIPS value as JSON takes it."""
     return value if isinstance(value, int | float) else str(value)
+
+
+def _resting(behaviour: Behaviour) -> bool:
+    """Whether a behaviour needs no step before it is woken: a Wait, a resting Hold."""
+    return isinstance(behaviour, Wait) or (isinstance(behaviour, Hold) and behaviour.resting)

@@ -41,7 +41,8 @@ BehaviourFactory = Callable[[DispatchRequest], Behaviour | None]
 class Behaviours:
     """The default behaviour factory: route -> FollowRoute over the places by each route's
     procedure and speed; wait and hold -> Hold (a robot waiting at a place for a window,
-    pushed off it or relocalized away from it, goes back); visit -> Survey, turning where the
+    pushed off it or relocalized away from it, goes back: a wait's Hold rests, looking
+    only when the supervisor is woken); visit -> Survey, turning where the
     place is surveyed by turning; watch -> no motion (the rules watch). Each moves as
     `motion` says, at its route's speed on a route (at the motion's own from a place to
     itself)."""
@@ -60,9 +61,10 @@ class Behaviours:
         motion = replace(self.motion, tolerance=self.motion.tolerance + margin)
         if request.kind == "route":
             return self._route(list(places), motion)
-        if request.kind in ("wait", "hold"):  # a wait at a place holds it too
+        if request.kind in ("wait", "hold"):  # a wait at a place holds it too, resting
             place = self.network.places[places[0]]
-            return Hold(place.x, place.y, place.radius + margin, request.end, motion)
+            rests = request.kind == "wait"
+            return Hold(place.x, place.y, place.radius + margin, request.end, motion, rests)
         if request.kind == "visit":
             surveyed = Surveillance.turn in self.network.places[places[0]].surveillance
             return Survey(surveyed, motion)

@@ -19,7 +19,9 @@ class Hold(Behaviour):
 
     Sends `stop` once at the start; when the estimated pose drifts outside the radius a
     GoTo driven by `motion` (to within RETURN_TOLERANCE, or half the radius when that is
-    smaller) brings the robot back. Fails when that GoTo fails.
+    smaller) brings the robot back. Fails when that GoTo fails. A hold that `rests` (the
+    wait at a place before its window) is `resting` while not going back: the supervisor
+    then steps it only when woken (a percept, its timers), not every cycle.
     """
 
     name = "hold"
@@ -31,6 +33,7 @@ class Hold(Behaviour):
         radius: float,
         until: float,
         motion: MotionOptions = DEFAULT_MOTION,
+        rests: bool = False,
     ) -> None:
         self.x = check_finite("x", x)
         self.y = check_finite("y", y)
@@ -40,6 +43,12 @@ class Hold(Behaviour):
         super().__init__(f"holding {at(x, y)} until t = {until:g} s")
         self._waiting = Wait(self.until)  # the stop at the start, and the end of the hold
         self._going: GoTo | None = None
+        self.rests = rests
+
+    @property
+    def resting(self) -> bool:
+        """Whether it needs no step before it is woken: it rests and is not going back."""
+        return self.rests and self._going is None
 
     def update(self, obs: Observation) -> list[str]:
         commands = self._waiting.step(obs)

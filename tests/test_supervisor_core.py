@@ -428,6 +428,24 @@ def test_cancelling_a_signal_task_ends_its_watch_and_no_alarm_follows() -> None:
     assert core.cancel("t1") == []  # over already: nothing more to cancel
 
 
+def test_a_robot_lost_fails_every_goal_not_over_and_stops_the_running_one() -> None:
+    core = supervisor(
+        TWO_VISITS + "signal intruder within east during 00:00:00-00:05:00\n", factory=None
+    )  # the real behaviours
+    for _ in run(core, 10.0):
+        pass
+    assert goal(core, "g1").status == "dispatched"  # on the route a→b→c
+    core.percept("lost", 0.0, 0.0, 10.0, {"why": "ambiguous"})
+    out = core.step(observe(10.1))
+    assert "stop" in out.commands
+    for _ in run(core, 12.0, start=10.2):
+        pass
+    lost = "robot lost: kidnap not recovered"
+    assert core.finished
+    assert {(g.verdict, g.reason) for g in core.goals()} == {("failed", lost)}
+    assert core.wakes_at() is not None  # nothing runs that needs the robot watched
+
+
 WATCHED_VISIT = """\
 be at a during 00:01:00-00:02:00
 signal intruder within east during 00:00:00-00:03:00

@@ -1,6 +1,7 @@
-;;; EVALUATE (§2.1, phase 3): judge the consequences of the behaviours, by concern in four
+;;; EVALUATE (§2.1, phase 3): judge the consequences of the behaviours, by concern in its
 ;;; files: the outcomes of behaviours (here), recovery from blocked routes
-;;; (evaluate-recovery.clp), a user's cancel (evaluate-cancel.clp) and the watch goals
+;;; (evaluate-recovery.clp), a user's cancel (evaluate-cancel.clp), a robot lost
+;;; (evaluate-lost.clp) and the watch goals
 ;;; (evaluate-watch.clp). Python reports the end of a behaviour as an `outcome`; the goal
 ;;; moves from dispatched to finished, and from finished to evaluated with a verdict (the
 ;;; lifecycle is the goal template's, in main.clp).

@@ -39,6 +39,7 @@ CONTEXT_FILES = (  # each context's file first; EVALUATE's rules by concern
     "evaluate-recovery.clp",
     "evaluate-obstacles.clp",
     "evaluate-cancel.clp",
+    "evaluate-lost.clp",
     "evaluate-watch.clp",
     "select.clp",
     "expand.clp",

@@ -163,7 +163,11 @@ class ClosedLoop:
             self._beacons = None
         percepts = self.perceiver.on_sonar(wire.SonarBatch(t=t, ranges=self._ranges))
         self._ranges = []
-        self._send(percepts.corrections)
+        if percepts.reset is not None:  # relocalized after a kidnap, as the node does
+            reset = protocol.reset_pos(percepts.reset.pose, percepts.reset.covariance.tolist())
+            self.perceiver.on_correction(self.vehicle.command(reset))
+        else:
+            self._send(percepts.corrections)
         self.record.corrections += found + percepts.corrections
         self.record.events += percepts.events
         if self.guard is not None and self.follower is not None:

@@ -15,7 +15,10 @@ the last RELOCALIZE_TURNS ring turns of sonar ranges (ronde.perception.relocaliz
 and accepted, the batch asks the vehicle to `ResetPos` there and reports "relocalized"
 (detail: from, to, score, estimate's score); until the vehicle's estimate comes back from
 that pose, perception makes no correction and builds no model, then it starts its model
-afresh. Not accepted, it reports "lost" (detail: why, score) and carries on.
+afresh (the vehicle's answer taken, its next estimate that does not follow from the last
+is the reset one; without them for RESET_WAIT it goes on afresh all the same). Not
+accepted, it reports "lost" (detail: why, score) when the ranges refute the estimate too,
+and carries on.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ WINDOW = 10.0  # s at most that a reading's estimate is kept: a reading waits fo
 # the pool, then for its segment to become confident (CONFIDENT ring turns), then at most
 # localization.HOLD
 RELOCALIZE_TURNS = 2  # ring turns of firings a relocalization explains
-RESET_NEAR = 0.05  # m: the vehicle's estimate this near the pose it was reset to is from it
+RESET_WAIT = 2.0  # s a ResetPos may take to come back in the vehicle's estimates
 
 
 @dataclass(frozen=True)
@@ -97,7 +100,7 @@ class Perceiver:
         self.ring = len(robot.sonars) * robot.sonar_period  # the model's cycle: one ring turn
         self._cycle: int | None = None
         self._fresh()
-        self._resetting: relocalize.Found | None = None  # a ResetPos asked for
+        self._resetting: float | None = None  # when a ResetPos was asked for
         self._reset_told = False  # and the vehicle took it
 
     def _fresh(self) -> None:
@@ -123,10 +126,9 @@ class Perceiver:
         check_pose(pose)
         restarts = self.window.restarts
         self.window.add(pose)
-        reset = self._resetting
-        if reset is None or not self._reset_told or self.window.restarts == restarts:
+        if self._resetting is None or not self._reset_told:
             return
-        if math.hypot(pose.x - reset.pose[0], pose.y - reset.pose[1]) <= RESET_NEAR:
+        if self.window.restarts != restarts:  # the first estimate from the reset pose
             self._resetting, self._reset_told = None, False
             self._fresh()
 
@@ -180,6 +182,9 @@ class Perceiver:
         current estimate from readings of pre-stored surfaces, and events."""
         self.check_sonar(batch)
         percepts = Percepts()
+        if self._resetting is not None and batch.t - self._resetting > RESET_WAIT:
+            self._resetting, self._reset_told = None, False  # never came back: go on afresh
+            self._fresh()
         if not len(self.window) or self._resetting is not None:
             return percepts
         self._carry()
@@ -209,16 +214,17 @@ class Perceiver:
             kidnap = self.kidnap.update(batch.t, float(X[0]), float(X[1]))
             percepts.events += kidnap
             if kidnap:
-                percepts.events.append(self._relocalize(batch.t, percepts))
+                percepts.events += self._relocalize(batch.t, percepts)
             percepts.cycle = True
         self._cycle = cycle
         percepts.events += [e for e in self.tracker.update(batch.t) if e.kind == "intruder"]
         self.window.retain(self._needed())
         return percepts
 
-    def _relocalize(self, t: float, percepts: Percepts) -> wire.PerceptionEvent:
+    def _relocalize(self, t: float, percepts: Percepts) -> list[wire.PerceptionEvent]:
         """After a kidnap: the search for the pose the last firings explain; found, the
-        batch's reset to it and "relocalized", else "lost"."""
+        batch's reset to it and "relocalized", else "lost" when the firings refute the
+        estimate, else nothing (the estimate stands)."""
         X = self.window.now[0]
         firings = [
             relocalize.firing(X, at, sensor, range_, self.robot)
@@ -228,13 +234,15 @@ class Perceiver:
         where = [float(v) for v in X]
         scores = {"score": found.score, "estimate_score": found.estimate_score}
         if not found.accepted:
+            if not found.refuted:
+                return []
             detail = {"from": where, "why": found.why} | scores
-            return wire.PerceptionEvent(t=t, kind="lost", x=where[0], y=where[1], detail=detail)
+            return [wire.PerceptionEvent(t=t, kind="lost", x=where[0], y=where[1], detail=detail)]
         percepts.reset = found
-        self._resetting = found
+        self._resetting = t
         detail = {"from": where, "to": list(found.pose), "second_score": found.second_score}
         x, y, _ = found.pose
-        return wire.PerceptionEvent(t=t, kind="relocalized", x=x, y=y, detail=detail | scores)
+        return [wire.PerceptionEvent(t=t, kind="relocalized", x=x, y=y, detail=detail | scores)]
 
     def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
         """Test the observations against the window (ronde.perception.corrections), and

@@ -24,6 +24,12 @@ hypothesis is accepted when:
   heading) scores at least AMBIGUITY above it, so no second place explains the readings
   nearly as well (a long plain corridor, a row of like offices).
 
+Not accepted, the estimate is `refuted` when it too scores above ACCEPT or the best pose
+scores GAIN below it (ambiguous, but clearly better): the readings say the robot is not
+where it believes and no one pose near says where it is. An estimate that
+explains the readings (a robot in a stretch its sonars hear little of, or one the
+corrections had drifted from and would bring back) is not refuted.
+
 The pose found is the mean of the fine hypotheses that score within one reading's cost of
 the best (specular ranges fix the heading only to which sensors hear what, so the best
 is a plateau more than a peak), its covariance their spread about it plus one fine step
@@ -78,6 +84,12 @@ class Found:
     second_score: float
     accepted: bool
     why: str
+
+    @property
+    def refuted(self) -> bool:
+        """Whether the readings refute the estimate: it explains too little of them, or a
+        pose near explains clearly more."""
+        return self.estimate_score > ACCEPT or self.estimate_score - self.score >= GAIN
 
 
 def relative(

@@ -52,8 +52,8 @@ from ronde.robot import RobotConfig
 CAP = 0.25  # m: a residual this large or more costs as much as an unexplained reading
 SPAN = 2.0  # m each way in x and y
 TURN = math.radians(45.0)  # each way in heading
-COARSE = (0.15, math.radians(5.0))  # m, rad
-FINE = (0.03, math.radians(1.0))  # m, rad, over +-2 coarse steps
+COARSE = (0.2, math.radians(7.5))  # m, rad
+FINE = (0.04, math.radians(1.5))  # m, rad, over +-1 coarse step
 ACCEPT = 0.3  # the score a hypothesis needs to explain the readings
 GAIN = 0.2  # how much better than the estimate's score it must be
 SEPARATE = (0.5, math.radians(10.0))  # m, rad: a hypothesis this far is a second place
@@ -189,7 +189,7 @@ def search(estimate: Sequence[float], firings: Sequence[Firing], scorer: Scorer)
     coarse = grid(X, SPAN, TURN, COARSE)
     coarse_scores = scorer.scores(coarse, firings)
     start = coarse[int(np.argmin(coarse_scores))]
-    fine = grid(start, 2 * COARSE[0], 2 * COARSE[1], FINE)
+    fine = grid(start, COARSE[0], COARSE[1], FINE)
     fine_scores = scorer.scores(fine, firings)
     k = int(np.argmin(fine_scores))
     score = float(fine_scores[k])

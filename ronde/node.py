@@ -5,20 +5,25 @@ A node's zenoh callbacks only put work on one queue; the node's own loop takes i
 drives its core, so a core never sees two threads. SIGTERM and SIGINT end the loop, and every
 subscriber, queryable and the session are closed before the process exits. A publisher
 knows whether anything subscribes to its key (a zenoh matching listener), so what nobody
-listens to need not be sent. A lockstep member joins the sim's lockstep, takes one Batch
-on each of its ticks and answers each with one Ack; it says on stderr when it joins and
-leaves, and leaves when the sim's clock ends (the sim's liveliness token goes).
+listens to need not be sent. The node counts, per key, the samples it put, those it
+offered while nobody listened (not sent), and those it received, and says them on stderr
+as one line of JSON when its session closes (`NAME (ROBOT): counted {...}`), for a run to
+check that nothing was dropped between processes. A lockstep member joins the sim's
+lockstep, takes one Batch on each of its ticks and answers each with one Ack; it says on
+stderr when it joins and leaves, and leaves when the sim's clock ends (the sim's
+liveliness token goes).
 """
 
 from __future__ import annotations
 
 import functools
+import json
 import math
 import queue
 import signal
 import sys
 import threading
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from types import FrameType
 from typing import Any
@@ -70,6 +75,9 @@ class Node:
         self._check_batch: Callable[[wire.Batch], None] | None = None
         self._clock_seen = False  # the sim's liveliness token was seen (its clock runs)
         self.sim_ended = False  # the token went: the sim's clock ended
+        self.counted: dict[str, Counter[str]] = {"sent": Counter(), "unsent": Counter()}
+        self.counted["received"] = Counter()  # per key: put, offered unheard, received
+        self._counting = threading.Lock()  # zenoh's threads count what is received
 
     def __enter__(self) -> Node:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -87,6 +95,11 @@ class Node:
         self._listeners.clear()
         self._publishers.clear()
         self._session_cm.__exit__(None, None, None)
+        self._say(f"counted {json.dumps(self.counted, sort_keys=True)}")
+
+    def _count(self, what: str, key: str) -> None:
+        with self._counting:
+            self.counted[what][key] += 1
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         self.stopping.set()
@@ -117,6 +130,7 @@ class Node:
                 handler = chunks.get(prefix)
                 if handler is None:
                     return
+            self._count("received", key)
             self.work.put((key, handler, sample.payload.to_bytes()))
 
         subscriber = self._session().declare_subscriber(
@@ -129,6 +143,7 @@ class Node:
 
         def on_sample(sample: zenoh.Sample) -> None:
             key = str(sample.key_expr)
+            self._count("received", key)
             self.work.put((key, functools.partial(handler, key), sample.payload.to_bytes()))
 
         subscriber = self._session().declare_subscriber(
@@ -178,14 +193,17 @@ class Node:
         """Publish `message` on `key`; the payload sent."""
         payload = wire.encode(message)
         self.publisher(key).put(payload)
+        self._count("sent", key)
         return payload
 
     def offer(self, key: str, message: Any) -> bytes:
         """Publish `message` on `key` if anything subscribes to it; the payload either way."""
         payload = wire.encode(message)
         publisher = self._publishers.get(key) or self.publisher(key)
-        if self._matched[key]:
+        heard = self._matched[key]
+        if heard:
             publisher.put(payload)
+        self._count("sent" if heard else "unsent", key)
         return payload
 
     def peers(self) -> tuple[str, set[str]]:

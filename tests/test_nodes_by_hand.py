@@ -4,6 +4,7 @@ sim's clock, after which every node leaves on its own."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 from pathlib import Path
 
@@ -42,15 +43,29 @@ def test_the_readme_nodes_fly_the_night_round_and_leave_when_it_ends(
             log.close()
     text = {name: (tmp_path / f"{name}.log").read_text() for name in nodes}
     assert codes == {"sim": 0, "perc": 0, "sup": 0}, text
-    assert text["sim"].splitlines() == [
+    lines = {name: log.splitlines() for name, log in text.items()}
+    assert lines["sim"][:-1] == [
         "sim: r1's clock started; lockstep members: perception, supervisor",
         "sim: clock ended at 480.16 s: every mission finished",
     ]
+    sim = _counted(lines["sim"][-1], "sim")
     for name, node in (("perc", "perception"), ("sup", "supervisor")):
-        assert text[name].splitlines() == [
+        assert lines[name][:-1] == [
             f"{node} (r1): joined the sim's lockstep",
             f"{node} (r1): left: the sim's clock ended",
         ]
+        member = _counted(lines[name][-1], node)
+        batch, ack = f"ronde/r1/sim/batch/{node}", f"ronde/r1/sim/ack/{node}"
+        assert member["received"][batch] == sim["sent"][batch] > 1000  # every batch came
+        assert member["sent"][ack] == member["received"][batch]  # each answered once
+        assert 0 <= member["sent"][ack] - sim["received"][ack] <= 1  # the last after the end
+
+
+def _counted(line: str, node: str) -> dict[str, dict[str, int]]:
+    """What a node's last line says it counted."""
+    said = f"{node} (r1): counted "
+    assert line.startswith(said), line
+    return json.loads(line.removeprefix(said))
 
 
 def test_a_node_stopped_by_a_signal_says_it_left(hub: str) -> None:
@@ -61,7 +76,9 @@ def test_a_node_stopped_by_a_signal_says_it_left(hub: str) -> None:
         assert perception.stderr.readline() == b"perception (r1): joined the sim's lockstep\n"
         perception.terminate()
         assert perception.wait(timeout=10) == 0
-        assert perception.stderr.read() == b"perception (r1): left the sim's lockstep\n"
+        left, counted = perception.stderr.read().decode().splitlines()
+        assert left == "perception (r1): left the sim's lockstep"
+        assert _counted(counted, "perception")["sent"] == {}  # no batch came: nothing to answer
     finally:
         for process in (perception, sim):
             if process.poll() is None:

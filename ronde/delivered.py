@@ -1,0 +1,102 @@
+"""Whether a run's messages all arrived: what each node says it sent and received on each
+key (its `counted` line, ronde.node) against what the run's recording holds.
+
+A run's recording is written by the sim, in its own process (ronde.sim.node): what the sim
+makes it records as it makes it, whether or not anyone listens (a key nobody subscribes to
+is offered, counted `unsent`, and recorded all the same); a member's acknowledgement, and
+the events, alarms, plan and model it carries, at the cycle it takes effect; whatever
+else it hears on a robot's keys, as it hears it. So, per key:
+
+- a key the sim makes: the recording holds every one made (the recorder lost none), and
+  every process that subscribes to it (a member, its batches) received every one sent;
+- a member's key: the sim received every one the member sent, and the recording holds
+  every one. The answer to the batch of the sim's last tick is sent after the sim's clock
+  has ended: the sim may close before it arrives, and its commands would take effect after
+  the end, so it is not recorded. One such answer per member is not a loss (`late`).
+
+Queries (vehicle commands, lockstep requests, mission status) are not published samples:
+nobody counts them here.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+COUNTED = re.compile(r"^(?P<node>[\w-]+) \((?P<robot>[\w-]+)\): counted (?P<counts>\{.*\})$")
+KINDS = ("sent", "unsent", "received")
+LATE = 1  # answers per member that may come after the sim's last tick
+
+
+@dataclass(frozen=True)
+class Row:
+    """One key: who made it, how many, how many the others received and the recording holds."""
+
+    key: str
+    made_by: str
+    made: int  # sent, and for the sim also offered unheard
+    received: int | None  # by the processes that subscribe to it; None: none does
+    recorded: int
+    late: int  # made after the sim's end, allowed to miss the recording
+    problem: str | None  # what does not add up; None: nothing was dropped
+
+
+Counts = dict[str, Counter[str]]
+
+
+def read_counts(log: Path) -> Counts:
+    """What a node's log says it counted (its last `counted` line). ValueError naming the
+    log when it has none (the node did not close its session: it was killed)."""
+    for line in reversed(log.read_text().splitlines()):
+        found = COUNTED.match(line)
+        if found:
+            said = json.loads(found["counts"])
+            return {kind: Counter(said.get(kind, {})) for kind in KINDS}
+    raise ValueError(f"{log}: no 'counted' line (the node did not close its session)")
+
+
+def compare(sim: Counts, members: dict[str, Counts], recorded: Counter[str]) -> list[Row]:
+    """One row for every key the sim, a member or the recording names."""
+    keys = set(recorded)
+    for counts in [sim, *members.values()]:
+        keys |= set(counts["sent"]) | set(counts["unsent"]) | set(counts["received"])
+    return [_row(key, sim, members, recorded[key]) for key in sorted(keys)]
+
+
+def _row(key: str, sim: Counts, members: dict[str, Counts], recorded: int) -> Row:
+    listeners = [c["received"][key] for c in members.values() if key in c["received"]]
+    received = sum(listeners) if listeners else None
+    if key in sim["sent"] or key in sim["unsent"]:
+        made = sim["sent"][key] + sim["unsent"][key]
+        problem = None
+        if recorded != made:
+            problem = f"the sim made {made}, the recording holds {recorded}"
+        elif received is not None and received != sim["sent"][key] * len(listeners):
+            problem = f"the sim sent {sim['sent'][key]}, its subscribers received {received}"
+        return Row(key, "sim", made, received, recorded, 0, problem)
+    makers = [name for name, c in members.items() if key in c["sent"]]
+    if not makers:
+        return Row(key, "nobody", 0, sim["received"][key], recorded, 0, "no node says it sent it")
+    made = sum(members[name]["sent"][key] for name in makers)
+    heard = sim["received"][key]
+    late = LATE if "/sim/ack/" in key else 0
+    problem = None
+    if not made - late <= heard <= made:
+        problem = f"{', '.join(makers)} sent {made}, the sim received {heard}"
+    elif not made - late <= recorded <= heard:
+        problem = f"{', '.join(makers)} sent {made}, the recording holds {recorded}"
+    return Row(key, ", ".join(makers), made, heard, recorded, made - recorded, problem)
+
+
+def run_counts(out: Path) -> tuple[Counts, dict[str, Counts]]:
+    """The sim's counts (`sim.log`) and each member's (by log name, `r1-perception`) from a
+    run's logs folder `out`/logs; the logs of processes that are no node (`picture.log`)
+    are left out."""
+    folder = out / "logs"
+    if not (folder / "sim.log").is_file():
+        raise ValueError(f"{folder}: no sim.log")
+    members = {log.stem: read_counts(log) for log in sorted(folder.glob("*-*.log"))}
+    return read_counts(folder / "sim.log"), members

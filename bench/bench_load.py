@@ -113,7 +113,11 @@ def _dropped(run: Path) -> list[str]:
             f"  {row.key:38s} {row.made_by:16s} {row.made:7d} {received:>8s} "
             f"{row.recorded:8d}{note}"
         )
-    return [f"{row.key}: {row.problem}" for row in rows if row.problem]
+    problems = [f"{row.key}: {row.problem}" for row in rows if row.problem]
+    messages = ((key, payload) for key, payload, _ in read_recording(run / "run.mcap"))
+    missing = delivered.unanswered(messages)
+    print(f"  batches (but the last) without their answer in the recording: {missing or 'none'}")
+    return problems + [f"{key}: no answer to ticks {ticks}" for key, ticks in missing.items()]
 
 
 def _crossed(run: Path, scenario_path: Path) -> list[str]:

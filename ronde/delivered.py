@@ -13,6 +13,9 @@ else it hears on a robot's keys, as it hears it. So, per key:
   every one. The answer to the batch of the sim's last tick is sent after the sim's clock
   has ended: the sim may close before it arrives, and its commands would take effect after
   the end, so it is not recorded. One such answer per member is not a loss (`late`).
+  Which one is missing the counts cannot say; the recording can: every batch it holds
+  for a member but the last is answered by an acknowledgement of the same tick it holds
+  (`unanswered`).
 
 Queries (vehicle commands, lockstep requests, mission status) are not published samples:
 nobody counts them here.
@@ -23,8 +26,11 @@ from __future__ import annotations
 import json
 import re
 from collections import Counter
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+
+from ronde import wire
 
 COUNTED = re.compile(r"^(?P<node>[\w-]+) \((?P<robot>[\w-]+)\): counted (?P<counts>\{.*\})$")
 KINDS = ("sent", "unsent", "received")
@@ -100,3 +106,25 @@ def run_counts(out: Path) -> tuple[Counts, dict[str, Counts]]:
         raise ValueError(f"{folder}: no sim.log")
     members = {log.stem: read_counts(log) for log in sorted(folder.glob("*-*.log"))}
     return read_counts(folder / "sim.log"), members
+
+
+def unanswered(messages: Iterable[tuple[str, bytes]]) -> dict[str, list[int]]:
+    """For each member's acknowledgement key, the ticks of the batches the recording holds
+    for it that no acknowledgement it holds answers, the last batch left out (its answer
+    may come after the end); and acknowledgements of no batch held."""
+    batches: dict[str, list[int]] = {}
+    acks: dict[str, set[int]] = {}
+    for key, payload in messages:
+        if "/sim/batch/" in key:
+            batches.setdefault(key.replace("/sim/batch/", "/sim/ack/"), []).append(
+                wire.decode(payload, wire.Batch).tick
+            )
+        elif "/sim/ack/" in key:
+            acks.setdefault(key, set()).add(wire.decode(payload, wire.Ack).tick)
+    missing = {}
+    for key in sorted(batches.keys() | acks.keys()):
+        sent, answered = batches.get(key, []), acks.get(key, set())
+        ticks = sorted(set(sent[:-1]) - answered) + sorted(answered - set(sent))
+        if ticks:
+            missing[key] = ticks
+    return missing

@@ -69,6 +69,13 @@ def test_one_late_answer_is_not_a_drop_but_two_are() -> None:
     assert dropped.problem == "r1-supervisor sent 50, the recording holds 48"
 
 
+def test_a_batch_without_its_answer_in_the_recording_is_a_drop_but_the_last() -> None:
+    batch, ack = "ronde/r1/sim/batch/supervisor", "ronde/r1/sim/ack/supervisor"
+    messages = [(batch, wire.encode(wire.Batch(tick=k, t=0.08 * k, dt=0.08))) for k in (0, 2, 4)]
+    messages.append((ack, wire.encode(wire.Ack(node="supervisor", tick=2))))
+    assert delivered.unanswered(messages) == {ack: [0]}  # tick 4's answer may come after the end
+
+
 def test_what_the_sim_made_and_the_recording_lost_is_dropped() -> None:
     sim = _counts({}, {CLOCK: 50}, {})
     (row,) = delivered.compare(sim, {}, Counter({CLOCK: 49}))

@@ -52,12 +52,19 @@ class Node:
     """A node's session, its work queue and its stop flag."""
 
     def __init__(
-        self, name: str, robot: str, options: BusOptions, leave_with_clock: bool = True
+        self,
+        name: str,
+        robot: str,
+        options: BusOptions,
+        leave_with_clock: bool = True,
+        says_counts: bool = True,
     ) -> None:
         """`leave_with_clock`: a lockstep member stops when the sim's clock ends (by hand);
         a run's members are stopped by the run instead, after it has asked them what it
-        needs (the supervisor's explanation)."""
+        needs (the supervisor's explanation). `says_counts`: say what it counted when its
+        session closes (a node does; a one-shot command need not)."""
         self.name = name
+        self.says_counts = says_counts
         self.leave_with_clock = leave_with_clock
         self.keys = wire.Keys(robot)
         self.options = options
@@ -95,7 +102,8 @@ class Node:
         self._listeners.clear()
         self._publishers.clear()
         self._session_cm.__exit__(None, None, None)
-        self._say(f"counted {json.dumps(self.counted, sort_keys=True)}")
+        if self.says_counts:
+            self._say(f"counted {json.dumps(self.counted, sort_keys=True)}")
 
     def _count(self, what: str, key: str) -> None:
         with self._counting:

@@ -53,6 +53,7 @@ def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) 
                 break
             time.sleep(0.2)
         assert done.returncode == 0, done.stderr
+        assert done.stderr == ""  # a one-shot command does not say what it counted
         reply = json.loads(done.stdout)
         assert reply["ok"] is True and reply["command"] == "GetEstSpeed"
         moved = json.loads(_send(hub, "m 0.5, 0.2").stdout)

@@ -150,7 +150,7 @@ def send(
     from ronde.secure import unanswered
     from ronde.vehicle.client import NoAnswer, VehicleClient
 
-    with Node("send", node.robot, node.bus()) as bus:
+    with Node("send", node.robot, node.bus(), says_counts=False) as bus:
         answer = VehicleClient(bus, timeout).send(command)
         alone = bus.session is not None and not linked(bus.session)
     if isinstance(answer, NoAnswer):

@@ -12,7 +12,10 @@ else it hears on a robot's keys, as it hears it. So, per key:
 - a member's key: the sim received every one the member sent, and the recording holds
   every one. The answer to the batch of the sim's last tick is sent after the sim's clock
   has ended: the sim may close before it arrives, and its commands would take effect after
-  the end, so it is not recorded. One such answer per member is not a loss (`late`).
+  the end, so it is not recorded. One such answer per member is not a loss (`late`), nor
+  the model or plan it carries (one each at most): the sim received them, the recording
+  does not hold them. The events it may carry are not allowed for: a recording short of
+  events is told.
   Which one is missing the counts cannot say; the recording can: every batch it holds
   for a member but the last is answered by an acknowledgement of the same tick it holds
   (`unanswered`).
@@ -35,6 +38,7 @@ from ronde import wire
 COUNTED = re.compile(r"^(?P<node>[\w-]+) \((?P<robot>[\w-]+)\): counted (?P<counts>\{.*\})$")
 KINDS = ("sent", "unsent", "received")
 LATE = 1  # answers per member that may come after the sim's last tick
+ONE_AN_ANSWER = ("perception/model", "supervisor/plan")  # carried at most once an answer
 
 
 @dataclass(frozen=True)
@@ -69,10 +73,16 @@ def compare(sim: Counts, members: dict[str, Counts], recorded: Counter[str]) -> 
     keys = set(recorded)
     for counts in [sim, *members.values()]:
         keys |= set(counts["sent"]) | set(counts["unsent"]) | set(counts["received"])
-    return [_row(key, sim, members, recorded[key]) for key in sorted(keys)]
+    late = {  # member -> its answers the recording lacks
+        name: sum(n - recorded[key] for key, n in c["sent"].items() if "/sim/ack/" in key)
+        for name, c in members.items()
+    }
+    return [_row(key, sim, members, recorded[key], late) for key in sorted(keys)]
 
 
-def _row(key: str, sim: Counts, members: dict[str, Counts], recorded: int) -> Row:
+def _row(
+    key: str, sim: Counts, members: dict[str, Counts], recorded: int, late: dict[str, int]
+) -> Row:
     listeners = [c["received"][key] for c in members.values() if key in c["received"]]
     received = sum(listeners) if listeners else None
     if key in sim["sent"] or key in sim["unsent"]:
@@ -88,11 +98,15 @@ def _row(key: str, sim: Counts, members: dict[str, Counts], recorded: int) -> Ro
         return Row(key, "nobody", 0, sim["received"][key], recorded, 0, "no node says it sent it")
     made = sum(members[name]["sent"][key] for name in makers)
     heard = sim["received"][key]
-    late = LATE if "/sim/ack/" in key else 0
+    allowed = 0
+    if "/sim/ack/" in key:
+        allowed = LATE
+    elif key.split("/", 2)[2] in ONE_AN_ANSWER:
+        allowed = min(LATE, *(late[name] for name in makers))
     problem = None
-    if not made - late <= heard <= made:
+    if not made - (LATE if "/sim/ack/" in key else 0) <= heard <= made:
         problem = f"{', '.join(makers)} sent {made}, the sim received {heard}"
-    elif not made - late <= recorded <= heard:
+    elif not made - allowed <= recorded <= heard:
         problem = f"{', '.join(makers)} sent {made}, the recording holds {recorded}"
     return Row(key, ", ".join(makers), made, heard, recorded, made - recorded, problem)
 

@@ -76,6 +76,20 @@ def test_a_batch_without_its_answer_in_the_recording_is_a_drop_but_the_last() ->
     assert delivered.unanswered(messages) == {ack: [0]}  # tick 4's answer may come after the end
 
 
+def test_the_model_a_late_answer_carries_may_miss_the_recording_but_no_other() -> None:
+    model, answers = "ronde/r1/perception/model", "ronde/r1/sim/ack/perception"
+    sim = _counts({}, {}, {model: 10, answers: 30})
+    perception = _counts({model: 10, answers: 30}, {}, {})
+    for recorded_answers, problem in (
+        (29, None),
+        (30, "r1-perception sent 10, the recording holds 9"),
+    ):
+        rows = delivered.compare(
+            sim, {"r1-perception": perception}, Counter({model: 9, answers: recorded_answers})
+        )
+        assert rows[0].problem == problem
+
+
 def test_what_the_sim_made_and_the_recording_lost_is_dropped() -> None:
     sim = _counts({}, {CLOCK: 50}, {})
     (row,) = delivered.compare(sim, {}, Counter({CLOCK: 49}))

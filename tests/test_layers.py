@@ -27,7 +27,7 @@ LAYERS = [
         "secure",
         "pace",
     },
-    {"recording", "recorder", "tap", "watch", "launch", "demo"},
+    {"recording", "recorder", "tap", "watch", "launch", "demo", "delivered", "crosstalk"},
     {"places"},
     {"foxglove"},
     {"vehicle"},

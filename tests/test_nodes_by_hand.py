@@ -78,7 +78,11 @@ def test_a_node_stopped_by_a_signal_says_it_left(hub: str) -> None:
         assert perception.wait(timeout=10) == 0
         left, counted = perception.stderr.read().decode().splitlines()
         assert left == "perception (r1): left the sim's lockstep"
-        assert _counted(counted, "perception")["sent"] == {}  # no batch came: nothing to answer
+        # a sim with no --expect waits for no member: its clock may have started already
+        member = _counted(counted, "perception")
+        batches = member["received"].get("ronde/r1/sim/batch/perception", 0)
+        answered = member["sent"].get("ronde/r1/sim/ack/perception", 0)
+        assert 0 <= batches - answered <= 1  # each answered, but one that came as it stopped
     finally:
         for process in (perception, sim):
             if process.poll() is None:

@@ -30,7 +30,9 @@ pytestmark = pytest.mark.processes
 # the robot drives 2.25 m at once, and back at about 30 s: it moves after the pace is set
 MISSION = "be at corridor-4 during +16s-+22s\nbe at dock during +40s-+44s\n"
 WORLD = DATA / "world" / "corridor.yaml"  # an intruder at 2 s, a door closing at 3 s
-SPEED = 2.0  # times real time, set from the page before the run's clock starts
+HELD = 1.0  # times real time: the test holds the run back from its start
+SPEED = 2.0  # times real time, then set from the page before the robot leaves
+STATUS = wire.SimControl(op="status")
 PAGE_T = "Number(document.getElementById('time').dataset.t || -1)"
 PACE = "ronde.state && ronde.state.pace"
 DRAWN = "ronde.drawn.r1 || null"
@@ -69,7 +71,8 @@ class Clocks:
     def __init__(self, hub: str) -> None:
         config = {
             "mode": "peer",
-            "connect": {"endpoints": [hub]},
+            # the hub is the run's, not up yet: linked as soon as it is
+            "connect": {"endpoints": [hub], "retry": {"period_init_ms": 50, "period_max_ms": 200}},
             "scouting": {"multicast": {"enabled": False}},
         }
         self.session = zenoh.open(zenoh.Config.from_json5(json.dumps(config)))
@@ -85,13 +88,24 @@ class Clocks:
         with self._lock:
             return self.heard[count:]
 
-    def pace(self) -> wire.SimPace:
-        """The clock's pace, asked of sim/control."""
-        status = wire.encode(wire.SimControl(op="status"))
-        replies = self.session.get("ronde/r1/sim/control", payload=status, timeout=2.0)
-        found = [wire.decode(r.ok.payload.to_bytes(), wire.SimPace) for r in replies if r.ok]
+    def pace(self, control: wire.SimControl = STATUS) -> wire.SimPace:
+        """The clock's pace after `control`, asked of sim/control."""
+        found = self._ask(control, timeout=2.0)
         assert found, "nothing answered sim/control"
         return found[0]
+
+    def hold_back(self, speed: float, timeout: float = 60.0) -> None:
+        """Pace the sim at `speed` as soon as it answers, before its clock has run far (its
+        clock waits for its members to start): the page then finds the run where it began."""
+        control, deadline = wire.SimControl(op="speed", speed=speed), time.monotonic() + timeout
+        while not self._ask(control, timeout=0.2):
+            assert time.monotonic() < deadline, "the sim never answered sim/control"
+            time.sleep(0.02)
+
+    def _ask(self, control: wire.SimControl, timeout: float) -> list[wire.SimPace]:
+        payload = wire.encode(control)
+        replies = self.session.get("ronde/r1/sim/control", payload=payload, timeout=timeout)
+        return [wire.decode(r.ok.payload.to_bytes(), wire.SimPace) for r in replies if r.ok]
 
 
 def _moves(page: Browser) -> None:
@@ -142,6 +156,7 @@ def test_the_view_shows_a_live_run_and_its_replay_and_pauses_them(tmp_path: Path
             "--out", run_dir, "--listen", hub, stdout=logs["run"], stderr=subprocess.STDOUT,
         )  # fmt: skip
         processes.append(run)
+        clocks.hold_back(HELD)
         with Browser(url, tmp_path) as page:
 
             def drawn() -> bool:

@@ -82,8 +82,9 @@ class Node:
         self._check_batch: Callable[[wire.Batch], None] | None = None
         self._clock_seen = False  # the sim's liveliness token was seen (its clock runs)
         self.sim_ended = False  # the token went: the sim's clock ended
-        self.counted: dict[str, Counter[str]] = {"sent": Counter(), "unsent": Counter()}
-        self.counted["received"] = Counter()  # per key: put, offered unheard, received
+        self.counted: dict[str, Counter[str]] = {  # per key: put, offered unheard, received
+            what: Counter() for what in ("sent", "unsent", "received")
+        }
         self._counting = threading.Lock()  # zenoh's threads count what is received
 
     def __enter__(self) -> Node:

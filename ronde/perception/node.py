@@ -28,6 +28,7 @@ field; nothing changes.
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 from collections import deque
@@ -56,11 +57,14 @@ Q = TypeVar("Q", bound=wire.Message)
 @dataclass(frozen=True)
 class Snapshot:
     """The model after one perception cycle: as the queries read it, and as the wire
-    carries it."""
+    carries it (made when first asked for: the wire carries one cycle in a ring turn's)."""
 
     tick: int
     view: ModelView
-    message: wire.PerceptionModel
+
+    @functools.cached_property
+    def message(self) -> wire.PerceptionModel:
+        return self.view.message()
 
 
 class PerceptionNode:
@@ -104,17 +108,17 @@ class PerceptionNode:
         ]
         if percepts.reset is not None:  # corrections of the pose it leaves are void
             commands = [protocol.reset_pos(percepts.reset.pose, percepts.reset.covariance.tolist())]
-        message = self.core.model_message()
+        snapshot = Snapshot(batch.tick, self.core.view())
         with self._done:
             self._dt = batch.dt
-            self._snapshots.append(Snapshot(batch.tick, self.core.view(), message))
+            self._snapshots.append(snapshot)
             self._done.notify_all()
         for event in percepts.events:
             self.node.put(self.node.keys.perception_events, event)
         if not percepts.cycle:
             return commands, percepts.events, None
-        self.node.offer(self.node.keys.model, message)
-        return commands, percepts.events, message
+        self.node.offer(self.node.keys.model, snapshot.message)
+        return commands, percepts.events, snapshot.message
 
     def _snapshot(self, at: float | None) -> Snapshot | None:
         """The model after the latest cycle (at or before sim time `at`), waiting up to WAIT

@@ -319,24 +319,7 @@ class Perceiver:
 
     def model_message(self) -> wire.PerceptionModel:
         """The composite model as it is published on `perception/model`."""
-        t = self.window.times[-1] if len(self.window) else 0.0
-        segments = []
-        for p in self.model.primitives:
-            a, b = p.segment.ends
-            segments.append(
-                wire.ModelSegment(
-                    id=p.id,
-                    c=(float(p.line.c[0]), float(p.line.c[1])),
-                    rho=p.line.rho,
-                    alpha=p.line.alpha,
-                    cov=p.line.C.tolist(),
-                    a=(float(a[0]), float(a[1])),
-                    b=(float(b[0]), float(b[1])),
-                    confidence=p.confidence,
-                    explained=p.explained,
-                )
-            )
-        return wire.PerceptionModel(t=t, segments=segments)
+        return self.view().message()
 
     def _needed(self) -> set[int]:
         """The estimates that readings still waiting were placed from."""

@@ -50,6 +50,27 @@ class ModelView:
     def of(cls, t: float, primitives: Iterable[Primitive]) -> ModelView:
         return cls(t, tuple(Seen(p.id, p.segment, p.confidence, p.explained) for p in primitives))
 
+    def message(self) -> wire.PerceptionModel:
+        """The model as it is published on `perception/model`."""
+        segments = []
+        for seen in self.segments:
+            line = seen.segment.line
+            a, b = seen.segment.ends
+            segments.append(
+                wire.ModelSegment(
+                    id=seen.id,
+                    c=(float(line.c[0]), float(line.c[1])),
+                    rho=line.rho,
+                    alpha=line.alpha,
+                    cov=line.C.tolist(),
+                    a=(float(a[0]), float(a[1])),
+                    b=(float(b[0]), float(b[1])),
+                    confidence=seen.confidence,
+                    explained=seen.explained,
+                )
+            )
+        return wire.PerceptionModel(t=self.t, segments=segments)
+
 
 Surveyed = Primitive | Seen
 

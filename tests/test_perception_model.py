@@ -9,11 +9,13 @@ import math
 import numpy as np
 import pytest
 
+from ronde.angles import wrap
 from ronde.perception import detection, queries, walls
 from ronde.perception.lines import Line
 from ronde.perception.model import (
     FOCUS,
     GATE_1D,
+    SUPPORT,
     CompositeModel,
     Primitive,
     Support,
@@ -158,6 +160,43 @@ def test_the_model_moves_with_a_correction_of_the_estimate() -> None:
     for moved, expected in zip(p.segment.ends, turned, strict=True):
         assert moved - after[:2] == pytest.approx(expected, abs=1e-12)
     assert np.array_equal(p.line.C, C) and (p.s0, p.s1) == (s0, s1)
+
+
+def test_where_readings_fell_is_carried_by_every_motion_when_read() -> None:
+    """The feet of a segment's readings, moved only when read, are the ones moved at each
+    correction in turn, bit for bit: readings added between corrections are moved by the
+    later ones alone, and the oldest go once SUPPORT are kept."""
+    model = CompositeModel(ROBOT)
+    p = primitive((-1.0, 3.0), (1.0, 3.0))
+    model.primitives = [p]
+    rng = np.random.default_rng(0)
+    reference: list[Support] = []
+    X = np.array([0.0, 1.0, 0.3])
+    for k in range(12):
+        for j in range(3):
+            u = Support(float(3 * k + j), (float(rng.uniform(-2, 2)), 3.0), j)
+            p.support.append(u)
+            reference = [*reference, u][-SUPPORT:]
+        after = X + rng.normal(0.0, [0.05, 0.05, 0.02])
+        model.move(X, after)
+        dtheta = wrap(float(after[2] - X[2]))
+        c, s = math.cos(dtheta), math.sin(dtheta)
+        (px, py), (tx, ty) = X[:2].tolist(), after[:2].tolist()
+        reference = [
+            Support(
+                u.t,
+                (
+                    tx + c * (u.foot[0] - px) - s * (u.foot[1] - py),
+                    ty + s * (u.foot[0] - px) + c * (u.foot[1] - py),
+                ),
+                u.sensor,
+            )
+            for u in reference
+        ]
+        X = after
+        if k % 4 == 3:  # read now and then, between corrections
+            assert list(p.support) == reference
+    assert list(p.support) == reference
 
 
 def test_free_distance_is_what_the_body_can_drive_before_a_segment() -> None:

@@ -70,6 +70,27 @@ class Support(NamedTuple):
     sensor: int
 
 
+class Motion(NamedTuple):
+    """A rigid motion of the model: turned by dtheta about `pivot`, which goes to `to`."""
+
+    pivot: np.ndarray
+    to: np.ndarray
+    dtheta: float
+    turn: tuple[float, float]  # cos and sin of dtheta
+    between: tuple[tuple[float, float], tuple[float, float]]  # pivot and to, as floats
+
+    @classmethod
+    def of(cls, pivot: np.ndarray, to: np.ndarray, dtheta: float) -> Motion:
+        (px, py), (tx, ty) = pivot.tolist(), to.tolist()
+        return cls(pivot, to, dtheta, (math.cos(dtheta), math.sin(dtheta)), ((px, py), (tx, ty)))
+
+    def carry(self, u: Support) -> Support:
+        """Where a reading fell, moved along."""
+        ((px, py), (tx, ty)), (c, s) = self.between, self.turn
+        dx, dy = u.foot[0] - px, u.foot[1] - py
+        return Support(u.t, (tx + c * dx - s * dy, ty + s * dx + c * dy), u.sensor)
+
+
 @dataclass
 class Primitive:
     """One segment of the model."""
@@ -81,13 +102,30 @@ class Primitive:
     confidence: int = 1
     new: bool = True  # created during this cycle
     matched: bool = False  # during this cycle
-    support: deque[Support] = field(default_factory=lambda: deque(maxlen=SUPPORT))
     explained: str | None = None  # the map surface that explains it, if any
     waiting: list[Reading] = field(default_factory=list)  # readings not yet used elsewhere
+    _support: deque[Support] = field(default_factory=lambda: deque(maxlen=SUPPORT), repr=False)
+    _moves: list[Motion] = field(default_factory=list, repr=False)  # not yet carried out
 
     @property
     def segment(self) -> Segment:
         return Segment(self.line, self.s0, self.s1)
+
+    def move(self, motion: Motion) -> None:
+        """The segment carried by a rigid motion: its line at once, where its readings fell
+        when next read."""
+        self.line = self.line.moved(motion.pivot, motion.to, motion.dtheta)
+        self._moves.append(motion)
+
+    @property
+    def support(self) -> deque[Support]:
+        """Where its last SUPPORT readings fell, carried by every motion of the model since
+        (`CompositeModel.move`); the motions are carried out when it is read, one after
+        another, as they came."""
+        for motion in self._moves:
+            self._support = deque(map(motion.carry, self._support), maxlen=SUPPORT)
+        self._moves.clear()
+        return self._support
 
 
 def range_jacobian(line: Line, s: np.ndarray) -> np.ndarray:
@@ -122,25 +160,9 @@ class CompositeModel:
         rigidly with the robot, so that the model keeps its place relative to the robot,
         as the readings that built it, placed again from the corrected estimates, would."""
         dtheta = wrap(float(after[2] - before[2]))
-        pivot, to = before[:2], after[:2]
-        c, s = math.cos(dtheta), math.sin(dtheta)
-        (px, py), (tx, ty) = pivot.tolist(), to.tolist()
+        motion = Motion.of(before[:2], after[:2], dtheta)
         for p in self.primitives:
-            p.line = p.line.moved(pivot, to, dtheta)
-            p.support = deque(
-                (
-                    Support(
-                        u.t,
-                        (
-                            tx + c * (u.foot[0] - px) - s * (u.foot[1] - py),
-                            ty + s * (u.foot[0] - px) + c * (u.foot[1] - py),
-                        ),
-                        u.sensor,
-                    )
-                    for u in p.support
-                ),
-                maxlen=SUPPORT,
-            )
+            p.move(motion)
 
     def match(self, reading: Reading) -> tuple[Primitive, float] | None:
         """The segment the reading matches best (§3.6) and its squared Mahalanobis distance."""

@@ -175,7 +175,7 @@ def test_where_readings_fell_is_carried_by_every_motion_when_read() -> None:
     for k in range(12):
         for j in range(3):
             u = Support(float(3 * k + j), (float(rng.uniform(-2, 2)), 3.0), j)
-            p.support.append(u)
+            p.add_support(u)
             reference = [*reference, u][-SUPPORT:]
         after = X + rng.normal(0.0, [0.05, 0.05, 0.02])
         model.move(X, after)
@@ -262,7 +262,8 @@ def test_a_door_heard_closed_where_the_map_says_open_is_reported_once() -> None:
     )
     watch = detection.DoorWatch(walls.surfaces(network), network)
     p = primitive((0.5, 2.0), (3.0, 2.0), confidence=3)
-    p.support.extend(Support(t, (x, 2.0), 6) for t, x in [(1.0, 0.7), (2.0, 1.5), (3.0, 2.1)])
+    for t, x in [(1.0, 0.7), (2.0, 1.5), (3.0, 2.1)]:
+        p.add_support(Support(t, (x, 2.0), 6))
     C = np.diag([1e-4, 1e-4, 1e-5])
     (event,) = watch.update([p], np.array([1.8, 0.5]), C, now=3.5)
     assert event.kind == "door-closed" and event.detail["door"] == "d1"
@@ -270,8 +271,9 @@ def test_a_door_heard_closed_where_the_map_says_open_is_reported_once() -> None:
     assert watch.update([p], np.array([1.8, 0.5]), C, now=4.0) == []
     assert watch.update([], np.array([1.8, 0.5]), C, now=5.0) == []
     assert len(watch.update([p], np.array([1.8, 0.5]), C, now=5.5)) == 1  # lost, then seen again
-    p.support.clear()
-    p.support.extend(Support(t, (x, 2.0), 6) for t, x in [(1.0, 0.7), (2.0, 1.1)])  # by a jamb
+    p = primitive((0.5, 2.0), (3.0, 2.0), confidence=3)
+    for t, x in [(1.0, 0.7), (2.0, 1.1)]:  # by a jamb
+        p.add_support(Support(t, (x, 2.0), 6))
     assert detection.closed_doors([p], watch.doors, np.array([1.8, 0.5]), C, now=3.0) == {}
 
 

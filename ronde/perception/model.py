@@ -59,6 +59,7 @@ POOL_TIME = 3.0  # s an unmatched reading waits for a partner
 PAIR_GAP = 1.2  # m at most between the feet of two readings paired into a segment
 FOCUS = 6.0  # m: segments wholly further from the robot are forgotten
 SUPPORT = 16  # readings a segment remembers where they fell
+MOVES_KEPT = 64  # motions of the model a segment keeps before it carries its readings' feet
 FIT_SLACK = math.radians(2.0)  # heading error allowed a pair's normal beyond their beams
 
 
@@ -84,11 +85,11 @@ class Motion(NamedTuple):
         (px, py), (tx, ty) = pivot.tolist(), to.tolist()
         return cls(pivot, to, dtheta, (math.cos(dtheta), math.sin(dtheta)), ((px, py), (tx, ty)))
 
-    def carry(self, u: Support) -> Support:
+    def carry(self, foot: tuple[float, float]) -> tuple[float, float]:
         """Where a reading fell, moved along."""
         ((px, py), (tx, ty)), (c, s) = self.between, self.turn
-        dx, dy = u.foot[0] - px, u.foot[1] - py
-        return Support(u.t, (tx + c * dx - s * dy, ty + s * dx + c * dy), u.sensor)
+        dx, dy = foot[0] - px, foot[1] - py
+        return tx + c * dx - s * dy, ty + s * dx + c * dy
 
 
 @dataclass
@@ -104,8 +105,10 @@ class Primitive:
     matched: bool = False  # during this cycle
     explained: str | None = None  # the map surface that explains it, if any
     waiting: list[Reading] = field(default_factory=list)  # readings not yet used elsewhere
-    _support: deque[Support] = field(default_factory=lambda: deque(maxlen=SUPPORT), repr=False)
-    _moves: list[Motion] = field(default_factory=list, repr=False)  # not yet carried out
+    _feet: deque[tuple[Support, int]] = field(
+        default_factory=lambda: deque(maxlen=SUPPORT), repr=False
+    )  # each with how many of _moves it was already carried by
+    _moves: list[Motion] = field(default_factory=list, repr=False)  # since the last carried out
 
     @property
     def segment(self) -> Segment:
@@ -113,19 +116,33 @@ class Primitive:
 
     def move(self, motion: Motion) -> None:
         """The segment carried by a rigid motion: its line at once, where its readings fell
-        when next read."""
+        when next read (`support`)."""
         self.line = self.line.moved(motion.pivot, motion.to, motion.dtheta)
         self._moves.append(motion)
 
+    def add_support(self, u: Support) -> None:
+        """Where a reading fell, as the model stands: carried by the motions after it alone."""
+        if len(self._moves) >= MOVES_KEPT:
+            self._carry_out()
+        self._feet.append((u, len(self._moves)))
+
     @property
-    def support(self) -> deque[Support]:
-        """Where its last SUPPORT readings fell, carried by every motion of the model since
-        (`CompositeModel.move`); the motions are carried out when it is read, one after
-        another, as they came."""
-        for motion in self._moves:
-            self._support = deque(map(motion.carry, self._support), maxlen=SUPPORT)
-        self._moves.clear()
-        return self._support
+    def support(self) -> tuple[Support, ...]:
+        """Where its last SUPPORT readings fell, each carried by every motion of the model
+        since it fell, one after another as they came: the figures of moving them at each."""
+        self._carry_out()
+        return tuple(u for u, _ in self._feet)
+
+    def _carry_out(self) -> None:
+        if not self._moves:
+            return
+        carried: deque[tuple[Support, int]] = deque(maxlen=SUPPORT)
+        for u, done in self._feet:
+            foot = u.foot
+            for motion in self._moves[done:]:
+                foot = motion.carry(foot)
+            carried.append((Support(u.t, foot, u.sensor), 0))
+        self._feet, self._moves = carried, []
 
 
 def range_jacobian(line: Line, s: np.ndarray) -> np.ndarray:
@@ -200,7 +217,7 @@ class CompositeModel:
         foot = reading.foot(p.line.n)
         along = p.line.along(foot)
         p.s0, p.s1 = min(p.s0, along), max(p.s1, along)
-        p.support.append(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
+        p.add_support(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
         middle = (p.s0 + p.s1) / 2
         if abs(middle) > REANCHOR:
             shift = middle
@@ -272,7 +289,7 @@ class CompositeModel:
         p = Primitive(next(self._ids), line, fitted.segment.s0, fitted.segment.s1)
         for reading in fitted.readings:
             foot = reading.foot(line.n)
-            p.support.append(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
+            p.add_support(Support(reading.t, (float(foot[0]), float(foot[1])), reading.sensor))
             p.waiting.append(reading)
         p.matched = True
         self.primitives.append(p)
@@ -341,4 +358,5 @@ def _absorb(a: Primitive, b: Primitive) -> None:
     a.confidence = max(a.confidence, b.confidence)
     a.matched = a.matched or b.matched
     a.new = a.new and b.new
-    a.support.extend(sorted(b.support, key=lambda s: s.t))
+    for u in sorted(b.support, key=lambda s: s.t):
+        a.add_support(u)

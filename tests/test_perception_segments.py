@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from ronde.perception import segments
+from ronde.perception import localization, segments
 from ronde.perception.lines import Line, reanchor_jacobian, rigid_jacobian
+from ronde.perception.localization import SPAN, SPAN_SLACK
 from ronde.perception.readings import again
 
 from perception_scenes import ROBOT, drive, firings, readings, wall, window_of
@@ -169,3 +170,31 @@ def test_the_energy_from_sums_of_products_is_the_sum_of_squared_residuals() -> N
         assert segments._energy(alpha, moments)[1] == pytest.approx(
             (E[2] - E[0]) / (2 * h), rel=1e-5, abs=1e-6
         )
+
+
+@pytest.mark.parametrize("tilt", [7.5, 0.0, -3.0, 40.0])
+def test_a_fit_is_no_longer_than_its_sensor_positions_spread(tilt: float) -> None:
+    """The bound localization skips a waiting fit by (localization._may_span): the extent
+    of any fit of readings of one wall, exact or noisy, heard driving slowly and less
+    slowly, runs of 2 to 6 of them, lies within the diagonal of their sensor positions'
+    bounding box, to within SPAN_SLACK; both sides of SPAN are met."""
+    rng = np.random.default_rng(0)
+    sides = {True: 0, False: 0}
+    for dS in (0.005, 0.02):
+        window = window_of(drive(n=200, dS=dS, dth=0.004))
+        heard = firings(window, wall(tilt), until=15.0)
+        for noise in (0.0, SIGMA_R, 10 * SIGMA_R):
+            found = readings(window, heard, noise * rng.standard_normal(len(heard)))
+            for size in range(2, 7):
+                for start in range(len(found) - size + 1):
+                    group = found[start : start + size]
+                    fit = segments.fit(group, HALF, SIGMA_R)
+                    if fit is None or fit.square_on:
+                        continue
+                    xs, ys = zip(*(r.s.tolist() for r in group), strict=True)
+                    diagonal = math.hypot(max(xs) - min(xs), max(ys) - min(ys))
+                    assert 2 * fit.segment.half_length <= diagonal + SPAN_SLACK
+                    may = localization._may_span(group)
+                    assert may == (diagonal + SPAN_SLACK >= SPAN)
+                    sides[may] += 1
+    assert min(sides.values()) >= 50

@@ -36,6 +36,7 @@ from ronde.robot import RobotConfig
 
 CONFIDENT = 3  # the confidence a model segment needs for its readings to correct the pose
 SPAN = 0.3  # m between feet along the surface for a segment observation
+SPAN_SLACK = 1e-9  # m: more than rounding can add to the feet's spread along a fit
 HOLD = 1.5  # s a reading waits for partners
 ALPHA_SIGMA = math.radians(3.0)  # a segment's normal known to within this, or ranges instead
 SIGMAS_2ND = 3.0  # direction errors up to this many sigma keep a segment's rho linear
@@ -97,7 +98,7 @@ class WallReadings:
                 self.pending[name] = readings
                 continue
             del self.pending[name]
-            del self._fits[name]
+            self._fits.pop(name, None)
             line = surface.segment.line
             if form == "segment":
                 fitted = self._fit(self._again(readings, window))
@@ -138,7 +139,7 @@ class WallReadings:
         fit's noise, not the Gaussian its covariance describes."""
         if not readings:
             return None
-        fitted = self._waiting_fit(name, readings)
+        fitted = self._waiting_fit(name, readings) if _may_span(readings) else None
         if (
             fitted is not None
             and not fitted.square_on
@@ -150,6 +151,15 @@ class WallReadings:
         if t - min(r.t for r in readings) >= HOLD:
             return "range"
         return None
+
+
+def _may_span(readings: list[Reading]) -> bool:
+    """Whether a segment fitted to the readings may be SPAN long: its feet lie along it as
+    the sensor positions do (each foot is its position moved along the normal), so never
+    further apart than the diagonal of the positions' bounding box (rounding aside, within
+    SPAN_SLACK)."""
+    xs, ys = zip(*(r.s.tolist() for r in readings), strict=True)
+    return math.hypot(max(xs) - min(xs), max(ys) - min(ys)) + SPAN_SLACK >= SPAN
 
 
 def _same(a: tuple[Reading, ...], b: list[Reading]) -> bool:

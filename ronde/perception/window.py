@@ -130,19 +130,18 @@ class PoseWindow:
     def add(self, pose: wire.Pose) -> None:
         """The vehicle's estimate of a new cycle; one at the last instant replaces it, one
         that does not follow from the last restarts the window."""
-        X = np.array([pose.x, pose.y, pose.theta], dtype=float)
-        C = np.array(pose.cov, dtype=float)
+        XYT = (pose.x, pose.y, pose.theta)
         if self.times and abs(pose.t - self.times[-1]) <= TIME_SLACK:
-            self._replace_last(X, C)
+            self._replace_last(np.array(XYT, dtype=float), np.array(pose.cov, dtype=float))
             return
         if not self.times or pose.t < self.times[-1]:
-            self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
+            self._restart_at(pose)
             return
         dt = pose.t - self.times[-1]
         dS, dth = pose.v_s * dt, pose.v_theta * dt
         last = tuple(self.X[-1].tolist())
-        if not _same_pose(moved(last, dS, dth), (pose.x, pose.y, pose.theta)):
-            self._restart(pose.t, X, C, (pose.v_s, pose.v_theta))
+        if not _same_pose(moved(last, dS, dth), XYT):
+            self._restart_at(pose)
             return
         F = step_jacobian(last, dS)
         cross = F @ self.Sigma[-3:, :]  # Cov(X_new, X_i) = F Cov(X_last, X_i)
@@ -151,9 +150,12 @@ class PoseWindow:
         Sigma[:n, :n] = self.Sigma
         Sigma[n:, :n] = cross
         Sigma[:n, n:] = cross.T
-        Sigma[n:, n:] = C
+        Sigma[n:, n:] = pose.cov
         self.Sigma = Sigma
-        self.X = np.concatenate((self.X, X[None, :]))
+        X = np.empty((n // 3 + 1, 3))
+        X[:-1] = self.X
+        X[-1] = XYT
+        self.X = X
         self._append(pose.t, (pose.v_s, pose.v_theta))
         if self.times[0] < pose.t - self.span:
             self._keep([k for k, t in enumerate(self.times) if t >= pose.t - self.span])
@@ -169,6 +171,10 @@ class PoseWindow:
         last = self.Sigma[-3:, -3:]  # np.allclose(last, C, atol=1e-12), without its overhead
         if not (_same_pose(self.X[-1], X) and (abs(last - C) <= 1e-12 + 1e-5 * abs(C)).all()):
             self._restart(self.times[-1], X, C, self.speeds[-1])
+
+    def _restart_at(self, pose: wire.Pose) -> None:
+        X = np.array([pose.x, pose.y, pose.theta], dtype=float)
+        self._restart(pose.t, X, np.array(pose.cov, dtype=float), (pose.v_s, pose.v_theta))
 
     def _restart(self, t: float, X: np.ndarray, C: np.ndarray, speeds: tuple[float, float]) -> None:
         self.indices, self.times, self.speeds, self._where = [], [], [], {}
@@ -188,8 +194,8 @@ class PoseWindow:
         if len(kept) == len(self.indices):
             return
         rows = _rows(kept)
-        self.Sigma = self.Sigma[rows][:, rows]
-        self.X = self.X[kept]
+        self.Sigma = self.Sigma.take(rows, 0).take(rows, 1)  # Sigma[rows][:, rows], faster
+        self.X = self.X.take(kept, 0)
         self.indices = [self.indices[k] for k in kept]
         self.times = [self.times[k] for k in kept]
         self.speeds = [self.speeds[k] for k in kept]
@@ -230,7 +236,7 @@ class PoseWindow:
     def covariance(self, indices: list[int]) -> np.ndarray:
         """The joint covariance of the estimates at these stable indices (3k x 3k)."""
         rows = _rows([self._where[i] for i in indices])
-        return self.Sigma[rows][:, rows]
+        return self.Sigma.take(rows, 0).take(rows, 1)
 
     def linearise(self, G: dict[int, np.ndarray], R: np.ndarray) -> Linearised:
         """Sigma G^T and S = G Sigma G^T + R for an observation with Jacobian blocks

@@ -370,18 +370,16 @@ def _write_motion(word: str, values: tuple[float, float, float], limits: Limits)
     return f"{word} {d:.{DECIMALS}f}, {v:.{DECIMALS}f}, {a:.{DECIMALS}f}"
 
 
-def _write_number(name: str, param: str, value: float) -> str:
-    """A finite float as a JSON number that reads back to it exactly (repr)."""
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name}: parameter {param} holds {value!r}: expected finite numbers")
-    return repr(value)
-
-
 def _write_vector(name: str, param: str, values: Sequence[float]) -> str:
+    """Three finite floats as a JSON array of numbers that read back to them exactly
+    (repr)."""
     if len(values) != 3:
         raise ValueError(f"{name}: parameter {param} has {len(values)} numbers: expected 3")
-    return "[" + ",".join(_write_number(name, param, v) for v in values) + "]"
+    numbers = [float(v) for v in values]
+    if not all(map(math.isfinite, numbers)):
+        bad = next(v for v in numbers if not math.isfinite(v))
+        raise ValueError(f"{name}: parameter {param} holds {bad!r}: expected finite numbers")
+    return "[" + ",".join(map(repr, numbers)) + "]"
 
 
 def _write_matrix(name: str, param: str, rows: Sequence[Sequence[float]]) -> str:

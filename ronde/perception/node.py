@@ -97,10 +97,12 @@ class PerceptionNode:
             if not reply.ok:
                 self._warn(f"the vehicle refused a correction: {reply.error}")
             self.core.on_correction(reply)
-        for pose in batch.poses:
-            self.core.on_pose(pose)
-        tested = self.core.on_beacons(batch.beacons) if batch.beacons is not None else []
-        percepts = self.core.on_sonar(wire.SonarBatch(t=batch.t, ranges=batch.sonar))
+        for pose in batch.poses:  # the batch checked as it came (`_check`)
+            self.core.on_pose(pose, checked=True)
+        beacons = batch.beacons
+        tested = self.core.on_beacons(beacons, checked=True) if beacons is not None else []
+        sonar = wire.SonarBatch(t=batch.t, ranges=batch.sonar)
+        percepts = self.core.on_sonar(sonar, checked=True)
         commands = [
             protocol.correct_pos(c.pose.Y.tolist(), c.pose.K.tolist())
             for c in [*tested, *percepts.corrections]

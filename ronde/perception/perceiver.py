@@ -121,9 +121,11 @@ class Perceiver:
     def check_beacons(self, batch: wire.BeaconBatch) -> None:
         check_beacons(batch, REACH * self.robot.beacon_max_range)
 
-    def on_pose(self, pose: wire.Pose) -> None:
-        """The vehicle's estimate at pose.t (WireError when malformed)."""
-        check_pose(pose)
+    def on_pose(self, pose: wire.Pose, checked: bool = False) -> None:
+        """The vehicle's estimate at pose.t (WireError when malformed; `checked`: the
+        caller has checked it with check_pose)."""
+        if not checked:
+            check_pose(pose)
         restarts = self.window.restarts
         self.window.add(pose)
         if self._resetting is None or not self._reset_told:
@@ -149,9 +151,12 @@ class Perceiver:
         X = np.array([reply.x, reply.y, reply.theta])
         self.window.sync(X, np.array(reply.cov))
 
-    def on_beacons(self, batch: wire.BeaconBatch) -> list[Correction]:
-        """The corrections from a batch of beacon sightings at the current estimate."""
-        self.check_beacons(batch)
+    def on_beacons(self, batch: wire.BeaconBatch, checked: bool = False) -> list[Correction]:
+        """The corrections from a batch of beacon sightings at the current estimate
+        (WireError when malformed; `checked`: the caller has checked it with
+        check_beacons)."""
+        if not checked:
+            self.check_beacons(batch)
         if not (self.settings.beacons and len(self.window)) or self._resetting is not None:
             return []
         instant = self.window.instant(batch.t)
@@ -177,10 +182,12 @@ class Perceiver:
                 self.settings.beacon_form,
             )
 
-    def on_sonar(self, batch: wire.SonarBatch) -> Percepts:
+    def on_sonar(self, batch: wire.SonarBatch, checked: bool = False) -> Percepts:
         """Interpret a batch of sonar ranges: the model updated, the corrections of the
-        current estimate from readings of pre-stored surfaces, and events."""
-        self.check_sonar(batch)
+        current estimate from readings of pre-stored surfaces, and events (WireError when
+        malformed; `checked`: the caller has checked it with check_sonar)."""
+        if not checked:
+            self.check_sonar(batch)
         percepts = Percepts()
         if self._resetting is not None and batch.t - self._resetting > RESET_WAIT:
             self._resetting, self._reset_told = None, False  # never came back: go on afresh

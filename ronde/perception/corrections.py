@@ -133,15 +133,15 @@ def beacon(
 
 
 def pose_space(
-    C: np.ndarray, P: np.ndarray, S: np.ndarray, nu: np.ndarray
+    C: np.ndarray, P: np.ndarray, S: np.ndarray, nu: np.ndarray, S_inv: np.ndarray | None = None
 ) -> PoseCorrection | None:
     """`CorrectPos Y, K` for a correction dX = P S^-1 nu, dC = P S^-1 P^T of the current
     estimate (covariance C): K = P S^-1 H_eff, Y = pinv(H_eff) nu, H_eff = P^T C^-1; None
     when it does not reproduce dX and dC or the vehicle would refuse it. H_eff has full row
     rank (m <= 3), so pinv(H_eff) = H_eff^T (H_eff H_eff^T)^-1; S, C and H_eff H_eff^T are
-    inverted in closed form (ronde.perception.small)."""
+    inverted in closed form (ronde.perception.small), S unless the caller gives S_inv."""
     try:
-        gain = P @ small.inverse(S)  # P S^-1
+        gain = P @ (small.inverse(S) if S_inv is None else S_inv)  # P S^-1
         H_eff = (small.inverse(C) @ P).T  # P^T C^-1 (C symmetric)
         Y = H_eff.T @ (small.inverse(H_eff @ H_eff.T) @ nu)  # pinv(H_eff) nu
     except ZeroDivisionError:
@@ -150,7 +150,7 @@ def pose_space(
     dC = gain @ P.T
     K = gain @ H_eff
     KC = K @ C
-    scale = max(float(abs(C).max()), 1e-300)
+    scale = max(*map(abs, C.ravel().tolist()), 1e-300)
     if not (_close(K @ Y, dX, REPRODUCE * math.sqrt(scale)) and _close(KC, dC, REPRODUCE * scale)):
         return None
     try:
@@ -188,10 +188,15 @@ def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Corre
         if not beacons.usable(C):
             done.append(Correction(obs, S, nis, False, reason="no uncertainty to correct"))
             continue
-        correction = pose_space(C, linearised.P, S, obs.nu)
+        try:
+            S_inv = small.inverse(S)
+        except ZeroDivisionError:
+            done.append(Correction(obs, S, nis, False, reason="not in pose space"))
+            continue
+        correction = pose_space(C, linearised.P, S, obs.nu, S_inv)
         if correction is None:
             done.append(Correction(obs, S, nis, False, reason="not in pose space"))
             continue
-        window.condition(linearised, obs.nu)
+        window.condition(linearised, obs.nu, S_inv)
         done.append(Correction(obs, S, nis, True, correction))
     return done

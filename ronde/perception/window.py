@@ -33,7 +33,6 @@ import numpy as np
 
 from ronde import wire
 from ronde.angles import wrap
-from ronde.perception import small
 
 FOLLOW_TOLERANCE = 1e-6  # m and rad: an estimate further than this from the last moved by its
 # step did not come from it
@@ -259,10 +258,11 @@ class PoseWindow:
         m = next(iter(G.values())).shape[0]
         return self.linearise(G, np.zeros((m, m))).P
 
-    def condition(self, linearised: Linearised, nu: np.ndarray) -> None:
+    def condition(self, linearised: Linearised, nu: np.ndarray, S_inv: np.ndarray) -> None:
         """Condition the window on an observation linearised over it as it stands (eqs.
-        5-7 on the stack), innovation nu."""
-        gain = linearised.SG @ small.inverse(linearised.S)  # Sigma G^T S^-1
+        5-7 on the stack), innovation nu, S^-1 as the caller inverted it
+        (ronde.perception.small)."""
+        gain = linearised.SG @ S_inv  # Sigma G^T S^-1
         dX = gain @ nu
         self.Sigma = self.Sigma - gain @ linearised.SG.T
         self.Sigma = (self.Sigma + self.Sigma.T) / 2

@@ -15,13 +15,33 @@ of the echo), so the sensors lie where n . (p - c) < rho.
 
 from __future__ import annotations
 
-import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 
 from ronde.angles import wrap
+
+T = TypeVar("T")
+
+
+class _once(Generic[T]):
+    """A property computed on first read and kept in the instance: functools'
+    cached_property without the lock it takes on that read under Python 3.11 (perception
+    makes lines by the thousand). Two threads reading it at once compute the same value."""
+
+    def __init__(self, compute: Callable[..., T]) -> None:
+        self.compute = compute
+        self.name = compute.__name__
+
+    def __get__(self, line: object, owner: type | None = None) -> T:
+        if line is None:  # read from the class
+            return self  # type: ignore[return-value]
+        value = self.compute(line)
+        line.__dict__[self.name] = value  # read from there from then on
+        return value
 
 
 def normal(alpha: float) -> np.ndarray:
@@ -43,19 +63,19 @@ class Line:
     alpha: float
     C: np.ndarray  # 2x2 covariance of (rho, alpha)
 
-    @functools.cached_property
+    @_once
     def n(self) -> np.ndarray:
         """The normal (computed once, when first asked)."""
         return normal(self.alpha)
 
-    @functools.cached_property
+    @_once
     def t(self) -> np.ndarray:
         """The tangent (computed once, when first asked)."""
         return tangent(self.alpha)
 
-    @property
+    @_once
     def foot(self) -> np.ndarray:
-        """f = c + rho n, the origin of positions along the line."""
+        """f = c + rho n, the origin of positions along the line (computed once)."""
         return self.c + self.rho * self.n
 
     @property

@@ -169,7 +169,7 @@ class Perceiver:
         from the estimate as the sightings before it left it."""
         for sighting in batch.sightings:
             landmark = self.network.beacons.get(sighting.beacon)
-            X = self.window.now[0]
+            X = self.window.current
             if landmark is None or math.hypot(landmark.x - X[0], landmark.y - X[1]) < MIN_RANGE:
                 continue
             yield corrections.beacon(
@@ -232,7 +232,7 @@ class Perceiver:
         """After a kidnap: the search for the pose the last firings explain; found, the
         batch's reset to it and "relocalized", else "lost" when the firings refute the
         estimate, else nothing (the estimate stands)."""
-        X = self.window.now[0]
+        X = self.window.current
         firings = [
             relocalize.firing(X, at, sensor, range_, self.robot)
             for sensor, range_, at in self.firings
@@ -254,10 +254,10 @@ class Perceiver:
     def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
         """Test the observations against the window (ronde.perception.corrections), and
         carry the model with the estimate that the accepted ones moved."""
-        before = self.window.now[0]
+        before = self.window.current
         tested = corrections.apply(self.window, observations)
         if any(c.accepted for c in tested):
-            self.model.move(before, self.window.now[0])
+            self.model.move(before, self.window.current)
         gated = sum(1 for c in tested if c.reason == "gate")
         self.kidnap.tested(gated, sum(1 for c in tested if c.accepted))
         return tested
@@ -343,7 +343,7 @@ class Perceiver:
             if self._predicted_at is not None
             else np.zeros((3, 3))
         )
-        X, _ = self.window.now
+        X = self.window.current
         self.model.predict(self.window.times[-1], X[:2], Q)
         self._predicted_at = last
 

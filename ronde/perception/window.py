@@ -119,6 +119,11 @@ class PoseWindow:
         """The current estimate (X, C)."""
         return self.X[-1].copy(), self.Sigma[-3:, -3:].copy()
 
+    @property
+    def current(self) -> np.ndarray:
+        """The current estimate's X alone."""
+        return self.X[-1].copy()
+
     def _block(self, index: int) -> slice:
         i = self._where[index]
         return slice(3 * i, 3 * i + 3)

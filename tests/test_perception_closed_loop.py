@@ -273,3 +273,13 @@ def test_the_model_goes_on_the_wire_whole() -> None:
     explained = {s.explained for s in back.segments if s.confidence >= 3}
     assert explained & {"wall:9.0", "wall:10.0", "wall:11.0", "wall:2.0", "wall:3.0", "wall:4.0"}
     assert wire.topic_type("ronde/r1/perception/model") is wire.PerceptionModel
+
+
+def test_a_cycles_model_made_later_is_the_model_of_that_cycle() -> None:
+    """The node makes a cycle's wire message only when it sends it or a query needs it,
+    from the view frozen at that cycle: made after the model has gone on for 10 s more, it
+    is still, field for field, the message the model gave at that cycle."""
+    loop = patrol("demo", 0, 20.0)
+    view, then = loop.perceiver.view(), loop.perceiver.model_message()
+    loop.run(30.0)
+    assert view.message() == then and loop.perceiver.model_message() != then

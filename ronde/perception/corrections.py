@@ -163,8 +163,10 @@ def pose_space(
 def _close(a: np.ndarray, b: np.ndarray, atol: float) -> bool:
     """np.allclose(a, b, rtol=REPRODUCE, atol=atol) without its overhead: |a - b| <= atol +
     REPRODUCE |b| everywhere (False where either is not finite)."""
-    pairs = zip(a.ravel().tolist(), b.ravel().tolist(), strict=True)
-    return all(abs(x - y) <= atol + REPRODUCE * abs(y) for x, y in pairs)
+    for x, y in zip(a.ravel().tolist(), b.ravel().tolist(), strict=True):
+        if not abs(x - y) <= atol + REPRODUCE * abs(y):
+            return False
+    return True
 
 
 def apply(window: PoseWindow, observations: Iterable[Observation]) -> list[Correction]:

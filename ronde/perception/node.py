@@ -57,7 +57,8 @@ Q = TypeVar("Q", bound=wire.Message)
 @dataclass(frozen=True)
 class Snapshot:
     """The model after one perception cycle: as the queries read it, and as the wire
-    carries it (made when first asked for: the wire carries one cycle in a ring turn's)."""
+    carries it (the message made when first asked for: a ring turn's cycles go on the wire
+    once, and a near query needs one now and then)."""
 
     tick: int
     view: ModelView

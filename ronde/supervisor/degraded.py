@@ -16,8 +16,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 DEGRADED_AFTER = 10.0  # s of sim time without hearing perception
 DEGRADED_MARGIN = 0.5  # m added to the arrival tolerance and the radius a place is held in
 SHRINK = 1e-6  # the relative fall of the covariance's determinant that is a correction
@@ -26,7 +24,14 @@ SHRINK = 1e-6  # the relative fall of the covariance's determinant that is a cor
 def corrected(before: Sequence[Sequence[float]], after: Sequence[Sequence[float]]) -> bool:
     """Whether the estimate was corrected between two poses: the determinant of the pose
     covariance shrank (by more than rounding)."""
-    return bool(np.linalg.det(after) < np.linalg.det(before) * (1.0 - SHRINK))
+    return determinant(after) < determinant(before) * (1.0 - SHRINK)
+
+
+def determinant(m: Sequence[Sequence[float]]) -> float:
+    """det of a 3x3 matrix, by cofactors of its first row (in plain floats: np.linalg
+    spends tens of microseconds checking and dispatching on a matrix this small)."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    return a * (e * i - f * h) + b * (f * g - d * i) + c * (d * h - e * g)
 
 
 @dataclass

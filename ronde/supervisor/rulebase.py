@@ -283,6 +283,8 @@ class RuleBase:
 
     def goal_states(self, ids: Sequence[str]) -> list[GoalState]:
         """Every slot of the goals `ids` (those the rules have), in that order."""
+        if not ids:
+            return []
         facts = {str(fact["id"]): fact for fact in self._templates["goal"].facts()}
         return [_goal_state(facts[goal]) for goal in ids if goal in facts]
 

@@ -104,13 +104,20 @@ class Journal:
             self._insert(0.0, goals)
 
     def write(self, t: float, goals: Sequence[GoalState] = ()) -> None:
-        """The goals' new states at sim time t (none: only that the supervisor got to t)."""
+        """The goals' new states at sim time t (none: only that the supervisor got to t, in
+        one statement, a transaction of its own)."""
+        if not goals:
+            self._reached(t)
+            return
         with self._transaction():
             self._insert(t, goals)
-            self._db.execute("update mission set t = ? where robot = ?", (t, self.robot))
+            self._reached(t)
 
     def close(self) -> None:
         self._db.close()
+
+    def _reached(self, t: float) -> None:
+        self._db.execute("update mission set t = ? where robot = ?", (t, self.robot))
 
     def _insert(self, t: float, goals: Sequence[GoalState]) -> None:
         rows = []

@@ -147,7 +147,7 @@ class SupervisorNode:
         elif self.pose is not None:
             obs = Observation.from_pose(self.pose)
             if self.core.looks_ahead:
-                obs = dataclasses.replace(obs, room=self._room(batch, obs))
+                obs = Observation.from_pose(self.pose, room=self._room(batch, obs))
             try:
                 out = self.core.step(obs)
             except InvalidInput as exc:
@@ -162,7 +162,7 @@ class SupervisorNode:
             if ack.done and not self.finished_told:  # (owed to a node before) loses nothing
                 self.finished_told = True
                 events.append(wire.SupervisorEvent(t=batch.t, kind="mission-finished"))
-        if not self.core.finished:
+        if not ack.done and not self.core.finished:
             ack.commands = [*ack.commands, protocol.alive()]
         return ack
 

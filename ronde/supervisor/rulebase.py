@@ -111,6 +111,7 @@ class RuleBase:
         self.t = 0.0  # the clock's time
         self._regions: dict[str, list[Point]] = {}
         self._changes: list[Goal] = []
+        self._fired = False  # whether a rule fired since the requests were last taken
         user_files = _user_files(rule_dirs)
         with ExitStack() as stack:
             rules = files("ronde") / "rules"
@@ -126,6 +127,8 @@ class RuleBase:
         self._templates = {name: self.env.find_template(name) for name in TEMPLATES}
         self._clock = self._templates["clock"].assert_fact(t=0.0)
         self._robot = self._templates["robot"].assert_fact(x=0.0, y=0.0, theta=0.0)
+        self._pose = (0.0, 0.0, 0.0)  # the robot fact's x, y, theta
+        self._leg: tuple[str, ...] = ()  # and its leg
         self._percepts = 0
 
     # Facts (§2.2): the network of places, the mission, the plan.
@@ -193,8 +196,19 @@ class RuleBase:
         self._clock.modify_slots(t=self.t)
 
     def set_robot(self, x: float, y: float, theta: float, leg: Sequence[str] = ()) -> None:
-        """Where the robot is, and the leg of the route it drives (none when it drives none)."""
-        self._robot.modify_slots(x=float(x), y=float(y), theta=float(theta), leg=_symbols(leg))
+        """Where the robot is, and the leg of the route it drives (none when it drives none).
+        Only what changed is put: CLIPS leaves a fact whose slots keep their values as it
+        was, so the rules see the same either way (a robot standing still, a leg driven on)."""
+        slots: dict[str, object] = {}
+        pose = (float(x), float(y), float(theta))
+        if pose != self._pose:
+            self._pose = pose
+            slots.update(x=pose[0], y=pose[1], theta=pose[2])
+        if tuple(leg) != self._leg:
+            self._leg = tuple(leg)
+            slots["leg"] = _symbols(leg)
+        if slots:
+            self._robot.modify_slots(**slots)
 
     def set_behaviour(self, name: str | None) -> None:
         """The positional behaviour the robot is running, or None when it runs none."""
@@ -252,6 +266,7 @@ class RuleBase:
     def _run(self) -> int:
         """Run the agenda; a rule that fails raises InvalidInput with CLIPS's message."""
         fired = self.env.run()
+        self._fired = self._fired or fired > 0
         if self._capture.errors:
             message, self._capture.errors = self._capture.errors, ""
             self.env.clear_focus()
@@ -259,7 +274,11 @@ class RuleBase:
         return fired
 
     def take_requests(self) -> list[Request]:
-        """The requests the rules asserted, retracted as they are handed over."""
+        """The requests the rules asserted, retracted as they are handed over (none when no
+        rule fired since the last call: only the rules assert them)."""
+        if not self._fired:
+            return []
+        self._fired = False
         taken = []
         for fact in list(self._templates["request"].facts()):
             taken.append(Request(str(fact["kind"]), str(fact["goal"]), tuple(fact["args"])))

@@ -45,8 +45,8 @@ class Observation:
     room: float | None = None
 
     @classmethod
-    def from_pose(cls, pose: wire.Pose) -> Observation:
-        """The observation of a pose published on `vehicle/pose`."""
+    def from_pose(cls, pose: wire.Pose, room: float | None = None) -> Observation:
+        """The observation of a pose published on `vehicle/pose`, with the robot's room."""
         return cls(
             t=pose.t,
             x=pose.x,
@@ -56,6 +56,7 @@ class Observation:
             v_theta=pose.v_theta,
             move_state=pose.move_state,
             turn_state=pose.turn_state,
+            room=room,
         )
 
 

@@ -210,6 +210,11 @@ def test_clothoid_route_through_a_hairpin_and_short_legs() -> None:
     assert np.min(np.hypot(*(path - (4.0, 0.6)).T)) <= 0.15  # stopped at the hairpin
 
 
+def finding(room: float | None) -> Callable[[Observation], float | None]:
+    """An observation's look that finds `room`."""
+    return lambda obs: room
+
+
 def run_before(
     behaviour: Behaviour, robot: Unicycle, wall: Callable[[float], float | None], until: float
 ) -> list[Observation]:
@@ -221,7 +226,7 @@ def run_before(
         at = wall(then.t)
         free = None if at is None else wire.FreeDistance(t=then.t, distance=at - robot.x)
         room = None if free is None else ahead.room(free, ROBOT)
-        robot.send(behaviour.step(dataclasses.replace(seen[-1], room=room)))
+        robot.send(behaviour.step(dataclasses.replace(seen[-1], look=finding(room))))
         robot.step()
         seen.append(robot.observe())
     return seen

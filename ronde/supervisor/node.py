@@ -4,7 +4,8 @@ It acts every EVERY ticks (the behaviour cycle) and its commands take effect EVE
 later, so the sim runs on while it works: each batch brings the vehicle's estimate of the
 tick, the perception events forwarded to it and the vehicle's answers to its last
 commands; while a route behaviour drives, the node asks perception's `perception/free`
-how far is free ahead, from its model as it was at the tick (ronde.supervisor.ahead); the
+how far is free ahead, from its model as it was at the tick (ronde.supervisor.ahead), when
+the behaviour first wants to know in the step (not while it turns on the spot); the
 core steps on them, and the acknowledgement carries its vehicle commands,
 goal changes and alarms, which also go out on `supervisor/events` and `supervisor/alarms`
 for whoever watches. Its batch of tick 0 tells the vehicle where it was put and announces
@@ -28,6 +29,7 @@ start position: the vehicle was put there by the supervisor before it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 import time
@@ -145,9 +147,8 @@ class SupervisorNode:
             ack.commands = [self._placement()]
             ack.plan = plan_message(self.core.plan, batch.t)
         elif self.pose is not None:
-            obs = Observation.from_pose(self.pose)
-            if self.core.looks_ahead:
-                obs = Observation.from_pose(self.pose, room=self._room(batch, obs))
+            look = functools.partial(self._room, batch) if self.core.looks_ahead else None
+            obs = Observation.from_pose(self.pose, look)
             try:
                 out = self.core.step(obs)
             except InvalidInput as exc:
@@ -169,7 +170,8 @@ class SupervisorNode:
     def _room(self, batch: wire.Batch, obs: Observation) -> float | None:
         """Ask perception how far is free ahead (ronde.supervisor.ahead), naming the time of
         this tick: perception answers from its model of its latest cycle at or before it,
-        once it has got there, so the answer does not depend on how fast the processes ran.
+        once it has got there, so the answer does not depend on how fast the processes ran,
+        nor on when in the step a behaviour first wants it (perception is asked only then).
         The robot's room, or None when perception does not answer: none is there, or it
         refuses the question or takes ANSWER_WAIT wall seconds (it is not asked again)."""
         if self.unanswered:

@@ -14,8 +14,10 @@ and gives the commands that leave the vehicle still.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import cached_property
 from typing import ClassVar
 
 from ronde import wire
@@ -32,7 +34,8 @@ class Status(StrEnum):
 class Observation:
     """What a behaviour sees each cycle: sim seconds, metres, radians, the twin states, and
     how far the robot may drive on before an obstacle perception knows of (`room`, see
-    ronde.supervisor.ahead; None when perception did not say)."""
+    ronde.supervisor.ahead; None when perception did not say), found by `look` when a
+    behaviour first wants it (perception is asked only then, once)."""
 
     t: float
     x: float
@@ -42,11 +45,19 @@ class Observation:
     v_theta: float
     move_state: str  # "HOLD" | "ACCEL" | "DECCEL" | "MOVE"
     turn_state: str
-    room: float | None = None
+    look: Callable[[Observation], float | None] | None = field(
+        default=None, compare=False, repr=False
+    )
+
+    @cached_property
+    def room(self) -> float | None:
+        return None if self.look is None else self.look(self)
 
     @classmethod
-    def from_pose(cls, pose: wire.Pose, room: float | None = None) -> Observation:
-        """The observation of a pose published on `vehicle/pose`, with the robot's room."""
+    def from_pose(
+        cls, pose: wire.Pose, look: Callable[[Observation], float | None] | None = None
+    ) -> Observation:
+        """The observation of a pose published on `vehicle/pose`, its room found by `look`."""
         return cls(
             t=pose.t,
             x=pose.x,
@@ -56,7 +67,7 @@ class Observation:
             v_theta=pose.v_theta,
             move_state=pose.move_state,
             turn_state=pose.turn_state,
-            room=room,
+            look=look,
         )
 
 

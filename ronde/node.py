@@ -9,9 +9,11 @@ listens to need not be sent. The node counts, per key, the samples it put, those
 offered while nobody listened (not sent), and those it received, and says them on stderr
 as one line of JSON when its session closes (`NAME (ROBOT): counted {...}`), for a run to
 check that nothing was dropped between processes. A lockstep member joins the sim's
-lockstep, takes one Batch on each of its ticks and answers each with one Ack; it says on
-stderr when it joins and leaves, and leaves when the sim's clock ends (the sim's
-liveliness token goes).
+lockstep, naming its session (a join sent again when a reply is lost changes nothing),
+takes one Batch on each of its ticks from the first the sim's reply names (one before it
+was sent to a process this one replaces, and is refused) and answers each with one Ack;
+it says on stderr when it joins and leaves, and leaves when the sim's clock ends (the
+sim's liveliness token goes).
 """
 
 from __future__ import annotations
@@ -79,6 +81,7 @@ class Node:
         self._matched: dict[str, bool] = {}  # whether a subscriber matches each publisher
         self.batches: deque[wire.Batch] = deque()
         self._batch_tick = -1  # the tick of the last batch taken
+        self._first = 0  # the first tick whose batch is this process's (the join's reply)
         self._check_batch: Callable[[wire.Batch], None] | None = None
         self._clock_seen = False  # the sim's liveliness token was seen (its clock runs)
         self.sim_ended = False  # the token went: the sim's clock ended
@@ -257,14 +260,24 @@ class Node:
         check: Callable[[wire.Batch], None] | None = None,
     ) -> bool:
         """Join the sim's lockstep (wire.LockstepRequest), retrying until the sim answers or
-        a stop; a member (`via` "ack") first subscribes to its batches, each of them refused
-        unless its tick follows the last one's and `check` passes it."""
+        a stop (a repeated join from the same session changes nothing, so a reply lost
+        costs nothing); a member (`via` "ack") first subscribes to its batches, each of them
+        refused unless its tick follows the last one's, is not before the first tick the
+        sim's reply names (an earlier one was sent to a process this one replaces), and
+        `check` passes it."""
         if via == "ack":
             key = self.keys.batch(self.name)
             self._check_batch = check
             self.subscribe(key, {key: self._on_batch})
         join = wire.LockstepRequest(
-            op="join", node=self.name, via=via, every=every, lag=lag, wants=list(wants), ends=ends
+            op="join",
+            node=self.name,
+            via=via,
+            every=every,
+            lag=lag,
+            wants=list(wants),
+            ends=ends,
+            session=self.peers()[0],
         )
         request = wire.encode(join)
         while not self.stopping.is_set():
@@ -272,6 +285,7 @@ class Node:
                 reply = wire.decode(payload, wire.Reply)
                 if not reply.ok:
                     raise wire.WireError(f"the sim refused {self.name}'s join: {reply.error}")
+                self._first = reply.first or 0
                 self._watch_clock()
                 self._say("joined the sim's lockstep")
                 return True
@@ -302,7 +316,8 @@ class Node:
     def leave_lockstep(self) -> None:
         """Leave the sim's lockstep (there is nothing to tell a sim whose clock ended)."""
         if not self.sim_ended:
-            request = wire.encode(wire.LockstepRequest(op="leave", node=self.name))
+            leave = wire.LockstepRequest(op="leave", node=self.name, session=self.peers()[0])
+            request = wire.encode(leave)
             self.get(self.keys.lockstep, request, timeout=0.25)
         self._say("left: the sim's clock ended" if self.sim_ended else "left the sim's lockstep")
 
@@ -312,6 +327,12 @@ class Node:
 
     def _on_batch(self, payload: bytes) -> None:
         batch = wire.decode(payload, wire.Batch)
+        if batch.tick < self._first:
+            error = (
+                f"Batch.tick: {batch.tick}, before {self._first}, the first tick of this "
+                "process's (sent to the one it replaces)"
+            )
+            raise wire.WireError(error)
         if not (batch.tick > self._batch_tick and math.isfinite(batch.t)):
             error = f"Batch.tick: {batch.tick} at t = {batch.t}, expected after {self._batch_tick}"
             raise wire.WireError(error)

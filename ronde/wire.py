@@ -216,7 +216,13 @@ class LockstepRequest(Message, kw_only=True):
     cycle of tick k + lag (1 <= lag <= every), so the sim may run up to `lag` - 1 ticks
     ahead of it. With `ends`, the sim stops once every such member has acknowledged a tick
     with `done`. The stand-alone vehicle (`via` "motors") acknowledges each tick with its
-    wheel orders stamped with the tick's time instead."""
+    wheel orders stamped with the tick's time instead.
+
+    `session` names the process asking (its zenoh session's id): a join repeated by the
+    session that holds the name (its reply was lost) changes nothing, a join from another
+    session replaces the member, and a leave from another session is ignored. The join's
+    Reply names the first tick whose batch is the new member's (`first`): a batch of an
+    earlier tick was sent to the process it replaces."""
 
     op: Word
     node: Word
@@ -225,6 +231,8 @@ class LockstepRequest(Message, kw_only=True):
     lag: Count = 1  # ticks between the tick it acts on and its commands taking effect
     wants: list[str] = []  # the parts of its batches, from BATCH_PARTS
     ends: bool = False  # its `done` ends the run
+    session: Annotated[str, msgspec.Meta(max_length=64)] = ""  # the asking process's zenoh
+    # session id; "": none named, every join is a new one
 
 
 PACE_OPS = ("pause", "resume", "speed", "status")
@@ -355,6 +363,7 @@ class Reply(Message, kw_only=True, omit_defaults=True):
     accel: float | None = None
     tick: Tick | None = None
     t: Time | None = None
+    first: Tick | None = None  # a lockstep join: the first tick whose batch is the member's
 
 
 class SupervisorEvent(Message, kw_only=True, omit_defaults=True):

@@ -9,11 +9,14 @@ vehicle's: the `vehicle/cmd` queryable with the same text protocol and replies (
 client's command is applied at once, between two cycles), its estimate on `vehicle/pose`.
 
 The other nodes are lockstep members (ronde.sim.lockstep): each joins on the robot's
-`sim/lockstep` queryable, gets one Batch on `sim/batch/<node>` on each of its ticks and
-answers it with one Ack, which carries the vehicle commands it computed on that tick. Every
-robot's world runs its physics of tick j while the members work; each vehicle's cycle of
-tick j waits only for the acknowledgements whose commands take effect by then. Before the first tick
-every expected member must have joined (its batch subscription seen by the sim: a zenoh
+`sim/lockstep` queryable (answered on the sim's loop: a join repeated by the session that
+holds the name changes nothing, one from another session replaces the member, and the
+reply names the first tick whose batch is the new member's), gets one Batch on
+`sim/batch/<node>` on each of its ticks and answers it with one Ack, which carries the
+vehicle commands it computed on that tick. Every robot's world runs its physics of tick j
+while the members work; each vehicle's cycle of tick j waits only for the
+acknowledgements whose commands take effect by then. Before the first tick every
+expected member must have joined (its batch subscription seen by the sim: a zenoh
 matching listener) and acknowledged its batch of tick 0, whose commands take effect before
 the first cycle; in a run, the sessions linked to the run's hub (a watcher or a recorder
 started first) must be linked to the sim too, for up to a second. A member silent for
@@ -96,9 +99,11 @@ class HubPeers(msgspec.Struct):
 
 @dataclass
 class Joining:
-    """A member that asked to join, until its batch subscription reaches the sim."""
+    """A member's join: the request, and the first tick whose batch is its own (those of
+    earlier ticks went to whoever held its name before)."""
 
     request: wire.LockstepRequest
+    first: int
 
 
 @dataclass
@@ -124,7 +129,10 @@ class RobotSim:
     lock: threading.Lock = field(default_factory=threading.Lock)  # the vehicle's state
     shown: wire.Clock | None = None  # the last tick done
     out: TickOutput | None = None  # what that tick produced
-    joining: dict[str, Joining] = field(default_factory=dict)
+    joining: dict[str, Joining] = field(default_factory=dict)  # until their subscriptions
+    # reach the sim
+    holders: dict[str, Joining] = field(default_factory=dict)  # the join holding each name
+    batched: int = -1  # the last tick whose batches went out
     via_motors: set[str] = field(default_factory=set)  # stand-alone vehicles
     motors_tick: int = -1  # the last tick a stand-alone vehicle answered with wheel orders
     pose: wire.Pose | None = None  # a stand-alone vehicle's latest estimate
@@ -175,7 +183,9 @@ class SimNode:
         for robot in robots:
             node.queryable(robot.keys.control, self._on_control)
             node.tap(robot.keys.all, lambda key, payload, r=robot: self._on_heard(r, key, payload))
-            node.queryable(robot.keys.lockstep, lambda p, r=robot: self._on_lockstep(r, p))
+            node.queryable(
+                robot.keys.lockstep, lambda p, r=robot: self._on_lockstep(r, p), on_loop=True
+            )
             if robot.vehicle is not None:
                 node.queryable(robot.keys.cmd, lambda p, r=robot: self._on_command(r, p))
 
@@ -223,7 +233,8 @@ class SimNode:
         robot.acks.append((ack.tick + lag, ack.tick, member.name, payload, ack))
 
     def _on_lockstep(self, robot: RobotSim, payload: bytes) -> bytes:
-        """Join, leave (carried out by the node's loop) or status (answered here)."""
+        """Join, leave or status, carried out and answered on the node's loop, between two
+        steps of the lockstep."""
         try:
             request = wire.decode(payload, wire.LockstepRequest)
             _check(request)
@@ -239,23 +250,39 @@ class SimNode:
             return wire.encode(wire.Reply(ok=False, error=error))
         if request.op == "status":
             return wire.encode(wire.Reply(ok=True, command="status", tick=tick, t=t))
-        apply = lambda _: self._apply_lockstep(robot, request)  # noqa: E731
-        self.node.work.put((robot.keys.lockstep, apply, payload))
-        return wire.encode(wire.Reply(ok=True, command=request.op, tick=tick))
+        first = self._apply_lockstep(robot, request)
+        return wire.encode(wire.Reply(ok=True, command=request.op, tick=tick, first=first))
 
-    def _apply_lockstep(self, robot: RobotSim, request: wire.LockstepRequest) -> None:
-        name = request.node
+    def _apply_lockstep(self, robot: RobotSim, request: wire.LockstepRequest) -> int | None:
+        """Carry out a join or a leave; for a join, the first tick whose batch is the
+        member's. A join repeated by the session holding the name (its reply was lost)
+        changes nothing, a leave from a session not holding it neither."""
+        name, session = request.node, request.session
+        holder = robot.holders.get(name)
+        held = holder is not None and session != "" and holder.request.session == session
+        if request.op == "join" and held and self._in(robot, name):
+            return holder.first
+        if request.op == "leave" and session != "" and holder is not None and not held:
+            return None
         robot.lockstep.leave(name)
         robot.joining.pop(name, None)
+        robot.holders.pop(name, None)
         robot.via_motors.discard(name)
         robot.collected.pop(name, None)
         if request.op == "leave":
-            return
+            return None
+        joining = robot.holders[name] = Joining(request, robot.batched + 1)
         if request.via == "motors":
             robot.via_motors.add(name)
         else:
             self.node.publisher(robot.keys.batch(name))
-            robot.joining[name] = Joining(request)
+            robot.joining[name] = joining
+        return joining.first
+
+    @staticmethod
+    def _in(robot: RobotSim, name: str) -> bool:
+        """Whether `name` is joining, a member, or a stand-alone vehicle of the robot."""
+        return name in robot.joining or name in robot.lockstep.members or name in robot.via_motors
 
     def _admit(self, robot: RobotSim) -> None:
         """Members whose batch subscription the sim now sees take part from the next tick
@@ -269,7 +296,7 @@ class SimNode:
             robot.down.pop(name, None)
             del robot.joining[name]
             request = joining.request
-            start = self.tick + 1 if self.started else 0
+            start = max(joining.first, self.tick + 1 if self.started else 0)
             wants = frozenset(request.wants)
             member = Member(name, request.every, request.lag, wants, request.ends, start)
             robot.lockstep.join(member)
@@ -358,6 +385,7 @@ class SimNode:
             key = robot.keys.batch(member.name)
             self._record(key, self.node.put(key, batch))
             robot.lockstep.sent(member, tick)
+        robot.batched = tick
 
     def _fill(
         self,

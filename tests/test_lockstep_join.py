@@ -6,7 +6,8 @@ machine, and the member asked again) changes nothing: the member's answer to tic
 places the vehicle, still counts. A process that takes over a member's name from one that
 went without leaving (killed) while the sim is paced on the wall clock is told the first
 tick whose batch is its own: the batches before it, sent to the one it replaces, it drops
-rather than answers, and the sim refuses none of its answers.
+rather than answers, and the sim refuses none of its answers; a leave from the one it
+replaces, late, does not take it out.
 """
 
 from __future__ import annotations
@@ -94,6 +95,7 @@ def test_a_replacement_is_told_its_first_tick_and_the_batches_before_it_are_not_
         with Node("placer", "r1", peer_options(connect=(launch.hub,))) as gone:
             assert gone.join_lockstep()
             assert gone.next_batch() is not None
+            session_gone = gone.peers()[0]
         # it went without leaving, as a killed process does; the sim still sends it batches
         with Node("placer", "r1", peer_options(connect=(launch.hub,))) as node:
             batches = _batches(node)
@@ -101,6 +103,8 @@ def test_a_replacement_is_told_its_first_tick_and_the_batches_before_it_are_not_
             join = wire.LockstepRequest(op="join", node="placer", session=node.peers()[0])
             first = _ask(node, join).first
             assert first is not None and first > max(b.tick for b in stale)
+            late = wire.LockstepRequest(op="leave", node="placer", session=session_gone)
+            assert _ask(node, late).command == "leave"  # ignored: it holds the name no more
             while (batch := _next(node, batches)).tick < first:
                 pass  # sent before the join was carried out
             node.ack(batch.tick, commands=["GetEstPos"])

@@ -252,6 +252,11 @@ IMPLAUSIBLE = [
     ),
     (wire.SonarBatch, b'{"v":1,"t":1,"ranges":[{"t":1,"sensor":2,"range":-0.5}]}', "range"),
     (wire.LockstepRequest, b'{"v":1,"op":"join","node":"perception","every":0}', "$.every"),
+    (
+        wire.LockstepRequest,
+        b'{"v":1,"op":"join","node":"perception","session":"' + b"z" * 65 + b'"}',
+        "$.session",
+    ),
 ]
 
 

@@ -121,18 +121,24 @@ def test_a_replacement_node_drops_the_batches_sent_to_the_one_it_replaces(
     tmp_path: Path,
 ) -> None:
     """Replaced ten times over at 50x on the wall clock, some batches meant for the process
-    gone reach the next: each node answers only its own, and the sim refuses none."""
+    gone reach the next: each node answers only its own, and the sim refuses none. (Each
+    goes once the sim has taken its answers: the reply to the last one's command has come
+    back. An answer of the process gone that came after its replacement's join would be
+    refused, rightly.)"""
     with Launch(log_dir=tmp_path) as launch:
         launch.start("sim", [*SIM, "--realtime", "50"], hub=True)
         answered = []
         for _ in range(10):
             with Node("placer", "r1", peer_options(connect=(launch.hub,))) as node:
                 assert node.join_lockstep()
-                for _ in range(5):
+                for commands in ([], [], [], [], ["GetEstPos"]):
                     batch = node.next_batch()
                     assert batch is not None
-                    node.ack(batch.tick)
+                    node.ack(batch.tick, commands=commands)
                     answered.append(batch.tick)
+                while not batch.replies:
+                    batch = node.next_batch()
+                    assert batch is not None
         assert launch.stop() == {"sim": 0}
     assert _refused(tmp_path / "sim.log") == []
     assert answered == sorted(answered)

@@ -405,17 +405,12 @@ def _fork_nodes(
 ) -> dict[str, Path]:
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
-    supervisor, whose work goes into `nodes` by process name. Their modules are imported
-    here first, once for all of them. A secure run's roles' configuration files
-    (ronde.secure), written first; none otherwise."""
-    from ronde.foxglove.scene import Scene
-    from ronde.perception.node import serve as perceive  # noqa: F401 (loaded once, before the forks)
-    from ronde.sim.core import SimConfig
-    from ronde.sim.node import serve as simulate
-    from ronde.sim.node import simulated
+    supervisor, whose work goes into `nodes` by process name. The sim imports its own
+    modules once forked (it is the only process that needs them), while this one imports
+    the members' modules, once for all of them, before it forks them. A secure run's roles'
+    configuration files (ronde.secure), written first; none otherwise."""
     from ronde.sim.script import load_world
     from ronde.supervisor.journal import remove as remove_journal
-    from ronde.supervisor.node import serve as supervise  # noqa: F401 (loaded once, before the forks)
 
     run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
     roles = {}
@@ -429,6 +424,11 @@ def _fork_nodes(
     robots = hosted_robots(spec)
 
     def sim() -> None:
+        from ronde.foxglove.scene import Scene
+        from ronde.sim.core import SimConfig
+        from ronde.sim.node import serve as simulate
+        from ronde.sim.node import simulated
+
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
         options = run_options(sim_endpoint, run, roles.get("sim"))
         scene = functools.partial(Scene, network)  # Foxglove's messages beside ronde's
@@ -443,6 +443,9 @@ def _fork_nodes(
     remove_journal(journal)  # a run starts its missions anew; a supervisor started again resumes
 
     launch.fork("sim", sim)
+    from ronde.perception.node import serve as perceive  # noqa: F401 (loaded once, before the forks)
+    from ronde.supervisor.node import serve as supervise  # noqa: F401 (loaded once, before the forks)
+
     if spec.foxglove is not None:  # it listens, as a watcher does: the members link to it
         viewer = peer_options(connect=(*sim_endpoint, *run), eager=True)
         if spec.secure:  # the viewer's credentials: linked to the hub alone

@@ -48,7 +48,6 @@ from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
-from ronde.recording import Beside, Recording, read_recording
 from ronde.runfile import MEDIA_TYPE, NAME, describe
 
 if TYPE_CHECKING:
@@ -203,6 +202,8 @@ def _file_message(log: RobotLog, key: str, payload: bytes) -> None:
 
 def read_logs(path: Path, robots: list[str]) -> dict[str, RobotLog]:
     """What a recording says about each robot; an unreadable sample is skipped."""
+    from ronde.recording import read_recording
+
     logs = {name: RobotLog() for name in robots}
     if not path.exists():
         return logs
@@ -225,45 +226,10 @@ class Filed(msgspec.Struct, frozen=True):
     clock: dict[str, float] = {}
 
 
-class FilingRecording(Recording):
-    """The sim's recording in a run, which also files the messages the report is made
-    from into `filed`, a frame of FRAME_MESSAGES at a time (`Filed`, each after its
-    length): the run reads those back at once, not the whole recording, and neither
-    process holds them all in memory twice."""
-
-    def __init__(
-        self, path: Path, filed: Path, beside: Callable[[int], Beside] | None = None
-    ) -> None:
-        super().__init__(path, beside=beside)
-        self._filed = filed.open("wb")
-        self._kept: list[tuple[str, bytes]] = []
-        self._filing: dict[str, bool] = {}  # whether a key's messages are filed
-
-    def add(self, key: str, payload: bytes, t: float, checked: bool = False) -> None:
-        super().add(key, payload, t, checked)
-        filing = self._filing.get(key)
-        if filing is None:
-            filing = self._filing[key] = wire.topic_type(key) in FILED
-        if filing:
-            self._kept.append((key, payload))
-            if len(self._kept) >= FRAME_MESSAGES:
-                self.file(Filed(messages=self._kept))
-                self._kept = []
-
-    def file(self, frame: Filed) -> None:
-        data = msgspec.msgpack.encode(frame)
-        self._filed.write(FRAME.pack(len(data)) + data)
-
-    def close(self) -> None:
-        self.file(Filed(messages=self._kept))
-        self._filed.close()
-        super().close()
-
-
 class FiledReader:
-    """What the sim of a run files for it (FilingRecording), read as it is written: each
-    robot's log and the sim's clock, from the frames it has written whole so far; a
-    message that is no message of its key is skipped."""
+    """What the sim of a run files for it (ronde.filing.FilingRecording), read as it is
+    written: each robot's log and the sim's clock, from the frames it has written whole so
+    far; a message that is no message of its key is skipped."""
 
     def __init__(self, path: Path, robots: list[str]) -> None:
         self.path = path
@@ -370,7 +336,8 @@ class Progress:
 
 
 def filed_path(spec: RunSpec) -> Path:
-    """Where the sim of a run of `spec` files what the report is made from (FilingRecording)."""
+    """Where the sim of a run of `spec` files what the report is made from
+    (ronde.filing.FilingRecording)."""
     return (spec.out / "logs" / "filed.msgpack").resolve()
 
 
@@ -424,6 +391,7 @@ def _fork_nodes(
     robots = hosted_robots(spec)
 
     def sim() -> None:
+        from ronde.filing import FilingRecording
         from ronde.foxglove.scene import Scene
         from ronde.sim.core import SimConfig
         from ronde.sim.node import serve as simulate

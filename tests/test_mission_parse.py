@@ -13,6 +13,8 @@ from ronde.missions.taskfile import (
     Task,
     TaskKind,
     Window,
+    _parser,
+    _tables,
     check_against,
     load_mission,
     parse_mission,
@@ -418,3 +420,31 @@ def test_known_names_pass() -> None:
 )
 def test_format_time(seconds: float, text: str) -> None:
     assert format_time(seconds) == text
+
+
+@pytest.fixture
+def fresh_parser():
+    """The task grammar built anew for the test, and again after it."""
+    _parser.cache_clear()
+    yield
+    _parser.cache_clear()
+
+
+def test_the_grammars_tables_kept_in_the_cache_parse_as_built_ones(
+    tmp_path, monkeypatch, fresh_parser
+):
+    text = "be at ward-a during 00:01:00-00:02:00\nsignal x within east-wing during +0s-+9m\n"
+    bad = "be at ward-c during 00:01:00-00:02:00\nsurvey east-wing at 00:01:00\n"
+    taken = tmp_path / "a-file"
+    taken.write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(taken))  # no cache folder: built, not kept
+    assert _tables() is False
+    built, built_errors = parse_mission(text, "m", NIGHT), errors(bad, NIGHT)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    _parser.cache_clear()
+    assert parse_mission(text, "m", NIGHT) == built  # built, and kept
+    kept = tmp_path / "ronde" / "taskfile.lark.tables"
+    assert kept.stat().st_size > 0
+    _parser.cache_clear()
+    assert parse_mission(text, "m", NIGHT) == built  # read from the cache
+    assert errors(bad, NIGHT) == built_errors

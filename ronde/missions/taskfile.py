@@ -8,6 +8,7 @@ one task per line in the paper's phrasing, every mistake reported with its line 
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -148,7 +149,21 @@ def _parser() -> Lark:
     """The grammar of `taskfile.lark`, with the times' patterns of ronde.missions.times."""
     grammar = files("ronde.missions").joinpath("taskfile.lark").read_text(encoding="utf-8")
     grammar += f"CLOCK: /{CLOCK.pattern}/\nOFFSET: /{OFFSET.pattern}/\n"
-    return Lark(grammar, start="task", parser="lalr")
+    return Lark(grammar, start="task", parser="lalr", cache=_tables())
+
+
+def _tables() -> str | bool:
+    """Where lark keeps the grammar's parse tables from one command to the next, in the
+    user's cache folder (it builds them again when the grammar or lark is not the one they
+    were built for): building them took every command that reads a mission 0.025 s of its
+    start. False, no keeping, where that folder cannot be made."""
+    try:
+        home = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+        folder = Path(home) / "ronde"
+        folder.mkdir(parents=True, exist_ok=True)
+    except (OSError, RuntimeError):  # no home, or not writable
+        return False
+    return str(folder / "taskfile.lark.tables")
 
 
 def _line_task(

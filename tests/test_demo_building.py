@@ -9,11 +9,11 @@ import msgspec
 import networkx as nx
 
 from ronde.demo import DEMO_BUILDING
-from ronde.demo.parsed import parsed_demo
 from ronde.places.graph import build_graph
 from ronde.places.load import load_network, parse_network
 from ronde.places.model import Door, Place, PlaceNetwork, Point, Procedure, Route
 from ronde.robot import RobotConfig
+from ronde.supervisor.demo_building import parsed_demo
 from ronde.supervisor.drivable import driving_faults, load_building
 
 ROBOT = RobotConfig()
@@ -323,7 +323,7 @@ def test_demo_every_place_reaches_every_other():
 
 
 def test_the_parsed_form_is_what_reading_the_building_gives():
-    # run `python -m ronde.demo.parsed` after editing lab.yaml
+    # run `python -m ronde.supervisor.demo_building` after editing lab.yaml
     text = DEMO_BUILDING.read_bytes().decode("utf-8")
     read = parse_network(text, str(DEMO_BUILDING), checks=(driving_faults,))
     assert parsed_demo(text) == read

@@ -38,6 +38,7 @@ LAYERS = [
     {
         "run",
         "runfile",
+        "filing",
         "scoring",
         "picture",
         "drawer",

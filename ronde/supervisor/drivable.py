@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from ronde.demo import DEMO_BUILDING
-from ronde.demo.parsed import parsed_demo
 from ronde.diagnostics import read_input
 from ronde.motion import DEFAULT_MOTION
 from ronde.places.geometry import (
@@ -40,6 +39,7 @@ from ronde.robot import RobotConfig
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
 from ronde.supervisor.behaviours.follow_route import PROCEDURES
 from ronde.supervisor.clothoid import ClothoidTurn, sharpness_for
+from ronde.supervisor.demo_building import parsed_demo
 from ronde.vehicle.protocol import MOVE_LIMITS, TURN_LIMITS
 from ronde.yamlcheck import MAX_BYTES
 

@@ -6,7 +6,7 @@ building's and the supervisor's checks) cost every command that flies the demo s
 of its start; decoding the parsed form costs a millisecond. It is used only while the YAML's
 text is the one it was made from: an edited `lab.yaml` is read and checked as any building
 is (and its errors told with their lines), until the parsed form is written again with
-`python -m ronde.demo.parsed`.
+`python -m ronde.supervisor.demo_building`.
 """
 
 from __future__ import annotations

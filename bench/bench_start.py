@@ -60,7 +60,8 @@ def main() -> None:
     repeat = parser.parse_args().repeat
     compileall.compile_dir(Path(ronde.__file__).parent, quiet=1)
     print(f"load average before: {' '.join(f'{load:.2f}' for load in os.getloadavg())}")
-    _show("ronde run on the demo", [_fly(["run"], "report.json") for _ in range(repeat)])
+    demo = ["run", "--listen", "tcp/127.0.0.1:0"]  # any free port: another run may hold 7447
+    _show("ronde run on the demo", [_fly(demo, "report.json") for _ in range(repeat)])
     with tempfile.TemporaryDirectory() as folder:
         scenario = _scenario(10, Path(folder))
         _show("10 robots by scenario", [_fly(["scenario", str(scenario)], "seed-0/report.json")])

@@ -10,11 +10,9 @@ import networkx as nx
 
 from ronde.demo import DEMO_BUILDING
 from ronde.places.graph import build_graph
-from ronde.places.load import load_network, parse_network
+from ronde.places.load import load_network
 from ronde.places.model import Door, Place, PlaceNetwork, Point, Procedure, Route
 from ronde.robot import RobotConfig
-from ronde.supervisor.demo_building import parsed_demo
-from ronde.supervisor.drivable import driving_faults, load_building
 
 ROBOT = RobotConfig()
 # Half the body's width plus a margin: a route's centre line stays this far from walls.
@@ -320,20 +318,3 @@ def test_demo_every_place_reaches_every_other():
     graph = build_graph(NETWORK)
     assert set(graph.nodes) == set(NETWORK.places)
     assert nx.is_strongly_connected(graph)
-
-
-def test_the_parsed_form_is_what_reading_the_building_gives():
-    # run `python -m ronde.supervisor.demo_building` after editing lab.yaml
-    text = DEMO_BUILDING.read_bytes().decode("utf-8")
-    read = parse_network(text, str(DEMO_BUILDING), checks=(driving_faults,))
-    assert parsed_demo(text) == read
-    assert load_building(DEMO_BUILDING) == read
-
-
-def test_the_parsed_form_is_not_used_for_another_text(tmp_path):
-    text = DEMO_BUILDING.read_bytes().decode("utf-8")
-    assert parsed_demo(text + "\n") is None
-    assert parsed_demo(text.replace("x: 3.75", "x: 3.5")) is None
-    copy = tmp_path / "lab.yaml"  # another building of the same text is read, not taken
-    copy.write_text(text)
-    assert load_building(copy) == parse_network(text, str(copy), checks=(driving_faults,))

@@ -20,8 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ronde.demo import DEMO_BUILDING
-from ronde.diagnostics import read_input
 from ronde.motion import DEFAULT_MOTION
 from ronde.places.geometry import (
     Fault,
@@ -33,15 +31,13 @@ from ronde.places.geometry import (
     sweep,
     ways,
 )
-from ronde.places.load import parse_network
+from ronde.places.load import load_network
 from ronde.places.model import PlaceNetwork, Point, Procedure
 from ronde.robot import RobotConfig
 from ronde.supervisor.behaviours.clothoid_route import plan_runs
 from ronde.supervisor.behaviours.follow_route import PROCEDURES
 from ronde.supervisor.clothoid import ClothoidTurn, sharpness_for
-from ronde.supervisor.demo_building import parsed_demo
 from ronde.vehicle.protocol import MOVE_LIMITS, TURN_LIMITS
-from ronde.yamlcheck import MAX_BYTES
 
 SAMPLE = 0.05  # m: arc length between two sampled points of a clothoid turn
 
@@ -50,14 +46,8 @@ Corner = tuple[str, str, str, int, int]  # a, b, c, first route, second route
 
 def load_building(path: Path) -> PlaceNetwork:
     """Read and validate the place network in the YAML file at `path`: its structure, its
-    geometry and what the supervisor can drive in it, every fault at once. The demo
-    building is taken from its parsed form while that was made from the file's text."""
-    text = read_input(path, MAX_BYTES)
-    if path.resolve() == DEMO_BUILDING:
-        network = parsed_demo(text)
-        if network is not None:
-            return network
-    return parse_network(text, str(path), checks=(driving_faults,))
+    geometry and what the supervisor can drive in it, every fault at once."""
+    return load_network(path, checks=(driving_faults,))
 
 
 def driving_faults(network: PlaceNetwork, robot: RobotConfig, lines: Lines) -> list[Fault]:

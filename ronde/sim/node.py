@@ -374,8 +374,17 @@ class SimNode:
         self._record_acks(robot, sys.maxsize)
 
     def _batches(self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None) -> None:
-        """The tick's batch to every member due, with the parts it wants."""
+        """The tick's batch to every member due, with the parts it wants, recorded."""
+        for key, payload in self._send_batches(robot, out, pose):
+            self._record(key, payload)
+
+    def _send_batches(
+        self, robot: RobotSim, out: TickOutput, pose: wire.Pose | None
+    ) -> list[tuple[str, bytes]]:
+        """The tick's batch to every member due, with the parts it wants; each key and
+        payload sent, for the recording."""
         tick = out.clock.tick
+        sent = []
         for sonar, events in robot.collected.values():
             sonar += out.sonar.ranges
             events += out.events
@@ -383,9 +392,10 @@ class SimNode:
             batch = wire.Batch(tick=tick, t=out.clock.t, dt=out.clock.dt)
             self._fill(robot, member, batch, out, pose)
             key = robot.keys.batch(member.name)
-            self._record(key, self.node.put(key, batch))
+            sent.append((key, self.node.put(key, batch)))
             robot.lockstep.sent(member, tick)
         robot.batched = tick
+        return sent
 
     def _fill(
         self,
@@ -425,8 +435,9 @@ class SimNode:
     # The hosted vehicle's cycle
 
     def _cycle(self, robot: RobotSim, out: TickOutput) -> None:
-        """Commands due, the vehicle's cycle on the tick's encoders, the tick's messages
-        and batches."""
+        """Commands due, the vehicle's cycle on the tick's encoders, the tick's batches,
+        then its messages. The batches go out first, so that the members work while the sim
+        publishes and records the rest; the recording has them last (docs/design.md §1.1)."""
         tick = out.clock.tick
         assert robot.vehicle is not None
         if robot.down or any(e.kind == "fault" for e in out.events):
@@ -436,11 +447,13 @@ class SimNode:
             motors, pose = robot.vehicle.step(tick, out.encoders)
             said = robot.vehicle.take_events()
         robot.core.set_motors(motors.left, motors.right)
+        sent = self._send_batches(robot, out, pose)
         self._publish(robot, out, pose)
         self._offer(robot.keys.motors, motors)
         for event in said:
             self._offer(robot.keys.vehicle_events, event)
-        self._batches(robot, out, pose)
+        for key, payload in sent:
+            self._record(key, payload)
 
     # Faults
 

@@ -28,15 +28,22 @@ import time
 from collections.abc import Callable, Iterator
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, BinaryIO, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
+import foxglove
 import msgspec
+from foxglove import Schema
+from foxglove.mcap import MCAPWriteOptions
+from mcap import records
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, McapRecord, Message, Metadata
+from mcap.records import Attachment, McapRecord, Message, Metadata
 from mcap.stream_reader import StreamReader
-from mcap.writer import MCAP0_MAGIC, Writer
+from mcap.writer import MCAP0_MAGIC
 
 from ronde import wire
+
+if TYPE_CHECKING:
+    from foxglove._foxglove_py import BaseChannel
 
 Carried = tuple[str, Any, float]  # a topic, a message of its own schema, its sim time
 
@@ -62,7 +69,9 @@ TIME = "ronde-time"  # the metadata that says when the recording started
 class Recording:
     """An MCAP file being written, one channel per key; its log times count from `start`
     (wall-clock ns since the epoch; by default, now). With `beside` (made for the start),
-    it carries the channels that gives too."""
+    it carries the channels that gives too. The file is written by the Foxglove SDK's
+    MCAP writer (compiled: a message costs a few microseconds), in a context of its own,
+    so that no other sink of the process hears the recording."""
 
     def __init__(
         self,
@@ -70,36 +79,44 @@ class Recording:
         start: int | None = None,
         beside: Callable[[int], Beside] | None = None,
     ) -> None:
-        self._file: BinaryIO = path.open("wb")
-        self._writer = Writer(self._file)
-        self._writer.start(profile="", library="ronde")
+        self._context = foxglove.Context()
+        # zstd in this thread, not a pool of its own; each chunk written whole, never a
+        # chunk begun on disk and finished later (a file cut short ends at a whole chunk)
+        options = MCAPWriteOptions(profile="", compression_threads=0, disable_seeking=True)
+        self._writer = foxglove.open_mcap(
+            path, allow_overwrite=True, context=self._context, writer_options=options
+        )
         self.start = time.time_ns() if start is None else start
         date = datetime.fromtimestamp(self.start / 1e9, UTC).isoformat()
-        self._writer.add_metadata(TIME, {"start_ns": str(self.start), "start": date})
-        self._channels: dict[tuple[str, str], int] = {}  # (key, encoding) -> channel
-        self._json: dict[str, int] = {}  # key -> its JSON channel, once there is one
-        self._schemas: dict[type, int] = {}
-        self._sequence = 0
+        self._writer.write_metadata(TIME, {"start_ns": str(self.start), "start": date})
+        self._channels: dict[tuple[str, str], BaseChannel] = {}  # (key, encoding) -> channel
+        self._json: dict[str, BaseChannel] = {}  # key -> its JSON channel, once there is one
+        self._schemas: dict[type, Schema] = {}
         self._beside = beside(self.start) if beside is not None else None
-        self._carried: dict[str, int] = {}  # topic -> channel
+        self._carried: dict[str, BaseChannel] = {}  # topic -> channel
         if self._beside is not None:
             self._carry(self._beside.map())
 
-    def _channel(self, key: str, encoding: str) -> int:
+    def _channel(self, key: str, encoding: str) -> BaseChannel:
         channel = self._channels.get((key, encoding))
         if channel is None:
-            kind, schema = wire.topic_type(key), 0
+            kind, schema = wire.topic_type(key), None
             if kind is not None and encoding == JSON:
-                schema = self._schemas.get(kind, 0)
-                if not schema:
+                schema = self._schemas.get(kind)
+                if schema is None:
                     data = msgspec.json.encode(msgspec.json.schema(kind))
-                    schema = self._writer.register_schema(kind.__name__, "jsonschema", data)
+                    schema = Schema(name=kind.__name__, encoding="jsonschema", data=data)
                     self._schemas[kind] = schema
-            channel = self._writer.register_channel(key, encoding, schema)
+            channel = self._open(key, encoding, schema)
             self._channels[(key, encoding)] = channel
             if encoding == JSON:
                 self._json[key] = channel
         return channel
+
+    def _open(self, topic: str, encoding: str, schema: Schema | None) -> BaseChannel:
+        """A channel of the recording's context (the context's own constructor: the SDK's
+        Channel would give a channel of no schema an empty JSON one)."""
+        return self._context._create_channel(topic, message_encoding=encoding, schema=schema)
 
     def add(self, key: str, payload: bytes, t: float, checked: bool = False) -> None:
         """Record `payload`, heard on `key` at sim time t; `checked` when it is known to be
@@ -111,9 +128,7 @@ class Recording:
         if channel is None:
             encoding = JSON if checked or _is_message(key, payload) else RAW
             channel = self._channel(key, encoding)
-        stamp = self.start + int(max(t, 0.0) * 1e9)
-        self._sequence += 1
-        self._writer.add_message(channel, stamp, payload, stamp, self._sequence)
+        channel.log(payload, self.start + int(max(t, 0.0) * 1e9))
         if self._beside is not None and encoding == JSON:
             self._carry(self._beside.take(key, payload, t))
 
@@ -121,25 +136,17 @@ class Recording:
         """Record messages of their own schemas at their sim times, each on its topic's
         channel."""
         for topic, message, t in messages:
-            stamp = self.start + int(max(t, 0.0) * 1e9)
             channel = self._carried.get(topic)
             if channel is None:
                 schema = message.get_schema()
-                kind = type(message)
-                schema_id = self._schemas.get(kind, 0)
-                if not schema_id:
-                    schema_id = self._writer.register_schema(
-                        schema.name, schema.encoding, schema.data
-                    )
-                    self._schemas[kind] = schema_id
-                channel = self._writer.register_channel(topic, schema.encoding, schema_id)
-                self._carried[topic] = channel
-            self._sequence += 1
-            self._writer.add_message(channel, stamp, message.encode(), stamp, self._sequence)
+                channel = self._carried[topic] = self._open(topic, schema.encoding, schema)
+            channel.log(message.encode(), self.start + int(max(t, 0.0) * 1e9))
 
     def attach(self, name: str, data: bytes, media_type: str) -> None:
         """Carry the file `name` in the recording."""
-        self._writer.add_attachment(self.start, self.start, name, media_type, data)
+        self._writer.attach(
+            log_time=self.start, create_time=self.start, name=name, media_type=media_type, data=data
+        )
 
     def flush(self) -> None:
         """Write out what was recorded so far, as a chunk a reader finds if the file is
@@ -147,8 +154,7 @@ class Recording:
         self._writer.flush()
 
     def close(self) -> None:
-        self._writer.finish()
-        self._file.close()
+        self._writer.close()
 
     def __enter__(self) -> Recording:
         return self
@@ -203,7 +209,7 @@ def read_recording(path: Path) -> Iterator[tuple[str, bytes, int]]:
     topics: dict[int, str] = {}
     start = 0
     for record in _records(path):
-        if isinstance(record, Channel):
+        if isinstance(record, records.Channel):
             if record.message_encoding in (JSON, RAW):
                 topics[record.id] = record.topic
         elif isinstance(record, Message) and record.channel_id in topics:

@@ -89,6 +89,7 @@ class Node:
             what: Counter() for what in ("sent", "unsent", "received")
         }
         self._counting = threading.Lock()  # zenoh's threads count what is received
+        # (what is put or offered, the node's loop alone counts: its one thread puts)
 
     def __enter__(self) -> Node:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -109,9 +110,9 @@ class Node:
         if self.says_counts:
             self._say(f"counted {json.dumps(self.counted, sort_keys=True)}")
 
-    def _count(self, what: str, key: str) -> None:
+    def _received(self, key: str) -> None:
         with self._counting:
-            self.counted[what][key] += 1
+            self.counted["received"][key] += 1
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         self.stopping.set()
@@ -142,7 +143,7 @@ class Node:
                 handler = chunks.get(prefix)
                 if handler is None:
                     return
-            self._count("received", key)
+            self._received(key)
             self.work.put((key, handler, sample.payload.to_bytes()))
 
         subscriber = self._session().declare_subscriber(
@@ -155,7 +156,7 @@ class Node:
 
         def on_sample(sample: zenoh.Sample) -> None:
             key = str(sample.key_expr)
-            self._count("received", key)
+            self._received(key)
             self.work.put((key, functools.partial(handler, key), sample.payload.to_bytes()))
 
         subscriber = self._session().declare_subscriber(
@@ -205,7 +206,7 @@ class Node:
         """Publish `message` on `key`; the payload sent."""
         payload = wire.encode(message)
         self.publisher(key).put(payload)
-        self._count("sent", key)
+        self.counted["sent"][key] += 1
         return payload
 
     def offer(self, key: str, message: Any) -> bytes:
@@ -215,7 +216,7 @@ class Node:
         heard = self._matched[key]
         if heard:
             publisher.put(payload)
-        self._count("sent" if heard else "unsent", key)
+        self.counted["sent" if heard else "unsent"][key] += 1
         return payload
 
     def peers(self) -> tuple[str, set[str]]:
@@ -242,8 +243,8 @@ class Node:
 
     def drain(self) -> None:
         """Run every job already queued."""
-        while self.run_once(0.0):
-            pass
+        while not self.work.empty():  # one loop takes them: a job seen is there to take
+            self.run_once(0.0)
 
     def spin(self) -> None:
         """Run queued jobs until SIGTERM or SIGINT."""

@@ -43,8 +43,8 @@ def test_a_correction_taken_late_is_the_one_taken_at_once() -> None:
     at_once, late = _vehicle(), _vehicle()
     _run(at_once, range(0, 11))
     _run(late, range(0, 11))
-    at_once.schedule("perception", 10, 1, _correction(at_once.pose(10)))
-    late.schedule("perception", 10, 3, _correction(late.pose(10)))
+    at_once.schedule("perception", 10, 1, [_correction(at_once.pose(10))])
+    late.schedule("perception", 10, 3, [_correction(late.pose(10))])
     first = _run(at_once, range(11, 20))
     second = _run(late, range(11, 20))
     assert first[0] != second[0]  # the late one took it two cycles later
@@ -58,7 +58,7 @@ def test_a_reset_taken_late_counts_from_its_tick() -> None:
     at_once, late = HostedVehicle(VehicleCore()), HostedVehicle(VehicleCore())
     for vehicle, lag in ((at_once, 1), (late, 2)):
         _run(vehicle, range(0, 5))
-        vehicle.schedule("supervisor", 4, lag, RESET)
+        vehicle.schedule("supervisor", 4, lag, [RESET])
     assert _run(at_once, range(5, 12))[2:] == _run(late, range(5, 12))[2:]
     reply = late.take_replies("supervisor")[0]
     assert reply.ok and (reply.x, reply.y, reply.theta) == (1.0, 2.0, 0.5)
@@ -69,10 +69,10 @@ def test_commands_of_a_boundary_apply_by_tick_member_and_order_not_arrival() -> 
     for order in ((0, 1, 2), (2, 1, 0), (1, 2, 0)):
         vehicle = _vehicle()
         _run(vehicle, range(0, 8))
-        sends = [
-            ("supervisor", 7, 1, "m 0.5, 0.2"),
-            ("perception", 6, 2, _correction(vehicle.pose(6))),
-            ("supervisor", 7, 1, "m, 0.4"),
+        sends = [  # three acknowledgements, each with its commands in order
+            ("supervisor", 7, 1, ["m 0.5, 0.2", "m, 0.4"]),
+            ("perception", 6, 2, [_correction(vehicle.pose(6))]),
+            ("driver", 7, 1, ["t 10"]),
         ]
         for index in order:
             vehicle.schedule(*sends[index])
@@ -83,7 +83,7 @@ def test_commands_of_a_boundary_apply_by_tick_member_and_order_not_arrival() -> 
 def test_a_motion_command_acts_from_its_boundary() -> None:
     vehicle = _vehicle()
     _run(vehicle, range(0, 3))
-    vehicle.schedule("supervisor", 2, 2, "m 1, 0.3, 0.3")
+    vehicle.schedule("supervisor", 2, 2, ["m 1, 0.3, 0.3"])
     poses = _run(vehicle, range(3, 6))
     assert [p.move_state for p in poses] != ["HOLD"] * 3
     assert poses[0].move_state == "HOLD"
@@ -94,8 +94,9 @@ def test_a_motion_command_acts_from_its_boundary() -> None:
 def test_replies_come_in_the_order_of_the_commands_refusals_too() -> None:
     vehicle = _vehicle()
     _run(vehicle, range(0, 3))
-    for text in ("m two", "stop", "CorrectPos [0, 0, 0], [[1, 2, 3]]", "GetEstSpeed"):
-        vehicle.schedule("driver", 2, 1, text)
+    vehicle.schedule(
+        "driver", 2, 1, ["m two", "stop", "CorrectPos [0, 0, 0], [[1, 2, 3]]", "GetEstSpeed"]
+    )
     _run(vehicle, range(3, 4))
     replies = vehicle.take_replies("driver")
     assert [r.ok for r in replies] == [False, True, False, True]
@@ -107,7 +108,9 @@ def test_a_refused_correction_changes_nothing() -> None:
     refused, untouched = _vehicle(), _vehicle()
     for vehicle in (refused, untouched):
         _run(vehicle, range(0, 6))
-    refused.schedule("perception", 5, 3, "CorrectPos [1, 1, 1], [[2, 0, 0], [0, 2, 0], [0, 0, 2]]")
+    refused.schedule(
+        "perception", 5, 3, ["CorrectPos [1, 1, 1], [[2, 0, 0], [0, 2, 0], [0, 0, 2]]"]
+    )
     assert _run(refused, range(6, 12)) == _run(untouched, range(6, 12))
     assert "positive definite" in (refused.take_replies("perception")[0].error or "")
 

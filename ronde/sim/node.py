@@ -228,8 +228,7 @@ class SimNode:
         lag = 1 if ack.tick == 0 or robot.vehicle is None else member.lag
         if robot.vehicle is not None:
             with robot.lock:
-                for text in ack.commands:
-                    robot.vehicle.schedule(member.name, ack.tick, lag, text)
+                robot.vehicle.schedule(member.name, ack.tick, lag, ack.commands)
         robot.acks.append((ack.tick + lag, ack.tick, member.name, payload, ack))
 
     def _on_lockstep(self, robot: RobotSim, payload: bytes) -> bytes:

@@ -77,7 +77,7 @@ class VehicleCore:
             x=x,
             y=y,
             theta=theta,
-            cov=self.odometry.covariance.tolist(),
+            cov=self.odometry.cov_rows,
             v_s=self.v_s,
             v_theta=self.v_theta,
             move_state=self.move.state,
@@ -189,6 +189,4 @@ class VehicleCore:
 
     def _pose_reply(self, name: str) -> wire.Reply:
         x, y, theta = self.odometry.pose
-        return wire.Reply(
-            ok=True, command=name, x=x, y=y, theta=theta, cov=self.odometry.covariance.tolist()
-        )
+        return wire.Reply(ok=True, command=name, x=x, y=y, theta=theta, cov=self.odometry.cov_rows)

@@ -16,6 +16,7 @@ Pure and deterministic: no clock, no I/O; the node serialises the calls.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import msgspec
@@ -54,21 +55,19 @@ class HostedVehicle:
         self._log: dict[int, list[protocol.Command]] = {}  # pose commands taken before each cycle
         self._poses: dict[int, wire.Pose] = {}  # the estimate of each cycle, as held now
         self._replies: dict[str, list[wire.Reply]] = {}
-        self._seq: dict[tuple[str, int], int] = {}
 
-    def schedule(self, member: str, stamp: int, lag: int, text: str) -> None:
-        """A member's command computed on tick `stamp`: it takes effect before the cycle of
-        tick stamp + lag (or the next cycle, if that one is past); its reply waits in
-        `take_replies`."""
-        seq = self._seq.get((member, stamp), 0)
-        self._seq[(member, stamp)] = seq + 1
+    def schedule(self, member: str, stamp: int, lag: int, texts: Sequence[str]) -> None:
+        """A member's commands computed on tick `stamp` (its acknowledgement's, in order):
+        they take effect before the cycle of tick stamp + lag (or the next cycle, if that
+        one is past); their replies wait in `take_replies`."""
         effect = max(stamp + lag, self.tick + 1)
-        try:
-            command: protocol.Command | None = protocol.parse(text)
-            error = None
-        except ValueError as exc:
-            command, error = None, str(exc)
-        self._scheduled.append(Scheduled(effect, stamp, member, seq, command, error))
+        for seq, text in enumerate(texts):
+            try:
+                command: protocol.Command | None = protocol.parse(text)
+                error = None
+            except ValueError as exc:
+                command, error = None, str(exc)
+            self._scheduled.append(Scheduled(effect, stamp, member, seq, command, error))
 
     def take_events(self) -> list[wire.VehicleEvent]:
         """The controller's events since the last call."""
@@ -93,7 +92,6 @@ class HostedVehicle:
         due = sorted(s for s in self._scheduled if s.effect <= tick)
         if due:
             self._scheduled = [s for s in self._scheduled if s.effect > tick]
-            self._seq = {key: n for key, n in self._seq.items() if key[1] > tick - self.history}
         for item in due:
             if item.command is None:
                 reply = wire.Reply(ok=False, error=item.error)

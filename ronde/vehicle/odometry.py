@@ -113,6 +113,11 @@ class Odometry:
         return np.array(self._cov)
 
     @property
+    def cov_rows(self) -> list[list[float]]:
+        """C as rows of floats, as a message carries it (without making an array)."""
+        return [list(row) for row in self._cov]
+
+    @property
     def state(self) -> State:
         """(x, y, theta, C), immutable: what `restore` takes back."""
         return self.x, self.y, self.theta, self._cov

@@ -130,7 +130,9 @@ class Recording:
             channel = self._channel(key, encoding)
         channel.log(payload, self.start + int(max(t, 0.0) * 1e9))
         if self._beside is not None and encoding == JSON:
-            self._carry(self._beside.take(key, payload, t))
+            carried = self._beside.take(key, payload, t)
+            if carried:
+                self._carry(carried)
 
     def _carry(self, messages: list[Carried]) -> None:
         """Record messages of their own schemas at their sim times, each on its topic's

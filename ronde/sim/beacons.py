@@ -42,8 +42,8 @@ class BeaconSensor:
         """Every beacon seen from the pose at sim time t; each beacon draws the same each time."""
         robot = self.robot
         sightings = []
-        for name, beacon in self.beacons.items():
-            z_range, z_bearing = self.rng.standard_normal(2)
+        draws = self.rng.standard_normal((len(self.beacons), 2)).tolist()  # in one call
+        for (name, beacon), (z_range, z_bearing) in zip(self.beacons.items(), draws, strict=True):
             seen = sight(pose, beacon, robot.beacon_max_range, clear)
             if seen is None:
                 continue
@@ -51,8 +51,8 @@ class BeaconSensor:
             sightings.append(
                 BeaconSighting(
                     beacon=name,
-                    range=distance + robot.beacon_sigma_range * float(z_range),
-                    bearing=wrap(bearing + robot.beacon_sigma_bearing * float(z_bearing)),
+                    range=distance + robot.beacon_sigma_range * z_range,
+                    bearing=wrap(bearing + robot.beacon_sigma_bearing * z_bearing),
                 )
             )
         return BeaconBatch(t=t, sightings=sightings)

@@ -161,9 +161,15 @@ class Odometry:
             raise ValueError("innovation Y must be 3 finite numbers")
         if gain is None:
             raise ValueError("gain K must be a 3x3 matrix of finite numbers")
-        C = self._cov
-        KC = [[k[0] * C[0][j] + k[1] * C[1][j] + k[2] * C[2][j] for j in range(3)] for k in gain]
-        difference = [[C[i][j] - KC[i][j] for j in range(3)] for i in range(3)]
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = C = self._cov
+        difference = [  # row i of C - K C: C's row i less K's row i times C
+            (
+                x0 - (k0 * a0 + k1 * b0 + k2 * c0),
+                x1 - (k0 * a1 + k1 * b1 + k2 * c1),
+                x2 - (k0 * a2 + k1 * b2 + k2 * c2),
+            )
+            for (k0, k1, k2), (x0, x1, x2) in zip(gain, C, strict=True)
+        ]
         corrected = positive_definite(difference, "corrected covariance C - K C")
         dx, dy, dth = (k[0] * y[0] + k[1] * y[1] + k[2] * y[2] for k in gain)
         if not all(math.isfinite(v) for v in (self.x + dx, self.y + dy, self.theta + dth)):

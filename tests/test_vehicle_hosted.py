@@ -64,6 +64,30 @@ def test_a_reset_taken_late_counts_from_its_tick() -> None:
     assert reply.ok and (reply.x, reply.y, reply.theta) == (1.0, 2.0, 0.5)
 
 
+def test_corrections_of_one_acknowledgement_taken_late_are_those_taken_one_by_one() -> None:
+    together, one_by_one = _vehicle(), _vehicle()
+    _run(together, range(0, 11))
+    _run(one_by_one, range(0, 11))
+    refused = "CorrectPos [1, 1, 1], [[2, 0, 0], [0, 2, 0], [0, 0, 2]]"
+    texts = [_correction(together.pose(10)), refused, _correction(together.pose(10))]
+    together.schedule("perception", 10, 3, texts)
+    # a question between two corrections: each correction goes back and runs forward alone
+    between = [texts[0], "GetEstSpeed", texts[1], "GetEstSpeed", texts[2]]
+    one_by_one.schedule("perception", 10, 3, between)
+    assert _run(together, range(11, 16)) == _run(one_by_one, range(11, 16))
+    nine = together.pose(9)  # later, the estimate of tick 9 moved: run through them again
+    assert nine is not None
+    moved = f"ResetPos [{nine.x + 0.1}, {nine.y}, {nine.theta}]"
+    for vehicle in (together, one_by_one):
+        vehicle.schedule("supervisor", 9, 8, [moved])
+    assert _run(together, range(16, 20)) == _run(one_by_one, range(16, 20))
+    assert [together.pose(t) for t in range(9, 20)] == [one_by_one.pose(t) for t in range(9, 20)]
+    replies = together.take_replies("perception")
+    assert [r.ok for r in replies] == [True, False, True]
+    alone = [r for r in one_by_one.take_replies("perception") if r.command != "GetEstSpeed"]
+    assert replies == alone
+
+
 def test_commands_of_a_boundary_apply_by_tick_member_and_order_not_arrival() -> None:
     poses = []
     for order in ((0, 1, 2), (2, 1, 0), (1, 2, 0)):

@@ -8,14 +8,18 @@ not matter. A pose command (CorrectPos, ResetPos) speaks of the estimate of tick
 applied to the state the vehicle held after its cycle of tick k, and the odometric
 increments (dS, dtheta) of the cycles since are run again from there (§4.4-4.5), with the
 pose commands those cycles took, so a correction computed against the estimate of tick k
-is exact however late it takes effect. An outside client's command is applied at once,
-between two cycles, and answered from the state it met.
+is exact however late it takes effect. Pose commands that follow one another at a
+boundary for the same estimate (an acknowledgement's corrections) are applied together and
+the cycles since run again once, with the result of running them again after each. An
+outside client's command is applied at once, between two cycles, and answered from the
+state it met.
 
 Pure and deterministic: no clock, no I/O; the node serialises the calls.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -92,12 +96,14 @@ class HostedVehicle:
         due = sorted(s for s in self._scheduled if s.effect <= tick)
         if due:
             self._scheduled = [s for s in self._scheduled if s.effect > tick]
-        for item in due:
-            if item.command is None:
-                reply = wire.Reply(ok=False, error=item.error)
-            else:
-                reply = self._take(item.command, item.stamp)
-            self._replies.setdefault(item.member, []).append(reply)
+        for stamp, group in itertools.groupby(due, key=self._estimate):
+            items = list(group)
+            if stamp is None:
+                replies = [self._answer(item) for item in items]
+            else:  # pose commands given for one estimate: the cycles since run again once
+                replies = self._correct([item.command for item in items], stamp)
+            for item, reply in zip(items, replies, strict=True):
+                self._replies.setdefault(item.member, []).append(reply)
         motors, pose = self.core.step(encoders)
         self.tick = tick
         self._after[tick] = self.core.odometry.state
@@ -113,26 +119,45 @@ class HostedVehicle:
         taken since for that tick or an earlier one included. None when not kept."""
         return self._poses.get(tick)
 
+    def _estimate(self, item: Scheduled) -> int | None:
+        """The tick whose estimate a scheduled pose command goes back to; None for any
+        other command (and for one before the first cycle)."""
+        return self._back_to(item.stamp) if isinstance(item.command, POSE_COMMANDS) else None
+
+    def _back_to(self, stamp: int) -> int | None:
+        if stamp > self.tick or stamp not in self._after:
+            stamp = self.tick  # too old to go back to: it stands for the estimate of now
+        return stamp if stamp in self._after else None
+
+    def _answer(self, item: Scheduled) -> wire.Reply:
+        if item.command is None:
+            return wire.Reply(ok=False, error=item.error)
+        return self._take(item.command, item.stamp)
+
     def _take(self, command: protocol.Command, stamp: int) -> wire.Reply:
         """Apply one command now: a pose command to the estimate of tick `stamp`, then run
         forward again; any other to the controller as it is."""
-        if not isinstance(command, POSE_COMMANDS):
+        back = self._back_to(stamp) if isinstance(command, POSE_COMMANDS) else None
+        if back is None:
             return self.core.apply(command)
-        if stamp > self.tick or stamp not in self._after:
-            stamp = self.tick  # too old to go back to: it stands for the estimate of now
-        if stamp not in self._after:  # before the first cycle
-            return self.core.apply(command)
+        return self._correct([command], back)[0]
+
+    def _correct(self, commands: list[protocol.Command], stamp: int) -> list[wire.Reply]:
+        """Apply pose commands, in order, to the estimate of tick `stamp` (one that is
+        kept), after those taken for it before, then run the cycles since forward again;
+        a refused one leaves the estimate as the others made it."""
         odometry = self.core.odometry
         now = odometry.state
         odometry.restore(self._after[stamp])
         taken = self._log.setdefault(stamp + 1, [])
         for earlier in taken:
             self.core.apply(earlier)
-        reply = self.core.apply(command)
-        if not reply.ok:
+        replies = [self.core.apply(command) for command in commands]
+        applied = [command for command, reply in zip(commands, replies, strict=True) if reply.ok]
+        if not applied:
             odometry.restore(now)
-            return reply
-        taken.append(command)
+            return replies
+        taken += applied
         for cycle in range(stamp + 1, self.tick + 1):
             increment = self._increments[cycle]
             if increment is not None:
@@ -144,4 +169,4 @@ class HostedVehicle:
             )
             for later in self._log.get(cycle + 1, []):
                 self.core.apply(later)  # a refusal now leaves the state as it is
-        return reply
+        return replies

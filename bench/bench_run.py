@@ -223,7 +223,10 @@ def _show(name: str, flights: list[Flight], target: float) -> None:
         f"  deliveries per simulated second: {sum(per_second.values()):.1f} "
         f"({', '.join(f'{kind} {n:.1f}' for kind, n in sorted(per_second.items()))})"
     )
-    print("  per process: CPU per tick; peak memory (VmHWM)")
+    print(
+        "  per process: CPU per tick (the run's own: the run process and its picture"
+        " together, start and end included); peak memory (VmHWM)"
+    )
     cpu = {"run": best.run_cpu} | {n: used["cpu_s"] for n, used in best.report["nodes"].items()}
     for name in dict.fromkeys([*cpu, *best.peaks]):
         per_tick = f"{cpu[name] / ticks * 1e6:7.1f} us" if name in cpu else " " * 10

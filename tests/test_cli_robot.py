@@ -29,11 +29,14 @@ HOSTINGS = {
 
 
 @contextlib.contextmanager
-def robot(hub: str, hosting: str) -> Iterator[None]:
-    """A sim on `hub` with its vehicle hosted as `hosting` says, stopped at the end."""
+def robot(hub: str, hosting: str, link: tuple[str, ...] = ()) -> Iterator[None]:
+    """A sim on `hub` (listening there, or linked as `link` says) with its vehicle hosted as
+    `hosting` says, stopped at the end."""
     sim_args, others = HOSTINGS[hosting]
     processes = [
-        start_ronde("sim", "--places", ARENA, "--start", "centre", *sim_args, "--listen", hub)
+        start_ronde(
+            "sim", "--places", ARENA, "--start", "centre", *sim_args, *(link or ("--listen", hub))
+        )
     ]
     processes += [start_ronde(*args, "--connect", hub) for args in others]
     try:
@@ -73,7 +76,11 @@ def test_send_prints_the_reply_and_exits_2_when_refused(hub: str, hosting: str) 
 @pytest.mark.parametrize("hosting", list(HOSTINGS))
 def test_a_vehicle_whose_supervisor_falls_silent_stops_and_says_so(hub: str, hosting: str) -> None:
     said: list[wire.VehicleEvent] = []
-    with robot(hub, hosting), open_session(peer_options(connect=(hub,))) as session:
+    # The test's session is the hub and subscribes first: the vehicle links to it as it
+    # starts, so no event it says goes out before it knows of the subscriber (a session
+    # linked later, through gossip, could miss them all).
+    link = ("--connect", hub, "--listen", "tcp/127.0.0.1:0")
+    with open_session(peer_options(listen=(hub,))) as session, robot(hub, hosting, link):
         session.declare_subscriber(
             "ronde/r1/vehicle/events",
             lambda sample: said.append(wire.decode(sample.payload.to_bytes(), wire.VehicleEvent)),

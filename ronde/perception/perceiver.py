@@ -135,21 +135,24 @@ class Perceiver:
             self._fresh()
 
     def on_correction(self, reply: wire.Reply) -> None:
-        """The vehicle's answer to a CorrectPos: taken, its figures replace the window's
-        current estimate (they differ by rounding); refused, the next estimate restarts
-        the window."""
+        """The vehicle's answer to a CorrectPos, in the order they were sent: the window
+        takes it (ronde.perception.window: its figures replace the current estimate when
+        no later correction is outstanding; refused, the next estimate restarts the
+        window)."""
         if reply.command == "ResetPos" and self._resetting is not None:
             if reply.ok:
                 self._reset_told = True
             else:
                 self._resetting = None
             return
-        if not len(self.window) or reply.x is None or reply.y is None or reply.theta is None:
+        if not len(self.window):
             return
-        if not reply.ok or reply.cov is None:
+        if not reply.ok:
+            self.window.answered(None)
             return
-        X = np.array([reply.x, reply.y, reply.theta])
-        self.window.sync(X, np.array(reply.cov))
+        if reply.x is None or reply.y is None or reply.theta is None or reply.cov is None:
+            return
+        self.window.answered(np.array([reply.x, reply.y, reply.theta]), np.array(reply.cov))
 
     def on_beacons(self, batch: wire.BeaconBatch, checked: bool = False) -> list[Correction]:
         """The corrections from a batch of beacon sightings at the current estimate
@@ -246,6 +249,7 @@ class Perceiver:
             detail = {"from": where, "why": found.why} | scores
             return [wire.PerceptionEvent(t=t, kind="lost", x=where[0], y=where[1], detail=detail)]
         percepts.reset = found
+        self.window.withdraw()  # the reset goes instead of the batch's corrections
         self._resetting = t
         detail = {"from": where, "to": list(found.pose), "second_score": found.second_score}
         x, y, _ = found.pose
@@ -253,10 +257,15 @@ class Perceiver:
 
     def _correct(self, observations: Iterable[Observation]) -> list[Correction]:
         """Test the observations against the window (ronde.perception.corrections), and
-        carry the model with the estimate that the accepted ones moved."""
-        before = self.window.current
+        carry the model with the estimate that the accepted ones moved; none while
+        corrections made before the window restarted are still to land."""
+        if not self.window.settled:
+            return []
+        before, C = self.window.now
         tested = corrections.apply(self.window, observations)
-        if any(c.accepted for c in tested):
+        gains = [(c.pose.Y, c.pose.K) for c in tested if c.accepted and c.pose is not None]
+        if gains:
+            self.window.corrected(before, C, gains)
             self.model.move(before, self.window.current)
         gated = sum(1 for c in tested if c.reason == "gate")
         self.kidnap.tested(gated, sum(1 for c in tested if c.accepted))

@@ -17,8 +17,25 @@ F C_then H^T S^-1 when no correction came between, and stays right when one did:
 window has conditioned the cross-covariances on it. The current pose's change is what the
 vehicle must apply (ronde.perception.corrections packs it as `CorrectPos`).
 
-An estimate that does not follow from the last by its step (a ResetPos, or a correction the
-window did not make) starts the window afresh from it.
+The vehicle applies a correction some ticks after it was made (a lockstep member's lag,
+docs/design.md §1.2), to its estimate of the instant it was made for, and runs its cycles
+since again (§4.4-4.5); with a lag longer than perception's cadence, the estimates of the
+next batch come before that. So the window keeps the corrections the vehicle has not
+answered yet, by the estimate they were made of, with the current estimate as the vehicle
+holds it without them (and without those made after): the estimates that come are taken
+as the vehicle's figures for that one, and the window's own current estimate is its last
+moved by the same step, its covariance grown by the same odometric error (§4.5, the
+vehicle's rates read off the estimates it sent), so that it holds what the vehicle will
+hold once it has applied them all. The vehicle's answer to a correction (its figures for
+the estimate it corrected) is matched to the correction by those figures; when nothing
+later is outstanding, the figures replace the window's current estimate (they differ by
+rounding alone).
+
+An estimate that does not follow from the vehicle's figures by its step (a ResetPos, a
+correction the window did not make, one the vehicle refused) starts the window afresh from
+it; corrections still outstanding then will move the vehicle's estimate by what the window
+no longer knows, so it is not `settled` until the vehicle has answered them (and the
+estimates that come with them start it afresh again).
 """
 
 from __future__ import annotations
@@ -76,6 +93,18 @@ class Linearised:
         return self.SG[-3:, :]
 
 
+@dataclass
+class Unanswered:
+    """Corrections made of one estimate that the vehicle has not answered yet: the pose it
+    is to answer each with, and the current estimate as the vehicle holds it without them
+    and without those made after (X, C)."""
+
+    index: int  # the stable index of the estimate they correct
+    expected: list[np.ndarray]  # the corrected pose each gives, in order (X + K Y, §4.2)
+    X: np.ndarray
+    C: np.ndarray
+
+
 class Instant(NamedTuple):
     """A time of the window: the estimate at or before it and the odometric step from
     that estimate to it (a named tuple: one is made for every reading)."""
@@ -103,6 +132,10 @@ class PoseWindow:
         self.X = np.zeros((0, 3))
         self.Sigma = np.zeros((0, 0))
         self.restarts = 0
+        self.unanswered: list[Unanswered] = []  # oldest first
+        self._sent = 0  # corrections made
+        self._answers = 0  # answers the vehicle gave
+        self._waits_for = 0  # the corrections made before the last restart
         self._where: dict[int, int] = {}  # stable index -> position in the stack
         self._next = 0
 
@@ -144,9 +177,19 @@ class PoseWindow:
         dt = pose.t - self.times[-1]
         dS, dth = pose.v_s * dt, pose.v_theta * dt
         last = tuple(self.X[-1].tolist())
-        if not _same_pose(moved(last, dS, dth), XYT):
+        held = self.unanswered[0] if self.unanswered else None  # the vehicle's figures
+        if not _same_pose(moved(last if held is None else tuple(held.X.tolist()), dS, dth), XYT):
             self._restart_at(pose)
             return
+        C_new = np.asarray(pose.cov, dtype=float)
+        if held is not None:  # corrections outstanding: the vehicle's step, from the window's
+            var_s, var_theta = _step_noise(C_new, held.X, held.C, dS)
+            for later in self.unanswered[1:]:
+                later.C = grown(later.C, later.X, dS, var_s, var_theta)
+                later.X = step(later.X, dS, dth)
+            held.X, held.C = np.array(XYT, dtype=float), C_new
+            XYT = moved(last, dS, dth)
+            C_new = grown(self.Sigma[-3:, -3:], self.X[-1], dS, var_s, var_theta)
         F = step_jacobian(last, dS)
         cross = F @ self.Sigma[-3:, :]  # Cov(X_new, X_i) = F Cov(X_last, X_i)
         n = self.Sigma.shape[0]
@@ -154,7 +197,7 @@ class PoseWindow:
         Sigma[:n, :n] = self.Sigma
         Sigma[n:, :n] = cross
         Sigma[:n, n:] = cross.T
-        Sigma[n:, n:] = pose.cov
+        Sigma[n:, n:] = C_new
         self.Sigma = Sigma
         X = np.empty((n // 3 + 1, 3))
         X[:-1] = self.X
@@ -172,8 +215,12 @@ class PoseWindow:
         self._next += 1
 
     def _replace_last(self, X: np.ndarray, C: np.ndarray) -> None:
-        last = self.Sigma[-3:, -3:]  # np.allclose(last, C, atol=1e-12), without its overhead
-        if not (_same_pose(self.X[-1], X) and (abs(last - C) <= 1e-12 + 1e-5 * abs(C)).all()):
+        """The current estimate again: the same as the vehicle's figures for it, or a
+        restart."""
+        held = self.unanswered[0] if self.unanswered else None
+        X_last, last = (self.X[-1], self.Sigma[-3:, -3:]) if held is None else (held.X, held.C)
+        # np.allclose(last, C, atol=1e-12), without its overhead
+        if not (_same_pose(X_last, X) and (abs(last - C) <= 1e-12 + 1e-5 * abs(C)).all()):
             self._restart(self.times[-1], X, C, self.speeds[-1])
 
     def _restart_at(self, pose: wire.Pose) -> None:
@@ -184,6 +231,8 @@ class PoseWindow:
         self.indices, self.times, self.speeds, self._where = [], [], [], {}
         self.X = X.reshape(1, 3)
         self.Sigma = C.copy()
+        self.unanswered = []
+        self._waits_for = self._sent
         self._append(t, speeds)
         self.restarts += 1
 
@@ -274,11 +323,97 @@ class PoseWindow:
         self.X = self.X + dX.reshape(-1, 3)
         self.X[:, 2] = wrap(self.X[:, 2])
 
-    def sync(self, X: np.ndarray, C: np.ndarray) -> None:
-        """The vehicle's own figures for the current estimate after a correction: they
-        replace the window's (which differ by rounding alone)."""
-        self.X[-1] = X
-        self.Sigma[-3:, -3:] = C
+    def corrected(
+        self, X: np.ndarray, C: np.ndarray, gains: Sequence[tuple[np.ndarray, np.ndarray]]
+    ) -> None:
+        """Corrections (Y, K) of the current estimate, made from (X, C) as it was before
+        them, on their way to the vehicle (the window conditioned on them already)."""
+        if not gains:
+            return
+        self._sent += len(gains)
+        if not self.unanswered or self.unanswered[-1].index != self.last:
+            self.unanswered.append(Unanswered(self.last, [], X.copy(), C.copy()))
+        expected = self.unanswered[-1].expected
+        for Y, K in gains:  # X := X + K Y, as the vehicle will (§4.2)
+            X = X + K @ Y
+            X[2] = wrap(float(X[2]))
+            expected.append(X)
+
+    def withdraw(self) -> None:
+        """The corrections of the current estimate will not be sent after all."""
+        if self.unanswered and self.unanswered[-1].index == self.last:
+            self._sent -= len(self.unanswered.pop().expected)
+
+    @property
+    def settled(self) -> bool:
+        """Whether the vehicle has answered every correction made before the window last
+        restarted: until then its estimates will still move by them, by what the window no
+        longer knows, so that a correction made meanwhile would be of an estimate the
+        vehicle will not hold."""
+        return self._answers >= self._waits_for
+
+    def answered(self, X: np.ndarray | None, C: np.ndarray | None = None) -> None:
+        """The vehicle's answer to a correction: its figures for the estimate corrected, or
+        None when it refused it (taken for the oldest outstanding). An answer is the one
+        whose figures it gives; the corrections before it are answered too. One that
+        answers none is from before a restart, unless only one correction of the current
+        estimate is outstanding: the vehicle has refused one of its group, and its figures
+        are what it holds. When nothing later is outstanding, the figures replace the
+        window's current estimate (which differ by rounding alone)."""
+        self._answers += 1
+        if not self.unanswered:
+            return
+        if X is None:
+            self._answer(0, 0)
+            return
+        found = next(
+            (
+                (g, i)
+                for g, group in enumerate(self.unanswered)
+                for i, pose in enumerate(group.expected)
+                if _same_pose(pose, X)
+            ),
+            None,
+        )
+        if found is None:
+            alone = self.unanswered[0]
+            if len(self.unanswered) > 1 or len(alone.expected) > 1 or alone.index != self.last:
+                return
+            found = (0, 0)
+        group = self.unanswered[found[0]]
+        self._answer(*found)
+        if not self.unanswered and group.index == self.last and C is not None:
+            self.X[-1] = X
+            self.Sigma[-3:, -3:] = C
+
+    def _answer(self, g: int, i: int) -> None:
+        """Correction i of group g answered, and every one before it."""
+        del self.unanswered[:g]
+        group = self.unanswered[0]
+        del group.expected[: i + 1]
+        if not group.expected:
+            self.unanswered.pop(0)
+
+
+def _step_noise(
+    C: np.ndarray, X: np.ndarray, C_before: np.ndarray, dS: float
+) -> tuple[float, float]:
+    """The variances (var_S, var_theta) the vehicle's step added (§4.5): C = F C_before F^T
+    + var_S u u^T + diag(0, 0, var_theta), u = (cos theta, sin theta, 0) at X, the pose
+    before."""
+    F = step_jacobian(X, dS)
+    Q = C - F @ C_before @ F.T
+    return float(Q[0, 0] + Q[1, 1]), float(Q[2, 2])
+
+
+def grown(C: np.ndarray, X: np.ndarray, dS: float, var_s: float, var_theta: float) -> np.ndarray:
+    """C := F C F^T + var_S u u^T + diag(0, 0, var_theta), the vehicle's step from X (§4.5,
+    ronde.vehicle.odometry.predict_covariance), with the variances it added."""
+    F = step_jacobian(X, dS)
+    c, s = math.cos(float(X[2])), math.sin(float(X[2]))
+    Q = np.array([[c * c, c * s, 0.0], [c * s, s * s, 0.0], [0.0, 0.0, 0.0]]) * var_s
+    Q[2, 2] = var_theta
+    return F @ C @ F.T + Q
 
 
 def _rows(positions: list[int]) -> list[int]:

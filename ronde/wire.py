@@ -213,10 +213,11 @@ class LockstepRequest(Message, kw_only=True):
     the parts it `wants` (BATCH_PARTS), and answers each with one Ack. It acts on ticks n,
     2n, ... for `every` n, or on the ticks its acks ask for (`Ack.wake`); the vehicle
     commands of its Ack for tick k take effect `lag` ticks later, before the vehicle's
-    cycle of tick k + lag (1 <= lag <= every), so the sim may run up to `lag` - 1 ticks
-    ahead of it. With `ends`, the sim stops once every such member has acknowledged a tick
-    with `done`. The stand-alone vehicle (`via` "motors") acknowledges each tick with its
-    wheel orders stamped with the tick's time instead.
+    cycle of tick k + lag, so the sim may run up to `lag` - 1 ticks ahead of it (a lag
+    longer than `every`: with batches outstanding, whose commands take effect after the
+    member has seen the next). With `ends`, the sim stops once every such member has
+    acknowledged a tick with `done`. The stand-alone vehicle (`via` "motors") acknowledges
+    each tick with its wheel orders stamped with the tick's time instead.
 
     `session` names the process asking (its zenoh session's id): a join repeated by the
     session that holds the name (its reply was lost) changes nothing, a join from another

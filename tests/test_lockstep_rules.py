@@ -51,6 +51,25 @@ def test_the_vehicle_waits_only_for_commands_due_by_its_cycle() -> None:
     assert lockstep.ready(3) and lockstep.laggards(3) == []
 
 
+def test_a_lag_longer_than_the_cadence_leaves_batches_outstanding() -> None:
+    """Every 3 ticks, lag 6: the batch of tick 6 goes out before the answer to tick 3, and
+    the sim waits only at the cycle that answer takes effect by."""
+    lockstep = Lockstep()
+    lockstep.join(Member("perception", every=3, lag=6))
+    _send(lockstep, 0)
+    lockstep.acked(wire.Ack(node="perception", tick=0))
+    assert [tick for tick in range(1, 10) if _send(lockstep, tick)] == [3, 6, 9]
+    assert lockstep.ready(8) and not lockstep.ready(9)  # tick 3's answer is due by cycle 9
+    lockstep.acked(wire.Ack(node="perception", tick=3))
+    assert lockstep.ready(11) and lockstep.laggards(12) == ["perception"]
+    lockstep.acked(wire.Ack(node="perception", tick=6))
+    lockstep.acked(wire.Ack(node="perception", tick=9))
+    lockstep.join(Member("supervisor", every=2, lag=5))
+    _send(lockstep, 10)
+    lockstep.acked(wire.Ack(node="supervisor", tick=10, wake=11))
+    assert _names(lockstep, 11) == [] and _names(lockstep, 12) == ["perception", "supervisor"]
+
+
 def test_a_member_woken_when_it_asks_and_never_before_its_lag() -> None:
     lockstep = Lockstep()
     lockstep.join(Member("supervisor", every=2, lag=2))

@@ -2,19 +2,23 @@
 member.
 
 It acts on the ticks the sonar ring and the beacon sensor report on (every
-`report_every`-th tick, the 240 ms perception cycle) and its corrections take effect
-`report_every` ticks later, so the sim runs on while it works. Each batch brings the
-vehicle's estimate of every tick since the last one, every sonar range fired since and the
-beacon sensor's reading of the tick; perception first takes the vehicle's answers to its
-last corrections, then the estimates, corrects from the beacon sightings and interprets the
-sonar ranges. Its acknowledgement carries the tick's `CorrectPos` commands, its perception
-events (which the sim forwards to the supervisor: intruders, "route-blocked",
-"door-closed", "kidnap", "relocalized", "lost"), a `ResetPos` instead of its corrections
-when it relocalizes after a kidnap, and, once every turn of the sonar ring, the composite
-model (which the sim records at the cycle it takes effect); the events go out on
-`perception/events` and the model on `perception/model` as well, for whoever watches. A
-batch that is malformed, or one the robot's sensors could not have sent, is dropped with a
-line on stderr.
+`report_every`-th tick, the 240 ms perception cycle), and its corrections take effect LAG
+cycles later (docs/design.md §1.2): those of tick k before the vehicle's cycle of tick k +
+6, applied to its estimate of tick k and run forward again. So the sim runs on to the next
+batch while perception works on one, and perception works on that one while the sim runs
+on, two batches outstanding; the window keeps the corrections not yet applied
+(ronde.perception.window), and its events reach the supervisor from tick k + 6. Each batch
+brings the vehicle's estimate of every tick since the last one, every sonar range fired
+since and the beacon sensor's reading of the tick; perception first takes the vehicle's
+answers to the corrections that took effect since, then the estimates, corrects from the
+beacon sightings and interprets the sonar ranges. Its acknowledgement carries the tick's
+`CorrectPos` commands, its perception events (which the sim forwards to the supervisor:
+intruders, "route-blocked", "door-closed", "kidnap", "relocalized", "lost"), a `ResetPos`
+instead of its corrections when it relocalizes after a kidnap, and, once every turn of the
+sonar ring, the composite model (which the sim records at the cycle it takes effect); the
+events go out on `perception/events` and the model on `perception/model` as well, for
+whoever watches. A batch that is malformed, or one the robot's sensors could not have sent,
+is dropped with a line on stderr.
 
 The interface procedures are queryables answered from the zenoh thread: `perception/free`
 (wire.FreeDistanceQuery -> wire.FreeDistance) and `perception/near` (wire.NearQuery ->
@@ -47,6 +51,8 @@ from ronde.places.model import PlaceNetwork
 from ronde.vehicle import protocol
 
 WANTS = ("poses", "sonar", "beacons")
+LAG = 2  # perception cycles from a batch to its corrections taking effect: one to work on
+# it while the sim runs the next, one for the sim to run while it works on that next
 VIEWS = 64  # perception cycles kept for the queries naming a time (15 s of 240 ms)
 WAIT = 5.0  # wall s a query naming a time waits for perception to reach it
 TIME_SLACK = 1e-6  # s
@@ -183,7 +189,7 @@ class PerceptionNode:
         )
         self.node.queryable(keys.near, lambda p: self._answer(p, wire.NearQuery, self._near))
         every = self.every
-        if not self.node.join_lockstep(every, every, WANTS, check=self._check):
+        if not self.node.join_lockstep(every, LAG * every, WANTS, check=self._check):
             return
         try:
             while (batch := self.node.next_batch()) is not None:

@@ -4,12 +4,14 @@ sim may go on.
 Each member declares its cadence n (`every`) and its lag L. It gets a batch on ticks n, 2n,
 ... or, when its last acknowledgement asked for one (`wake`), on that tick, or on the first
 tick that perception events are waiting for it; never sooner than L ticks after its last
-batch, so that its commands have taken effect before it looks again. Its commands computed
-on tick k take effect before the vehicle's cycle of tick k + L, so the sim may run that
-cycle once every member has acknowledged every batch of a tick <= k: it waits only for a
-member that falls behind. A perception event reported on tick k by a member of lag L is
-forwarded from tick k + L on, the first tick by which the sim is sure to have heard it, so
-that what a member is told does not depend on how fast the others ran.
+batch (n, for a lag longer than its cadence), so that its commands have taken effect before
+it looks again (or, with the longer lag, so that it has batches outstanding one cadence
+apart). Its commands computed on tick k take effect before the vehicle's cycle of tick
+k + L, so the sim may run that cycle once every member has acknowledged every batch of a
+tick <= k: it waits only for a member that falls behind. A perception event reported on
+tick k by a member of lag L is forwarded from tick k + L on, the first tick by which the
+sim is sure to have heard it, so that what a member is told does not depend on how fast
+the others ran.
 
 Pure bookkeeping: no clock, no I/O.
 """
@@ -71,7 +73,7 @@ class Lockstep:
         member = self.members[name]
         if tick < member.start or member.done:
             return False
-        if member.last is not None and tick < member.last + member.lag:
+        if member.last is not None and tick < member.last + min(member.lag, member.every):
             return False
         if member.last is None and tick == member.start:
             return True

@@ -830,10 +830,8 @@ def _check(request: wire.LockstepRequest) -> None:
         raise wire.WireError(
             f"LockstepRequest.every: {request.every}, expected 1 to {MAX_EVERY} ticks"
         )
-    if not 1 <= request.lag <= request.every:
-        raise wire.WireError(
-            f"LockstepRequest.lag: {request.lag}, expected 1 to its every ({request.every})"
-        )
+    if not 1 <= request.lag <= MAX_EVERY:
+        raise wire.WireError(f"LockstepRequest.lag: {request.lag}, expected 1 to {MAX_EVERY} ticks")
     unknown = [part for part in request.wants if part not in wire.BATCH_PARTS]
     if unknown:
         raise wire.WireError(

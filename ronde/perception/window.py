@@ -188,7 +188,8 @@ class PoseWindow:
                 later.C = grown(later.C, later.X, dS, var_s, var_theta)
                 later.X = step(later.X, dS, dth)
             held.X, held.C = np.array(XYT, dtype=float), C_new
-            XYT = moved(last, dS, dth)
+            x, y, theta = moved(last, dS, dth)
+            XYT = (x, y, wrap(theta))
             C_new = grown(self.Sigma[-3:, -3:], self.X[-1], dS, var_s, var_theta)
         F = step_jacobian(last, dS)
         cross = F @ self.Sigma[-3:, :]  # Cov(X_new, X_i) = F Cov(X_last, X_i)

@@ -53,7 +53,8 @@ def test_a_killed_perception_is_replaced_and_the_vehicle_drives_on_odometry_mean
     assert "joined the sim's lockstep" in (logs / "r1-perception.restart-1.log").read_text()
     poses = recorded(run, "vehicle/pose", wire.Pose)
     spread = {round(p.t, 2): float(np.trace(np.array(p.cov)[:2, :2])) for p in poses}
-    alone = [spread[t] for t in sorted(spread) if 20.2 <= t <= 23.1]
+    # the corrections of its last batch (19.92 s) land 6 ticks later, by 20.40 s
+    alone = [spread[t] for t in sorted(spread) if 20.44 <= t <= 23.1]
     assert all(b > a for a, b in itertools.pairwise(alone))  # odometry alone: it grows
     later = [spread[t] for t in sorted(spread) if 26.0 <= t <= 30.0]
     assert max(later) < alone[-1]  # corrected from the walls again

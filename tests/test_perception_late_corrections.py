@@ -133,6 +133,8 @@ def test_an_answer_no_correction_gives_is_left_alone() -> None:
     outstanding = [len(u.expected) for u in window.unanswered]
     assert len(outstanding) == 2  # the last two batches' corrections
     X, C = window.now
-    stale = wire.Reply(ok=True, command="CorrectPos", x=X[0] + 1.0, y=X[1], theta=X[2], cov=C)
+    stale = wire.Reply(
+        ok=True, command="CorrectPos", x=X[0] + 1.0, y=X[1], theta=X[2], cov=C.tolist()
+    )
     perceiver.on_correction(stale)
     assert [len(u.expected) for u in window.unanswered] == outstanding

@@ -12,13 +12,15 @@ else it hears on a robot's keys, as it hears it. So, per key:
 - a member's key: the sim received every one the member sent, and the recording holds
   every one. The answer to the batch of the sim's last tick is sent after the sim's clock
   has ended: the sim may close before it arrives, and its commands would take effect after
-  the end, so it is not recorded. One such answer per member is not a loss (`late`), nor
-  the model or plan it carries (one each at most): the sim received them, the recording
-  does not hold them. The events it may carry are not allowed for: a recording short of
-  events is told.
+  the end, so it is not recorded; nor is any other whose commands take effect after the
+  end (perception's lag is two of its cycles, so the answer to its batch before the last
+  is not recorded either). Such answers (`late`: one per member, two for perception) are
+  not a loss, nor the model or plan they carry (one each at most): the sim received them,
+  the recording does not hold them. The events they may carry are not allowed for: a
+  recording short of events is told.
   Which one is missing the counts cannot say; the recording can: every batch it holds
-  for a member but the last is answered by an acknowledgement of the same tick it holds
-  (`unanswered`).
+  for a member but the last (the last two, perception's) is answered by an
+  acknowledgement of the same tick it holds (`unanswered`).
 
 Queries (vehicle commands, lockstep requests, mission status) are not published samples:
 nobody counts them here.
@@ -37,7 +39,8 @@ from ronde import wire
 
 COUNTED = re.compile(r"^(?P<node>[\w-]+) \((?P<robot>[\w-]+)\): counted (?P<counts>\{.*\})$")
 KINDS = ("sent", "unsent", "received")
-LATE = 1  # answers per member that may come after the sim's last tick
+LATE = 1  # answers per member whose commands may take effect after the sim's last tick
+LATE_BY_MEMBER = {"perception": 2}  # its lag two of its cycles (ronde.perception.node.LAG)
 ONE_AN_ANSWER = ("perception/model", "supervisor/plan")  # carried at most once an answer
 
 
@@ -98,17 +101,25 @@ def _row(
         return Row(key, "nobody", 0, sim["received"][key], recorded, 0, "no node says it sent it")
     made = sum(members[name]["sent"][key] for name in makers)
     heard = sim["received"][key]
-    allowed = 0
-    if "/sim/ack/" in key:
-        allowed = LATE
-    elif key.split("/", 2)[2] in ONE_AN_ANSWER:
-        allowed = min(LATE, *(late[name] for name in makers))
+    answers = _late(key) if "/sim/ack/" in key else 0
+    allowed = answers
+    if key.split("/", 2)[2] in ONE_AN_ANSWER:
+        allowed = min(_late(key), *(late[name] for name in makers))
     problem = None
-    if not made - (LATE if "/sim/ack/" in key else 0) <= heard <= made:
+    if not made - answers <= heard <= made:
         problem = f"{', '.join(makers)} sent {made}, the sim received {heard}"
     elif not made - allowed <= recorded <= heard:
         problem = f"{', '.join(makers)} sent {made}, the recording holds {recorded}"
     return Row(key, ", ".join(makers), made, heard, recorded, made - recorded, problem)
+
+
+def _late(key: str) -> int:
+    """The answers of the member of a key (its acknowledgements', or of what they carry:
+    `ronde/<robot>/<member>/...`) whose commands may take effect after the sim's last
+    tick."""
+    parts = key.split("/")
+    member = parts[-1] if "/sim/ack/" in key else parts[2]
+    return LATE_BY_MEMBER.get(member, LATE)
 
 
 def run_counts(out: Path) -> tuple[Counts, dict[str, Counts]]:
@@ -124,8 +135,9 @@ def run_counts(out: Path) -> tuple[Counts, dict[str, Counts]]:
 
 def unanswered(messages: Iterable[tuple[str, bytes]]) -> dict[str, list[int]]:
     """For each member's acknowledgement key, the ticks of the batches the recording holds
-    for it that no acknowledgement it holds answers, the last batch left out (its answer
-    may come after the end); and acknowledgements of no batch held."""
+    for it that no acknowledgement it holds answers, the last batch (perception's last
+    two) left out (its answer may take effect after the end); and acknowledgements of no
+    batch held."""
     batches: dict[str, list[int]] = {}
     acks: dict[str, set[int]] = {}
     for key, payload in messages:
@@ -138,7 +150,8 @@ def unanswered(messages: Iterable[tuple[str, bytes]]) -> dict[str, list[int]]:
     missing = {}
     for key in sorted(batches.keys() | acks.keys()):
         sent, answered = batches.get(key, []), acks.get(key, set())
-        ticks = sorted(set(sent[:-1]) - answered) + sorted(answered - set(sent))
+        ticks = sorted(set(sent[: len(sent) - _late(key)]) - answered)
+        ticks += sorted(answered - set(sent))
         if ticks:
             missing[key] = ticks
     return missing

@@ -69,6 +69,21 @@ def test_one_late_answer_is_not_a_drop_but_two_are() -> None:
     assert dropped.problem == "r1-supervisor sent 50, the recording holds 48"
 
 
+def test_perceptions_last_two_answers_may_take_effect_after_the_end() -> None:
+    """Perception's lag is two of its cycles: the answers to its last two batches are not
+    recorded, and are not a drop."""
+    answers = "ronde/r1/sim/ack/perception"
+    sim = _counts({}, {}, {answers: 50})
+    perception = _counts({answers: 50}, {}, {})
+    (late,) = delivered.compare(sim, {"r1-perception": perception}, Counter({answers: 48}))
+    assert (late.late, late.problem) == (2, None)
+    (dropped,) = delivered.compare(sim, {"r1-perception": perception}, Counter({answers: 47}))
+    assert dropped.problem == "r1-perception sent 50, the recording holds 47"
+    batch = "ronde/r1/sim/batch/perception"
+    messages = [(batch, wire.encode(wire.Batch(tick=k, t=0.08 * k, dt=0.08))) for k in (0, 3, 6)]
+    assert delivered.unanswered(messages) == {answers: [0]}
+
+
 def test_a_batch_without_its_answer_in_the_recording_is_a_drop_but_the_last() -> None:
     batch, ack = "ronde/r1/sim/batch/supervisor", "ronde/r1/sim/ack/supervisor"
     messages = [(batch, wire.encode(wire.Batch(tick=k, t=0.08 * k, dt=0.08))) for k in (0, 2, 4)]

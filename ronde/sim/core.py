@@ -381,10 +381,11 @@ class SimCore:
         rolled_left, rolled_right = turn_left * wheels.left_radius, turn_right * wheels.right_radius
         for _, factor in self._slips:  # the floor gives way under both wheels
             rolled_left, rolled_right = rolled_left * factor, rolled_right * factor
-        rolled = wheel_motion(rolled_left, rolled_right, wheels.wheel_base)
-        if not free and self.world.touching and self.world.pushing(body, *self._velocity(*rolled)):
-            self.motors.stall()  # the wheels are blocked: no turn, no slip
-            turn_left = turn_right = rolled_left = rolled_right = 0.0
+        if not free and self.world.touching:  # free: nothing to press into
+            rolled = wheel_motion(rolled_left, rolled_right, wheels.wheel_base)
+            if self.world.pushing(body, *self._velocity(*rolled)):
+                self.motors.stall()  # the wheels are blocked: no turn, no slip
+                turn_left = turn_right = rolled_left = rolled_right = 0.0
         rate = self.config.slip
         ds, dtheta = wheel_motion(
             slip(rolled_left, rate, z_left), slip(rolled_right, rate, z_right), wheels.wheel_base

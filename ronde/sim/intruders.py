@@ -77,7 +77,9 @@ class Intruders:
 
     def top_speed(self) -> float:
         """The fastest walking intruder's speed (m/s), 0 when none walks."""
-        return max((walk.speed for walk in self.walking), default=0.0)
+        if not self.walking:
+            return 0.0
+        return max(walk.speed for walk in self.walking)
 
     def moves(self, t: float, heard: AbstractSet[str] = frozenset()) -> list[SimEvent]:
         """Where every intruder present is at t (once per tick), and whether a sonar echo

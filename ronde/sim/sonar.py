@@ -43,9 +43,7 @@ def specular_echo(
     min_cos = math.cos(half_angle)
     echoes: list[tuple[float, Point, str]] = []  # range, where it was returned, by what
     for seg in segments:
-        (x0, y0), (x1, y1) = seg.a, seg.b
-        length = math.hypot(x1 - x0, y1 - y0)
-        ux, uy = (x1 - x0) / length, (y1 - y0) / length
+        x0, y0, ux, uy, length = seg.frame
         d = (sx - x0) * -uy + (sy - y0) * ux  # signed distance to the line, normal (-uy, ux)
         distance = abs(d)
         if distance == 0.0 or distance > max_range:

@@ -18,6 +18,7 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import pymunk
 
@@ -51,6 +52,14 @@ class Segment:
     a: Point
     b: Point
     label: str  # "wall", "door:<name>" or "box"
+
+    @cached_property
+    def frame(self) -> tuple[float, float, float, float, float]:
+        """(x0, y0, ux, uy, length): its start a, the unit vector from a to b and its
+        length, worked out once (a sonar model asks on every firing)."""
+        (x0, y0), (x1, y1) = self.a, self.b
+        length = math.hypot(x1 - x0, y1 - y0)
+        return x0, y0, (x1 - x0) / length, (y1 - y0) / length, length
 
 
 @dataclass(frozen=True)

@@ -63,10 +63,9 @@ def positive_definite(C: Sequence[Sequence[float]], what: str) -> Matrix3:
     Cholesky factor L, C = L L^T, exists). Plain float arithmetic: several times faster
     than numpy on a 3x3 matrix."""
     (a, b, c), (d, e, f), (g, h, i) = C
-    entries = (a, b, c, d, e, f, g, h, i)
-    if not all(math.isfinite(v) for v in entries):
+    if not _finite(a, b, c, d, e, f, g, h, i):
         raise ValueError(f"{what} must have finite entries")
-    scale = max(max(abs(v) for v in entries), 1e-300)
+    scale = max(abs(a), abs(b), abs(c), abs(d), abs(e), abs(f), abs(g), abs(h), abs(i), 1e-300)
     if max(abs(b - d), abs(c - g), abs(f - h)) > SYMMETRY_TOLERANCE * scale:
         raise ValueError(f"{what} must be symmetric")
     b, c, f = (b + d) / 2, (c + g) / 2, (f + h) / 2
@@ -172,7 +171,7 @@ class Odometry:
         ]
         corrected = positive_definite(difference, "corrected covariance C - K C")
         dx, dy, dth = (k[0] * y[0] + k[1] * y[1] + k[2] * y[2] for k in gain)
-        if not all(math.isfinite(v) for v in (self.x + dx, self.y + dy, self.theta + dth)):
+        if not _finite(self.x + dx, self.y + dy, self.theta + dth):
             raise ValueError("corrected pose X + K Y is not finite")
         self.x += dx
         self.y += dy
@@ -180,10 +179,16 @@ class Odometry:
         self._cov = corrected
 
 
+def _finite(*values: float) -> bool:
+    """Whether every value is finite."""
+    return all(map(math.isfinite, values))
+
+
 def _finite_row(values: Sequence[float] | np.ndarray) -> tuple[float, float, float] | None:
     """Three finite floats, or None."""
     try:
-        a, b, c = (float(v) for v in values)
+        a, b, c = values
+        a, b, c = float(a), float(b), float(c)
     except (TypeError, ValueError):
         return None
     return (a, b, c) if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) else None

@@ -60,6 +60,10 @@ class Beside(Protocol):
         """What one message the recording records, heard on `key` at sim time t, makes."""
         ...
 
+    def draws(self, key: str) -> bool:
+        """Whether messages on `key` may make anything (a recording asks once per key)."""
+        ...
+
 
 JSON = "json"
 RAW = "application/octet-stream"  # the encoding of what was heard but is no message
@@ -90,7 +94,8 @@ class Recording:
         date = datetime.fromtimestamp(self.start / 1e9, UTC).isoformat()
         self._writer.write_metadata(TIME, {"start_ns": str(self.start), "start": date})
         self._channels: dict[tuple[str, str], BaseChannel] = {}  # (key, encoding) -> channel
-        self._json: dict[str, BaseChannel] = {}  # key -> its JSON channel, once there is one
+        # key -> its JSON channel, once there is one, and whether `beside` draws the key
+        self._json: dict[str, tuple[BaseChannel, bool]] = {}
         self._schemas: dict[type, Schema] = {}
         self._beside = beside(self.start) if beside is not None else None
         self._carried: dict[str, BaseChannel] = {}  # topic -> channel
@@ -110,7 +115,7 @@ class Recording:
             channel = self._open(key, encoding, schema)
             self._channels[(key, encoding)] = channel
             if encoding == JSON:
-                self._json[key] = channel
+                self._json[key] = channel, self._beside is not None and self._beside.draws(key)
         return channel
 
     def _open(self, topic: str, encoding: str, schema: Schema | None) -> BaseChannel:
@@ -123,13 +128,16 @@ class Recording:
         a message of its key's type (the sim's own)."""
         if len(payload) > wire.MAX_PAYLOAD:
             return
-        channel = self._json.get(key) if checked else None
-        encoding = JSON
-        if channel is None:
+        known = self._json.get(key) if checked else None
+        if known is None:
             encoding = JSON if checked or _is_message(key, payload) else RAW
             channel = self._channel(key, encoding)
+            drawn = encoding == JSON and self._json[key][1]
+        else:
+            channel, drawn = known
         channel.log(payload, self.start + int(max(t, 0.0) * 1e9))
-        if self._beside is not None and encoding == JSON:
+        if drawn:
+            assert self._beside is not None
             carried = self._beside.take(key, payload, t)
             if carried:
                 self._carry(carried)

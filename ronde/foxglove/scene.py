@@ -278,6 +278,11 @@ class Scene:
 
     # The traffic
 
+    def draws(self, key: str) -> bool:
+        """Whether `key` is one whose messages the scene translates."""
+        root, _, rest = key.partition("/")
+        return root == wire.ROOT and rest.partition("/")[2] in DRAWN
+
     def take(self, key: str, payload: bytes, t: float | None = None) -> list[Out]:
         """The Foxglove messages of one payload heard on `key` (none for a key it does not
         draw, a pose or truth that comes too soon, or a payload that is no message); `t`,

@@ -156,7 +156,8 @@ class SimCore:
         self.world = World(network)
         self.body = self.world.add_robot(robot, start)
         self._pose: Pose = self.pose_of_body()  # the body's pose, kept by the steps
-        self._placed = True  # whether the pymunk body stands at `_pose`
+        self._placed = True  # whether the pymunk body stands at `_pose` (free steps move
+        # `_pose` alone; the body is put there before pymunk steps it)
         outline = robot_outline(robot)
         self._radius = max(math.hypot(x, y) for x, y in outline) + BUMPER_MARGIN
         self.motors = WheelMotors(robot.max_wheel_speed, robot.max_wheel_accel, config.watchdog)
@@ -182,7 +183,7 @@ class SimCore:
         return self._pose
 
     def pose_of_body(self) -> Pose:
-        """Where the pymunk body stands."""
+        """Where the pymunk body stands (after a pymunk step, the robot's pose)."""
         x, y = self.body.position
         return x, y, self.body.angle
 
@@ -252,7 +253,6 @@ class SimCore:
                 )
                 if self.sonars.heard is not None:
                     heard.add(self.sonars.heard)
-        self._place()
         self.tick_count += 1
         t = self.t
         left, right = self.encoders.counts
@@ -373,8 +373,9 @@ class SimCore:
         pymunk. Whether the next step is still free."""
         busy = self._script or self._intruders.walking or self._dropouts or self._slips
         if busy and self._play() and free:
-            self._place()
             free = False  # the world changed: pymunk steps the rest of the tick
+        if not free:
+            self._place()  # pymunk steps the body from where the free steps left it
         dt, robot, body, wheels = self.config.physics_dt, self.robot, self.body, self.wheels
         left, right = self.motors.step(self.t, dt)
         turn_left, turn_right = left / robot.wheel_radius, right / robot.wheel_radius  # rad

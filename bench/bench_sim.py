@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 from ronde.demo import DEMO_BUILDING
 from ronde.places.load import load_network
@@ -26,14 +27,27 @@ def _orders(t: float) -> tuple[float, float]:
 
 
 def bench_core(sonars: bool) -> float:
+    """The real-time factor of SimCore on the drive."""
+    return SIM_SECONDS / _drive(sonars, time.perf_counter)
+
+
+def cpu_per_tick(sonars: bool) -> float:
+    """SimCore's CPU on the drive, in microseconds a tick (robust to others' load where
+    the factor is not)."""
+    ticks = round(SIM_SECONDS / SimConfig().tick)
+    return _drive(sonars, time.process_time) / ticks * 1e6
+
+
+def _drive(sonars: bool, clock: Callable[[], float]) -> float:
+    """The seconds on `clock` that SimCore takes over the drive."""
     network = load_network(DEMO_BUILDING)
     config = SimConfig(sonars_on=sonars, beacons_on=sonars)
     core = SimCore(network, RobotConfig(), start=(7.5, 3.0, 0.0), seed=1, config=config)
-    start = time.perf_counter()
+    start = clock()
     while core.t < SIM_SECONDS:
         core.set_motors(*_orders(core.t))
         core.tick()
-    return SIM_SECONDS / (time.perf_counter() - start)
+    return clock() - start
 
 
 def bench_world() -> float:
@@ -63,6 +77,10 @@ def main() -> None:
         f"  SimCore, sonars and beacons off:   {quiet:8.0f} x  ({quiet / world:.2f} of the world)"
     )
     print(f"  SimCore, sonars and beacons on:    {full:8.0f} x  ({full / world:.2f} of the world)")
+    print("SimCore's CPU a tick (best of 3)")
+    for sonars in (False, True):
+        cpu = min(cpu_per_tick(sonars) for _ in range(3))
+        print(f"  sonars and beacons {'on: ' if sonars else 'off:'}           {cpu:8.1f} us")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ milliseconds while those come up.
 
 from __future__ import annotations
 
+import errno
 import json
 import socket
 import time
@@ -206,15 +207,39 @@ def open_session(options: BusOptions) -> Iterator[zenoh.Session]:
         session.close()
 
 
+def _in_use(endpoints: str) -> str:
+    return (
+        f"cannot listen on {endpoints}: the address is in use "
+        "(by another ronde run, sim or replay?); choose another with --listen ENDPOINT"
+    )
+
+
+def check_listen(endpoint: str) -> None:
+    """Refuse a TCP endpoint to listen on that something already listens on (BusError),
+    before any process is started to link to it: it would link to whatever holds it. Other
+    endpoints are left to zenoh."""
+    locator = endpoint.split("#")[0].split("?")[0]
+    if not locator.startswith("tcp/"):
+        return
+    host, _, port = locator[len("tcp/") :].rpartition(":")
+    if not port.isdigit() or int(port) == 0:
+        return
+    family = socket.AF_INET6 if host.startswith("[") else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as zenoh: past TIME_WAIT
+        try:
+            probe.bind((host.strip("[]"), int(port)))
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise BusError(_in_use(endpoint)) from None
+
+
 def _unopened(options: BusOptions, error: str) -> str:
     """Why a session did not open, in the user's terms: an endpoint to listen on that
     something else holds is named, with the option that picks another."""
     if "Address already in use" in error:
         taken = [endpoint for endpoint in options.listen if endpoint in error]
-        return (
-            f"cannot listen on {', '.join(taken or options.listen)}: the address is in use "
-            "(by another ronde run, sim or replay?); choose another with --listen ENDPOINT"
-        )
+        return _in_use(", ".join(taken or options.listen))
     if "Unable to connect to any of" in error:  # a client's session, which must link
         return f"no zenoh session: {unlinked(options)}"
     return f"cannot open zenoh session: {error.split(' at /')[0]}"  # not zenoh's source line

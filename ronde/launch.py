@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ronde.bus import Opened
+from ronde.bus import Opened, check_listen
 
 POLL = 0.005  # s between two looks at a forked node that is stopping
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
@@ -47,9 +47,12 @@ def free_port() -> int:
 
 def hub_endpoint(listen: str | None = None) -> str:
     """The endpoint a hub listens on: `listen`, with port 0 (or no `listen`) made a TCP port
-    on 127.0.0.1 that nothing listens on right now, so that others can connect to it."""
+    on 127.0.0.1 that nothing listens on right now, so that others can connect to it; one
+    that something listens on already is refused (BusError) before any node is started to
+    connect to it."""
     if listen is None or listen == "tcp/127.0.0.1:0":
         return f"tcp/127.0.0.1:{free_port()}"
+    check_listen(listen)
     return listen
 
 

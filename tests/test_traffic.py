@@ -219,7 +219,7 @@ def test_a_recorder_killed_leaves_its_file_readable_to_its_last_second(
     assert ticks[:before] == list(range(before))
 
 
-def test_a_run_refuses_a_hub_endpoint_in_use_and_names_listen(tmp_path: Path) -> None:
+def test_a_run_refuses_a_hub_endpoint_in_use_before_any_node_links_to_it(tmp_path: Path) -> None:
     with socket.socket() as holder:
         holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # past TIME_WAIT links
         for _ in range(300):  # the README's hub, once another run that holds it has let go
@@ -230,6 +230,9 @@ def test_a_run_refuses_a_hub_endpoint_in_use_and_names_listen(tmp_path: Path) ->
                 time.sleep(0.1)
         holder.listen()
         done = run_ronde("run", MISSION, "--start", "dock", "--out", tmp_path)
+        holder.setblocking(False)
+        with pytest.raises(BlockingIOError):  # refused before any node linked to the holder
+            holder.accept()
     assert done.returncode == 2
     assert "cannot listen on tcp/127.0.0.1:7447: the address is in use" in done.stderr
     assert "choose another with --listen ENDPOINT" in done.stderr

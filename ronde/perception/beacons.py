@@ -111,16 +111,6 @@ def observation_noise(robot: RobotConfig) -> np.ndarray:
     return noise
 
 
-@functools.cache
-def form_noise(robot: RobotConfig, form: str) -> np.ndarray:
-    """C_o of the rows a sensor of `form` observes (one array per robot and form, read
-    only)."""
-    rows = FORMS[form]
-    noise = observation_noise(robot)[np.ix_(rows, rows)]
-    noise.flags.writeable = False
-    return noise
-
-
 def partial(prediction: Prediction, form: str) -> Prediction:
     """The prediction of the rows a sensor of `form` observes (FORMS): the bearing alone
     a* = atan2(dy, dx) - theta_r, H = [dy/D^2, -dx/D^2, -1] (§5.4); the range alone

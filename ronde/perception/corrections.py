@@ -121,14 +121,19 @@ def beacon(
     robot: RobotConfig,
     form: str = "range-bearing",
 ) -> Observation:
-    """A sighting of a beacon from the current estimate, in the sensor's form."""
-    p = beacons.partial(beacons.predict(X, landmark), form)
-    z = [sighting.range, sighting.bearing]
-    nu = np.array([z[row] for row in beacons.FORMS[form]]) - p.z
-    if form != "range":
-        nu[-1] = wrap(nu[-1])
-    noise = beacons.form_noise(robot, form)
-    R = landmark.sigma**2 * (p.J_b @ p.J_b.T) + noise  # J_b C_b J_b^T + C_o, C_b = sigma_b^2 I
+    """A sighting of a beacon from the current estimate, in the sensor's form: nu = z - z*
+    (the bearing wrapped), G = H, R = sigma_b^2 J_b J_b^T + C_o over the form's rows, with
+    J_b J_b^T = diag(1, 1/D^2) (J_b's rows d D*/dB and d a*/dB are orthogonal, of lengths 1
+    and 1/D)."""
+    full = beacons.predict(X, landmark)
+    D, bearing = full.z.tolist()
+    p = beacons.partial(full, form)  # the rows of H the form observes
+    rows = beacons.FORMS[form]
+    innovation = (sighting.range - D, wrap(sighting.bearing - bearing))
+    spread = (landmark.sigma**2, landmark.sigma**2 / (D * D))
+    noise = (robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2)
+    nu = np.array([innovation[row] for row in rows])
+    R = np.diag([spread[row] + noise[row] for row in rows])
     return Observation(BEACON_KINDS[form], sighting.beacon, t, nu, {index: p.H}, R)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ronde.perception import localization, segments
-from ronde.perception.lines import Line, reanchor_jacobian, rigid_jacobian
+from ronde.perception.lines import Line, reanchor_jacobian, rigid_covariance, rigid_jacobian
 from ronde.perception.localization import SPAN, SPAN_SLACK
 from ronde.perception.readings import again
 
@@ -143,6 +143,20 @@ def test_reanchoring_and_rigid_motion_jacobians_agree_with_finite_differences() 
         n = np.array([math.cos(alpha), math.sin(alpha)])
         numeric = (np.array([float(n @ (foot - line.c)), alpha]) - line.z) / 1e-6
         assert numeric == pytest.approx(R[:, k], abs=1e-5)
+
+
+def test_the_written_out_rigid_covariance_is_j_q_j_transposed() -> None:
+    """rigid_covariance in plain floats equals J Q J^T in numpy to rounding, for symmetric
+    and (rounding's) slightly asymmetric Q."""
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        line = Line(c=rng.normal(size=2), rho=rng.normal(), alpha=rng.uniform(-3, 3), C=np.eye(2))
+        pivot = rng.normal(size=2)
+        A = rng.normal(size=(3, 3))
+        for Q in (A @ A.T, A @ A.T + 1e-9 * A):
+            J = rigid_jacobian(line, pivot)
+            found = np.array(rigid_covariance(line, pivot.tolist(), Q.tolist()))
+            assert found == pytest.approx(J @ Q @ J.T, rel=1e-12, abs=1e-12)
 
 
 def test_the_energy_from_sums_of_products_is_the_sum_of_squared_residuals() -> None:

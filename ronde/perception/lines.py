@@ -16,7 +16,7 @@ of the echo), so the sensors lie where n . (p - c) < rho.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
@@ -152,6 +152,19 @@ def rigid_jacobian(line: Line, pivot: np.ndarray) -> np.ndarray:
     n, t = line.n, line.t
     lever = float(t @ (line.foot - np.asarray(pivot)))
     return np.array([[n[0], n[1], -lever], [0.0, 0.0, 1.0]])
+
+
+def rigid_covariance(
+    line: Line, pivot: Sequence[float], Q: Sequence[Sequence[float]]
+) -> list[list[float]]:
+    """J Q J^T for J = rigid_jacobian(line, pivot) = [[n_x, n_y, -lever], [0, 0, 1]] and a
+    3x3 Q (by rows), written out in plain floats: with u = (n_x, n_y, -lever), J Q J^T =
+    [[u . Q u, u . Q_theta], [(Q u)_theta, Q_theta theta]], Q_theta Q's last column."""
+    (nx, ny), (tx, ty), (fx, fy) = line.n.tolist(), line.t.tolist(), line.foot.tolist()
+    u = (nx, ny, -(tx * (fx - pivot[0]) + ty * (fy - pivot[1])))
+    Qu = [row[0] * u[0] + row[1] * u[1] + row[2] * u[2] for row in Q]
+    across = u[0] * Q[0][2] + u[1] * Q[1][2] + u[2] * Q[2][2]
+    return [[u[0] * Qu[0] + u[1] * Qu[1] + u[2] * Qu[2], across], [Qu[2], Q[2][2]]]
 
 
 @dataclass(frozen=True)

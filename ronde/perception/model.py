@@ -42,7 +42,7 @@ import numpy as np
 
 from ronde.angles import wrap
 from ronde.perception import segments, small
-from ronde.perception.lines import Line, Segment, difference, rigid_jacobian
+from ronde.perception.lines import Line, Segment, difference, rigid_covariance
 from ronde.perception.readings import Reading, again
 from ronde.perception.window import PoseWindow
 from ronde.robot import RobotConfig
@@ -166,9 +166,9 @@ class CompositeModel:
         robot at `pivot` (§3.5, eq. 2)."""
         dt = max(t - self._predicted, 0.0) if math.isfinite(self._predicted) else 0.0
         self._predicted = t
+        noise, Q_rows, about = STATIC_NOISE * dt, Q.tolist(), pivot.tolist()
         for p in self.primitives:
-            J = rigid_jacobian(p.line, pivot)
-            C = p.line.C + STATIC_NOISE * dt + J @ Q @ J.T
+            C = p.line.C + noise + np.array(rigid_covariance(p.line, about, Q_rows))  # J Q J^T
             p.line = Line(p.line.c, p.line.rho, p.line.alpha, C)
 
     def move(self, before: np.ndarray, after: np.ndarray) -> None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from ronde.angles import wrap
 from ronde.perception import small
-from ronde.perception.lines import Line, Segment, difference, rigid_jacobian, segment_between
+from ronde.perception.lines import Line, Segment, difference, rigid_covariance, segment_between
 from ronde.places.model import PlaceNetwork
 
 GATE_2D_99 = 9.21  # chi-square, 2 degrees of freedom, 99 %
@@ -81,8 +81,7 @@ def overlap(segment: Segment, surface: Surface, margin: float = OVERLAP_MARGIN) 
 def pose_covariance(line: Line, robot_xy: np.ndarray, C_pose: np.ndarray) -> np.ndarray:
     """What the pose estimate's covariance adds to a line placed from it: J C J^T, and at
     least POSE_FLOOR."""
-    J = rigid_jacobian(line, robot_xy)
-    return J @ C_pose @ J.T + POSE_FLOOR
+    return np.array(rigid_covariance(line, robot_xy.tolist(), C_pose.tolist())) + POSE_FLOOR
 
 
 class Surfaces:

@@ -97,16 +97,18 @@ class Arcs:
         self.half_angle = half_angle
 
     def nearest(self, points: np.ndarray) -> np.ndarray:
-        """For each arc, its point nearest to the matching row of `points` (n x 2)."""
+        """For each arc, its point nearest to the matching row of `points` (n x 2), or to
+        one point (2) for all."""
         d = points - self.origins
         off = wrap(np.arctan2(d[:, 1], d[:, 0]) - self.axes)
-        direction = self.axes + np.clip(off, -self.half_angle, self.half_angle)
-        return self.origins + self.ranges[:, None] * np.column_stack(
-            (np.cos(direction), np.sin(direction))
-        )
+        direction = self.axes + np.minimum(np.maximum(off, -self.half_angle), self.half_angle)
+        unit = np.empty_like(self.origins)  # (cos, sin) of the direction, row by row
+        np.cos(direction, out=unit[:, 0])
+        np.sin(direction, out=unit[:, 1])
+        return self.origins + self.ranges[:, None] * unit
 
     def distances(self, points: np.ndarray) -> np.ndarray:
-        """Each arc's distance from the matching row of `points`."""
+        """Each arc's distance from the matching row of `points`, or from one point."""
         return np.linalg.norm(points - self.nearest(points), axis=1)
 
 
@@ -122,14 +124,15 @@ def fit_point(
     the echoes' axis points) and each arc's distance from it; with a radius, the centre of
     a round thing of that radius."""
     arcs = Arcs(echoes, half_angle, radius)
-    q = np.array([e.point for e in echoes], dtype=float).mean(axis=0)
+    n = len(echoes)
+    q = np.array([e.point for e in echoes], dtype=float).sum(axis=0) / n  # their mean
     for _ in range(ITERATIONS):
-        moved = arcs.nearest(np.broadcast_to(q, arcs.origins.shape)).mean(axis=0)
-        q, step = moved, float(np.linalg.norm(moved - q))
+        moved = arcs.nearest(q).sum(axis=0) / n
+        d = moved - q
+        q, step = moved, math.sqrt(d.dot(d))  # |moved - q|
         if step < CONVERGED:
             break
-    at = np.broadcast_to(q, arcs.origins.shape)
-    return (float(q[0]), float(q[1])), arcs.distances(at)
+    return (float(q[0]), float(q[1])), arcs.distances(q)
 
 
 def best_line(echoes: Sequence[Echo], half_angle: float) -> tuple[float, float, np.ndarray] | None:
@@ -242,12 +245,13 @@ def fit_motion(
     p0, v = np.array(start, dtype=float), np.zeros(2)
     if spread == 0.0:  # all at one instant: no motion to see
         return start, (0.0, 0.0)
+    n, column = len(echoes), dt[:, None]
     for _ in range(ITERATIONS):
-        before = p0 + np.outer(dt, v)
+        before = p0 + column * v  # p0 + dt v^T
         nearest = arcs.nearest(before)
-        p0 = nearest.mean(axis=0)
+        p0 = nearest.sum(axis=0) / n  # their mean
         v = dt @ (nearest - p0) / spread
-        if float(np.abs(p0 + np.outer(dt, v) - before).max()) < CONVERGED:
+        if float(np.abs(p0 + column * v - before).max()) < CONVERGED:
             break
     at = p0 + v * float(dt.max())
     return (float(at[0]), float(at[1])), (float(v[0]), float(v[1]))
@@ -330,7 +334,7 @@ class Tracker:
         for radius, centre in rounds:
             arcs = Arcs(track.echoes, self.half_angle, radius)
             for q in [centre, *self._along_arcs(track, radius)]:
-                if not np.all(arcs.distances(np.broadcast_to(q, arcs.origins.shape)) <= allowed):
+                if not np.all(arcs.distances(q) <= allowed):
                     continue
                 if point_misses(q, firings, self.half_angle, radius) <= round_misses:
                     return True, True, (float(q[0]), float(q[1]))

@@ -133,7 +133,7 @@ def beacon(
     spread = (landmark.sigma**2, landmark.sigma**2 / (D * D))
     noise = (robot.beacon_sigma_range**2, robot.beacon_sigma_bearing**2)
     nu = np.array([innovation[row] for row in rows])
-    R = np.diag([spread[row] + noise[row] for row in rows])
+    R = np.array([[spread[i] + noise[i] if i == j else 0.0 for j in rows] for i in rows])
     return Observation(BEACON_KINDS[form], sighting.beacon, t, nu, {index: p.H}, R)
 
 

@@ -108,8 +108,9 @@ class Line:
         """The line carried by a rigid motion: turned by dtheta about `pivot`, which goes
         to `to`. Its reference point goes along, so rho and the covariance stay."""
         c, s = math.cos(dtheta), math.sin(dtheta)
-        d = self.c - np.asarray(pivot)
-        moved = np.asarray(to) + np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+        (x, y), (px, py), (tx, ty) = self.c.tolist(), pivot.tolist(), to.tolist()
+        dx, dy = x - px, y - py
+        moved = np.array([tx + (c * dx - s * dy), ty + (s * dx + c * dy)])
         return Line(c=moved, rho=self.rho, alpha=wrap(self.alpha + dtheta), C=self.C)
 
     def facing(self, alpha: float) -> Line:

@@ -145,9 +145,12 @@ class Primitive:
         self._feet, self._moves = carried, []
 
 
-def range_jacobian(line: Line, s: np.ndarray) -> np.ndarray:
-    """H = d h / d (rho, alpha) for h = rho - n . (s - c)."""
-    return np.array([1.0, -float(line.t @ (s - line.c))])
+def range_prediction(line: Line, s: np.ndarray) -> tuple[float, float]:
+    """The range h = rho - n . (s - c) a sensor at s predicts for the line, and the second
+    entry of H = d h / d (rho, alpha) = (1, -t . (s - c)), in plain floats."""
+    (nx, ny), (tx, ty) = line.n.tolist(), line.t.tolist()
+    dx, dy = (s - line.c).tolist()
+    return line.rho - (nx * dx + ny * dy), -(tx * dx + ty * dy)
 
 
 class CompositeModel:
@@ -193,9 +196,11 @@ class CompositeModel:
             along = line.along(reading.foot(line.n))
             if not p.s0 - EXTEND <= along <= p.s1 + EXTEND:
                 continue
-            H = range_jacobian(line, reading.s)
-            nu = reading.range - (line.rho - float(line.n @ (reading.s - line.c)))
-            d2 = nu * nu / (float(H @ line.C @ H) + sigma2)
+            h, h_alpha = range_prediction(line, reading.s)
+            (a, b), (c, d) = line.C.tolist()
+            HCH = a + (b + c) * h_alpha + d * h_alpha * h_alpha  # H C H^T, H = (1, h_alpha)
+            nu = reading.range - h
+            d2 = nu * nu / (HCH + sigma2)
             if d2 <= best_d2:
                 best, best_d2 = p, d2
         return None if best is None else (best, best_d2)
@@ -203,13 +208,18 @@ class CompositeModel:
     def update(self, p: Primitive, reading: Reading) -> None:
         """The Kalman update of a segment by a reading it matched (§3.7, eqs. 5-7)."""
         line = p.line
-        H = range_jacobian(line, reading.s)
-        nu = reading.range - (line.rho - float(line.n @ (reading.s - line.c)))
-        S = float(H @ line.C @ H) + self.robot.sonar_sigma**2
-        K = line.C @ H / S  # K = C H^T S^-1
-        z = line.z + K * nu
-        C = line.C - np.outer(K, H @ line.C)  # C := C - K H C
-        p.line = Line(line.c, float(z[0]), wrap(float(z[1])), (C + C.T) / 2)
+        h, h_alpha = range_prediction(line, reading.s)  # H = (1, h_alpha)
+        nu = reading.range - h
+        (a, b), (c, d) = line.C.tolist()
+        CH = (a + b * h_alpha, c + d * h_alpha)  # C H^T
+        HC = (a + h_alpha * c, b + h_alpha * d)  # H C
+        S = HC[0] + HC[1] * h_alpha + self.robot.sonar_sigma**2  # H C H^T + sigma^2
+        K = (CH[0] / S, CH[1] / S)  # K = C H^T S^-1
+        rho, alpha = line.rho + K[0] * nu, line.alpha + K[1] * nu  # z := z + K nu
+        C = ((a - K[0] * HC[0], b - K[0] * HC[1]), (c - K[1] * HC[0], d - K[1] * HC[1]))
+        across = (C[0][1] + C[1][0]) / 2  # C := C - K H C, symmetrised
+        C_new = np.array([[C[0][0], across], [across, C[1][1]]])
+        p.line = Line(line.c, rho, wrap(alpha), C_new)
         self._lengthen(p, reading)
         p.matched = True
 

@@ -78,9 +78,15 @@ def sensor_pose(X: Pose3, mount: SonarMount) -> Pose3:
 
 
 def sensor_jacobian(X: Pose3, mount: SonarMount) -> np.ndarray:
-    """d (x_s, y_s) / d (x, y, theta): 2x3."""
+    """d (x_s, y_s) / d (x, y, theta): 2x3, [[1, 0, j_x], [0, 1, j_y]]."""
+    j_x, j_y = sensor_lever(X, mount)
+    return np.array([[1.0, 0.0, j_x], [0.0, 1.0, j_y]])
+
+
+def sensor_lever(X: Pose3, mount: SonarMount) -> tuple[float, float]:
+    """d (x_s, y_s) / d theta, the heading column (j_x, j_y) of sensor_jacobian."""
     c, s = math.cos(X[2]), math.sin(X[2])
-    return np.array([[1.0, 0.0, -s * mount.x - c * mount.y], [0.0, 1.0, c * mount.x - s * mount.y]])
+    return -s * mount.x - c * mount.y, c * mount.x - s * mount.y
 
 
 def predict(

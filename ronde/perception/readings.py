@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ronde.perception.echoes import sensor_jacobian, sensor_pose
-from ronde.perception.window import PoseWindow, moved, step_jacobian
+from ronde.perception.echoes import sensor_lever, sensor_pose
+from ronde.perception.window import PoseWindow, moved
 from ronde.robot import RobotConfig
 
 
@@ -55,9 +55,18 @@ def _placed(
     robot: RobotConfig,
 ) -> Reading:
     mount = robot.sonars[sensor]
-    X = moved(tuple(X_index.tolist()), dS, dth)
+    start = tuple(X_index.tolist())
+    X = moved(start, dS, dth)
     sx, sy, axis = sensor_pose(X, mount)
-    Js = sensor_jacobian(X, mount) @ step_jacobian(X_index, dS)
+    # d s / d X_index = (d s / d X)(d X / d X_index): the sensor's [[1, 0, j_x], [0, 1, j_y]]
+    # (echoes.sensor_jacobian) times the step's [[1, 0, -dS sin theta], [0, 1, dS cos theta],
+    # [0, 0, 1]] (window.step_jacobian) is [[1, 0, j_x - dS sin theta], [0, 1, j_y + dS cos
+    # theta]], every other product exact
+    j_x, j_y = sensor_lever(X, mount)
+    heading = start[2]
+    Js = np.array(
+        [[1.0, 0.0, -dS * math.sin(heading) + j_x], [0.0, 1.0, dS * math.cos(heading) + j_y]]
+    )
     return Reading(
         t, sensor, range_, np.array([sx, sy]), math.remainder(axis, 2 * math.pi), index, Js, dS, dth
     )

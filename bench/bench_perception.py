@@ -14,7 +14,8 @@ rounds are the closed-loop tests' (tests/test_perception_closed_loop.py): the de
 with its beacons taken away, and the museum floor of tests/data/places. `--cpu-only` prints
 the CPU per sonar report alone; `--reference DIR` (another revision's tree, say
 `git worktree add /tmp/main main`) also times that revision's perception on the very inputs
-this one was fed, replayed beside this one's in the same run.
+this one was fed, replayed in turn with this one's (REPLAYS times each, the best median
+kept), and prints the ratio.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from test_perception_closed_loop import ROUNDS, patrol  # noqa: E402  (the tests' rounds)
 
 NO_BEACONS = SimConfig(beacons_on=False)
+REPLAYS = 5  # replays of the inputs by this tree and by the reference tree, in turn
 
 
 def chi2_quantile(p: float, dof: int) -> float:
@@ -153,21 +155,20 @@ class Timed(Perceiver):
         self.peer.on_correction(reply)
 
 
-def replayed(network: PlaceNetwork, inputs: list[tuple[str, object]], repeat: int = 3) -> str:
-    """CPU per sonar report of a fresh Perceiver fed `inputs` again (the estimates since the
-    last report counted in): median and mean of the best of `repeat` replays."""
-    best = None
-    for _ in range(repeat):
-        perceiver, cpu, pending = Perceiver(network), [], 0.0
-        for method, arg in inputs:
-            pending += _timed(getattr(perceiver, method), arg)[1]
-            if method == "on_sonar":
-                cpu.append(pending)
-                pending = 0.0
-        if best is None or np.median(cpu) < np.median(best):
-            best = cpu
-    ms = np.array(best) * 1e3
-    return f"median {np.median(ms):.3f} ms, mean {ms.mean():.3f} ms"
+def replayed(network: PlaceNetwork, inputs: list[tuple[str, object]]) -> list[float]:
+    """CPU per sonar report (ms) of a fresh Perceiver fed `inputs` again (the estimates since
+    the last report counted in)."""
+    perceiver, cpu, pending = Perceiver(network), [], 0.0
+    for method, arg in inputs:
+        pending += _timed(getattr(perceiver, method), arg)[1]
+        if method == "on_sonar":
+            cpu.append(pending * 1e3)
+            pending = 0.0
+    return cpu
+
+
+def _fed(path: Path) -> tuple[PlaceNetwork, list[tuple[str, object]]]:
+    return pickle.loads(path.read_bytes())
 
 
 def _timed(call, arg):
@@ -195,15 +196,26 @@ def cpu_per_report(seconds: float, reference: Path | None = None) -> None:
     )
     if reference is None:
         return
+    best: dict[str, np.ndarray] = {}
     with tempfile.TemporaryDirectory() as folder:
         fed = Path(folder) / "inputs.pickle"
         fed.write_bytes(pickle.dumps((network, timed.inputs)))
         env = {**os.environ, "PYTHONPATH": str(reference)}
         command = [sys.executable, __file__, "--replay", str(fed)]
-        theirs_text = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
-        ours_text = replayed(network, timed.inputs)
-    print(f"  the same inputs replayed: this tree {ours_text}")
-    print(f"  the same inputs replayed: {reference} {theirs_text.stdout.strip()}")
+        for _ in range(REPLAYS):  # alternated, so that both see the same load
+            out = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+            for tree, cpu in (("reference", out.stdout.split()), ("this", replayed(*_fed(fed)))):
+                ms = np.array(cpu, dtype=float)
+                if tree not in best or np.median(ms) < np.median(best[tree]):
+                    best[tree] = ms
+    for tree, name in (("this", "this tree"), ("reference", str(reference))):
+        ms = best[tree]
+        print(
+            f"  the same inputs replayed ({REPLAYS} times each, alternated; the best): {name} "
+            f"median {np.median(ms):.3f} ms, mean {ms.mean():.3f} ms per sonar report"
+        )
+    ratio = np.median(best["this"]) / np.median(best["reference"])
+    print(f"  ratio of medians, this tree to {reference}: {ratio:.2f}")
 
 
 def real_runs(seeds: int) -> None:
@@ -249,7 +261,7 @@ def main() -> None:
     parser.add_argument("--replay", type=Path, help=argparse.SUPPRESS)  # the reference's side
     args = parser.parse_args()
     if args.replay is not None:
-        print(replayed(*pickle.loads(args.replay.read_bytes())))
+        print(" ".join(f"{ms!r}" for ms in replayed(*_fed(args.replay))))
         return
     seconds = 60.0 * args.minutes
     if args.cpu_only:

@@ -105,13 +105,12 @@ def _draw(spec: RunSpec, filed: Path, told: int, telling: int) -> None:
             return
         if picture is None:
             from ronde.picture import RunPicture  # matplotlib: now the clock runs
+            from ronde.report import verdicts  # and what judges the run, not once it is over
 
             picture = RunPicture(spec)
         if word == RUN:
             break
         reader.read()
-    from ronde.report import verdicts
-
     reader.read()
     result = RunResult(spec, reader.logs, None, {}, "")
     picture.save(result, verdicts(result), spec.out / "run.png")

@@ -137,21 +137,36 @@ def save_report(
 ) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
     """Write report.json and run.png into the run's folder (run.png drawn by the run's
     `drawer` if given, here if not or if it drew none); the verdicts and the report."""
+    judged, report = _save_json(result)
+    _save_picture(result, judged, drawer)
+    return judged, report
+
+
+def _save_json(result: RunResult) -> tuple[dict[str, list[Verdict]], dict[str, Any]]:
+    """Write report.json into the run's folder; the verdicts and the report."""
     judged = verdicts(result)
     report = summary(result, judged)
     (result.spec.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    return judged, report
+
+
+def _save_picture(
+    result: RunResult, judged: dict[str, list[Verdict]], drawer: Drawer | None
+) -> None:
+    """run.png in the run's folder: drawn by the run's `drawer` if given, here if not or if
+    it drew none."""
     if drawer is None or not drawer.wait():
         from ronde.picture import RunPicture  # matplotlib: only where the picture is drawn
 
         RunPicture(result.spec).save(result, judged, result.spec.out / "run.png")
-    return judged, report
 
 
 def write_report(
     result: RunResult, console: Console, drawer: Drawer | None = None
 ) -> dict[str, list[Verdict]]:
-    """Write report.json and run.png into the run's folder, print and return the verdicts."""
-    judged, report = save_report(result, drawer)
+    """Write report.json and run.png into the run's folder, print and return the verdicts
+    (printed while the drawer finishes run.png)."""
+    judged, report = _save_json(result)
     out = result.spec.out
     table = Table(title=f"{escape(report['building'])}: {report['stopped_by']}")
     for column in ("robot", "task", "verdict", "detail"):
@@ -179,6 +194,7 @@ def write_report(
             )
         for line in robot["explain"]:
             console.print(escape(f"{name}: {line}"))
+    _save_picture(result, judged, drawer)
     if report["wall_s"] is None:
         console.print(
             f"{report['sim_s']:.0f} sim s, judged from the recording; wrote report.json and "

@@ -38,21 +38,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import msgspec
-import networkx as nx
 import zenoh
 
 from ronde import wire
 from ronde.bus import BusOptions, member_options, open_session, peer_options, run_options
 from ronde.launch import Launch, free_port
-from ronde.missions.planner import Infeasible, Plan, plan_mission
 from ronde.missions.taskfile import Mission, check_against
 from ronde.places.graph import build_graph
 from ronde.places.model import PlaceNetwork
 from ronde.runfile import MEDIA_TYPE, NAME, describe
 
 if TYPE_CHECKING:
+    import networkx as nx
+
     from ronde.access import Tls
     from ronde.calibration import Calibration
+    from ronde.missions.planner import Plan
 
 JOURNAL = "journal.sqlite"  # the supervisors' journal in the run's folder (docs/runs.md §6)
 MEMBERS = ("perception", "supervisor")  # each robot's nodes beside the sim
@@ -158,6 +159,8 @@ class RunResult:
 
 def plan_robots(spec: RunSpec, graph: nx.DiGraph | None = None) -> dict[str, Plan]:
     """Every robot's plan; Infeasible with every reason of every robot when one fails."""
+    from ronde.missions.planner import Infeasible, plan_mission  # where a run is planned
+
     graph = build_graph(spec.network) if graph is None else graph
     plans, reasons = {}, []
     for robot in spec.robots:

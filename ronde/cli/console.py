@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from enum import IntEnum
 from typing import TYPE_CHECKING
 
 from rich.console import Console
@@ -23,6 +22,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 from rich.text import Text
 
 from ronde import wire
+from ronde.cli.options import Level
 from ronde.missions.times import format_time
 from ronde.watch import Palette, clock, describe, read
 
@@ -39,12 +39,6 @@ TOLD = (
 )
 REDRAW = 0.1  # wall s between two redraws of the progress display
 VERBOSE_ONLY = {"goal", "rules"}  # supervisor event kinds told only when verbose
-
-
-class Level(IntEnum):
-    quiet = 0
-    normal = 1
-    verbose = 2
 
 
 def told(message: wire.Message | None, level: Level) -> bool:

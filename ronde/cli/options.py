@@ -13,6 +13,7 @@ import inspect
 import socket
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from enum import IntEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -24,7 +25,6 @@ from ronde.diagnostics import did_you_mean
 
 if TYPE_CHECKING:
     from ronde.access import Tls
-    from ronde.cli.console import Level
     from ronde.places.model import PlaceNetwork
     from ronde.wire import Keys
 
@@ -235,10 +235,16 @@ def mission_start(places: Path | None, network: PlaceNetwork, start: str | None)
     return start_place(network, start or default_start(places or DEMO_BUILDING, network.places))
 
 
-def console_level(verbose: bool, quiet: bool) -> Level:
+class Level(IntEnum):
     """How much a command that flies or replays a run tells (ronde.cli.console)."""
-    from ronde.cli.console import Level
 
+    quiet = 0
+    normal = 1
+    verbose = 2
+
+
+def console_level(verbose: bool, quiet: bool) -> Level:
+    """The level `--verbose` and `--quiet` ask for."""
     if verbose and quiet:
         raise CommandError("--verbose and --quiet: give one of them, not both")
     return Level.verbose if verbose else Level.quiet if quiet else Level.normal

@@ -16,7 +16,7 @@ from rich.markup import escape
 
 from ronde.bus import HUB_ENDPOINT, BusOptions
 from ronde.cli import CommandError, app, errors, options, starting
-from ronde.cli.console import Level
+from ronde.cli.options import Level
 
 if TYPE_CHECKING:
     from ronde.run import Interrupted, RunSpec

@@ -376,10 +376,10 @@ def _fork_nodes(
     """Fork the sim (which records into `record`, carrying the run's `description`, and
     files what the report is made from into `filed`), then each robot's perception and
     supervisor, whose work goes into `nodes` by process name. The sim imports its own
-    modules once forked (it is the only process that needs them), while this one imports
+    modules and reads its world script once forked (it is the only process that needs
+    them; the script was checked before the run began), while this one imports
     the members' modules, once for all of them, before it forks them. A secure run's roles'
     configuration files (ronde.secure), written first; none otherwise."""
-    from ronde.sim.script import load_world
     from ronde.supervisor.journal import remove as remove_journal
 
     run, sim_endpoint = (launch.hub,), (f"tcp/127.0.0.1:{free_port()}",)
@@ -390,7 +390,6 @@ def _fork_nodes(
         roles = write_secure(spec.out / "secure", launch.hub, sim_endpoint[0], spec.tls)
     members = (*sim_endpoint, *run)
     network = spec.network
-    world = load_world(spec.world, network) if spec.world is not None else None
     robots = hosted_robots(spec)
 
     def sim() -> None:
@@ -399,7 +398,9 @@ def _fork_nodes(
         from ronde.sim.core import SimConfig
         from ronde.sim.node import serve as simulate
         from ronde.sim.node import simulated
+        from ronde.sim.script import load_world
 
+        world = load_world(spec.world, network) if spec.world is not None else None
         sims = simulated(network, robots, spec.seed, world, True, set(MEMBERS), SimConfig())
         options = run_options(sim_endpoint, run, roles.get("sim"))
         scene = functools.partial(Scene, network)  # Foxglove's messages beside ronde's

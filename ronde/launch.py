@@ -84,9 +84,14 @@ class Forked:
             os.kill(self.pid, signum)
 
     def wait(self, timeout: float) -> int | None:
+        """Its exit code once it has exited, waiting up to `timeout` s (woken by its pidfd
+        as it exits, where the system has them); None if it is still running."""
         deadline = time.monotonic() + timeout
-        while self.poll() is None and time.monotonic() < deadline:
-            time.sleep(POLL)
+        while self.poll() is None and (left := deadline - time.monotonic()) > 0:
+            if self.pidfd is not None:
+                select.select([self.pidfd], [], [], left)
+            else:
+                time.sleep(min(POLL, left))
         return self.returncode
 
     def kill(self) -> None:

@@ -107,8 +107,7 @@ class RunPicture:
         out.parent.mkdir(parents=True, exist_ok=True)
         width, height = self.canvas.get_width_height()
         image = Image.frombuffer("RGBA", (width, height), self.canvas.buffer_rgba())
-        opaque = image.convert("RGB")  # the figure is opaque: a fourth fewer bytes to compress
-        opaque.save(out, format="png", dpi=(DPI, DPI), compress_level=PNG_LEVEL)
+        image.save(out, format="png", dpi=(DPI, DPI), compress_level=PNG_LEVEL)
 
 
 def world_artists(ax: Axes, network: PlaceNetwork, events: list[SimEvent]) -> list[Artist]:

@@ -111,17 +111,18 @@ def test_acks_of_no_batch_owed_are_refused_and_change_nothing() -> None:
         lockstep.acked(wire.Ack(node="perception", tick=0))
 
 
-def test_the_run_ends_when_every_ending_member_is_done() -> None:
+def test_the_run_ends_when_every_ending_member_is_done_by_the_tick_its_lag_names() -> None:
     lockstep = Lockstep()
-    assert not lockstep.finished()
+    assert not lockstep.finished(0)
     lockstep.join(Member("r1-supervisor", every=2, lag=2, ends=True))
     lockstep.join(Member("perception", every=3, lag=3))
     _send(lockstep, 0)
     lockstep.acked(wire.Ack(node="r1-supervisor", tick=0))
-    assert not lockstep.finished()
+    assert not lockstep.finished(2)
     _send(lockstep, 2)
     lockstep.acked(wire.Ack(node="r1-supervisor", tick=2, done=True))
-    assert lockstep.finished()
+    assert not lockstep.finished(3)  # heard early, while the sim ran tick 3: not yet
+    assert lockstep.finished(4)  # the tick by which the sim is sure to have heard it
     assert "r1-supervisor" not in _names(lockstep, 4)
 
 

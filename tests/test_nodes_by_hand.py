@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from ronde.demo import DEMO_MISSION, DEMO_WORLD
+from ronde.perception.node import LAG
 
 from helpers import start_ronde
 
@@ -82,7 +83,8 @@ def test_a_node_stopped_by_a_signal_says_it_left(hub: str) -> None:
         member = _counted(counted, "perception")
         batches = member["received"].get("ronde/r1/sim/batch/perception", 0)
         answered = member["sent"].get("ronde/r1/sim/ack/perception", 0)
-        assert 0 <= batches - answered <= 1  # each answered, but one that came as it stopped
+        assert 0 <= batches - answered <= LAG  # each answered, but those that came as it
+        # stopped: its lag lets the sim send it one batch more than it has answered
     finally:
         for process in (perception, sim):
             if process.poll() is None:

@@ -49,6 +49,7 @@ class Member:
     last: int | None = None  # the tick of its last batch
     wake: int | None = None  # the tick its last acknowledgement asked for
     done: bool = False
+    done_at: int | None = None  # the tick its `done` takes effect at, as its commands would
     inbox: list[Forwarded] = field(default_factory=list)  # percepts on their way to it
 
 
@@ -115,6 +116,8 @@ class Lockstep:
         if not member.pending:
             member.wake = ack.wake
         member.done = ack.done
+        if ack.done:
+            member.done_at = ack.tick + member.lag
         for seq, event in enumerate(ack.percepts):
             item = Forwarded(ack.tick + member.lag, member.name, seq, event)
             for other in self.members.values():
@@ -122,10 +125,15 @@ class Lockstep:
                     bisect.insort(other.inbox, item)
         return member
 
-    def finished(self) -> bool:
-        """Whether every member whose end ends the run has said it is done (and one has)."""
+    def finished(self, tick: int) -> bool:
+        """Whether every member whose end ends the run has said it is done (and one has),
+        each by a tick at least its lag before `tick`, the last tick done: the first by which
+        the sim is sure to have heard it, so that a run ends on the same tick however fast
+        its members ran."""
         enders = [m for m in self.members.values() if m.ends]
-        return bool(enders) and all(m.done for m in enders)
+        return bool(enders) and all(
+            m.done and m.done_at is not None and m.done_at <= tick for m in enders
+        )
 
     def percepts_for(self, member: Member, tick: int) -> list[wire.PerceptionEvent]:
         """The perception events forwarded to the member on this tick, once each, in the

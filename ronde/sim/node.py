@@ -593,7 +593,7 @@ class SimNode:
         if self.duration is not None and self.tick * self._dt() >= self.duration - 1e-9:
             return True
         ending = [r for r in self.robots if any(m.ends for m in r.lockstep.members.values())]
-        return bool(ending) and all(r.lockstep.finished() for r in ending)
+        return bool(ending) and all(r.lockstep.finished(self.tick) for r in ending)
 
     def _dt(self) -> float:
         return self.robots[0].core.config.tick

@@ -48,8 +48,8 @@ class Member:
     pending: deque[int] = field(default_factory=deque)  # its batches not acknowledged yet
     last: int | None = None  # the tick of its last batch
     wake: int | None = None  # the tick its last acknowledgement asked for
-    done: bool = False
-    done_at: int | None = None  # the tick its `done` takes effect at, as its commands would
+    done_at: int | None = None  # once it said it is done, the tick that takes effect at, as
+    # its commands would
     inbox: list[Forwarded] = field(default_factory=list)  # percepts on their way to it
 
 
@@ -72,7 +72,7 @@ class Lockstep:
 
     def _due(self, name: str, tick: int) -> bool:
         member = self.members[name]
-        if tick < member.start or member.done:
+        if tick < member.start or member.done_at is not None:
             return False
         if member.last is not None and tick < member.last + min(member.lag, member.every):
             return False
@@ -115,9 +115,7 @@ class Lockstep:
         member.pending.popleft()
         if not member.pending:
             member.wake = ack.wake
-        member.done = ack.done
-        if ack.done:
-            member.done_at = ack.tick + member.lag
+        member.done_at = ack.tick + member.lag if ack.done else None
         for seq, event in enumerate(ack.percepts):
             item = Forwarded(ack.tick + member.lag, member.name, seq, event)
             for other in self.members.values():
@@ -131,9 +129,7 @@ class Lockstep:
         the sim is sure to have heard it, so that a run ends on the same tick however fast
         its members ran."""
         enders = [m for m in self.members.values() if m.ends]
-        return bool(enders) and all(
-            m.done and m.done_at is not None and m.done_at <= tick for m in enders
-        )
+        return bool(enders) and all(m.done_at is not None and m.done_at <= tick for m in enders)
 
     def percepts_for(self, member: Member, tick: int) -> list[wire.PerceptionEvent]:
         """The perception events forwarded to the member on this tick, once each, in the

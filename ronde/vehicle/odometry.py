@@ -191,7 +191,7 @@ def _finite_row(values: Sequence[float] | np.ndarray) -> tuple[float, float, flo
         a, b, c = float(a), float(b), float(c)
     except (TypeError, ValueError):
         return None
-    return (a, b, c) if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) else None
+    return (a, b, c) if _finite(a, b, c) else None
 
 
 def _finite_matrix(rows: Sequence[Sequence[float]] | np.ndarray) -> Matrix3 | None:

@@ -60,26 +60,22 @@ def test_a_message_the_sim_never_received_is_dropped() -> None:
     }
 
 
-def test_one_late_answer_is_not_a_drop_but_two_are() -> None:
-    sim = _counts({}, {}, {ACK: 49})
-    supervisor = _counts({ACK: 50}, {}, {})
-    (late,) = delivered.compare(sim, {"r1-supervisor": supervisor}, Counter({ACK: 49}))
-    assert (late.late, late.problem) == (1, None)
-    (dropped,) = delivered.compare(sim, {"r1-supervisor": supervisor}, Counter({ACK: 48}))
-    assert dropped.problem == "r1-supervisor sent 50, the recording holds 48"
-
-
-def test_perceptions_last_two_answers_may_take_effect_after_the_end() -> None:
-    """Perception's lag is two of its cycles: the answers to its last two batches are not
-    recorded, and are not a drop."""
-    answers = "ronde/r1/sim/ack/perception"
+@pytest.mark.parametrize(("member", "late"), [("supervisor", 1), ("perception", 2)])
+def test_late_answers_are_no_drop_but_one_more_is(member: str, late: int) -> None:
+    """The answer to a member's last batch may take effect after the end, and so may
+    perception's to the batch before it (its lag is two of its cycles): not recorded, and
+    not a drop."""
+    answers, node = f"ronde/r1/sim/ack/{member}", f"r1-{member}"
     sim = _counts({}, {}, {answers: 50})
-    perception = _counts({answers: 50}, {}, {})
-    (late,) = delivered.compare(sim, {"r1-perception": perception}, Counter({answers: 48}))
-    assert (late.late, late.problem) == (2, None)
-    (dropped,) = delivered.compare(sim, {"r1-perception": perception}, Counter({answers: 47}))
-    assert dropped.problem == "r1-perception sent 50, the recording holds 47"
-    batch = "ronde/r1/sim/batch/perception"
+    sent = _counts({answers: 50}, {}, {})
+    (row,) = delivered.compare(sim, {node: sent}, Counter({answers: 50 - late}))
+    assert (row.late, row.problem) == (late, None)
+    (dropped,) = delivered.compare(sim, {node: sent}, Counter({answers: 49 - late}))
+    assert dropped.problem == f"{node} sent 50, the recording holds {49 - late}"
+
+
+def test_perceptions_last_two_batches_may_go_unanswered_in_the_recording() -> None:
+    answers, batch = "ronde/r1/sim/ack/perception", "ronde/r1/sim/batch/perception"
     messages = [(batch, wire.encode(wire.Batch(tick=k, t=0.08 * k, dt=0.08))) for k in (0, 3, 6)]
     assert delivered.unanswered(messages) == {answers: [0]}
 

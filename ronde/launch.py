@@ -38,11 +38,20 @@ PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
 PR_SET_NAME = 15  # prctl(2): the process's name
 
 
+_GIVEN: set[int] = set()  # the ports free_port handed out in this process (and its forks)
+
+
 def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on right now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return int(probe.getsockname()[1])
+    """A TCP port on 127.0.0.1 that nothing listens on right now, and that this process has
+    not handed out before: one handed out may not be listened on yet (a run's hub opens
+    after its sim's port is picked), and the system gives a port it just freed again."""
+    while True:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = int(probe.getsockname()[1])
+        if port not in _GIVEN:
+            _GIVEN.add(port)
+            return port
 
 
 def hub_endpoint(listen: str | None = None) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from ronde.bus import Opened
-from ronde.launch import Launch, in_child
+from ronde.launch import Launch, free_port, in_child
 
 pytestmark = pytest.mark.processes  # forked and spawned children, Python started
 
@@ -132,3 +132,10 @@ def test_a_spawned_node_runs_pickled_work_and_a_retired_one_is_killed_aside(
         assert (name, process.returncode) == ("waits", -9)
     assert (tmp_path / "greets.log").read_text() == "hello from a spawned node\n"
     assert (tmp_path / "waits.restart-1.log").exists()
+
+
+def test_a_free_port_is_never_handed_out_twice_by_one_process() -> None:
+    """A run picks its hub's port and its sim's before either listens: the system, asked
+    again, gives the ports it just freed (one run's sim was given its hub's port)."""
+    ports = [free_port() for _ in range(3000)]
+    assert len(set(ports)) == len(ports)

@@ -343,10 +343,15 @@ class Node:
         self.batches.append(batch)
 
     def next_batch(self) -> wire.Batch | None:
-        """The next batch from the sim, waiting for it; None on a stop."""
+        """The next batch from the sim, waiting for it; None on a stop, once the batches
+        that came before it are taken (one may still wait in the queue when the sim's
+        clock ends)."""
         while not self.batches:
             if self.stopping.is_set():
-                return None
+                self.drain()
+                if not self.batches:
+                    return None
+                break
             self.run_once(0.05)
         return self.batches.popleft()
 

@@ -59,7 +59,8 @@ def test_the_readme_nodes_fly_the_night_round_and_leave_when_it_ends(
         batch, ack = f"ronde/r1/sim/batch/{node}", f"ronde/r1/sim/ack/{node}"
         assert member["received"][batch] == sim["sent"][batch] > 1000  # every batch came
         assert member["sent"][ack] == member["received"][batch]  # each answered once
-        assert 0 <= member["sent"][ack] - sim["received"][ack] <= 1  # the last after the end
+        late = LAG if node == "perception" else 1  # the answers to its last batches, after
+        assert 0 <= member["sent"][ack] - sim["received"][ack] <= late  # the end
 
 
 def _counted(line: str, node: str) -> dict[str, dict[str, int]]:
